@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.18)
+project(gfxcore VERSION 0.1.0 DESCRIPTION "CPU graphics core: rasterization and BVH ray tracing" LANGUAGES CXX)
+
+# scikit-build-core sets SKBUILD=2, which option() would read as OFF: test it with if().
+if(SKBUILD)
+  set(_gfxcore_python_default ON)
+else()
+  set(_gfxcore_python_default OFF)
+endif()
+option(GFXCORE_BUILD_PYTHON "Build the nanobind module gfxcore._core" ${_gfxcore_python_default})
+option(GFXCORE_BUILD_TESTS "Build the C++ tests (GoogleTest, ctest)" OFF)
+option(GFXCORE_BUILD_BENCHMARKS "Build the Google Benchmark suites" OFF)
+option(GFXCORE_WITH_EMBREE "Build the Embree ray tracing backend" ON)
+set(GFXCORE_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. 'address,undefined' (empty: none)")
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Floating point: no implicit contraction of a*b+c into FMA. Kernels call fused
+# multiply-add explicitly, so the scalar and AVX2 variants round identically.
+add_compile_options(-ffp-contract=off)
+
+if(GFXCORE_SANITIZE)
+  add_compile_options(-fsanitize=${GFXCORE_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${GFXCORE_SANITIZE})
+endif()
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
+include(GfxcoreDependencies)
+include(GfxcoreIsa)
+
+add_subdirectory(cpp)
+if(GFXCORE_BUILD_PYTHON)
+  add_subdirectory(bindings)
+endif()
+if(GFXCORE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests/cpp)
+endif()
+if(GFXCORE_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
+include(GfxcoreInstall)

@@ -1,0 +1,36 @@
+include(GenerateExportHeader)
+
+add_library(gfxcore SHARED
+  src/core/cpu.cpp
+  src/core/build_info.cpp
+  src/math/transform.cpp
+  src/math/project.cpp)
+add_library(gfxcore::gfxcore ALIAS gfxcore)
+gfxcore_add_isa_kernels(gfxcore src/math/project)
+if(GFXCORE_WITH_EMBREE)
+  target_sources(gfxcore PRIVATE src/embree/embree_device.cpp)
+  target_link_libraries(gfxcore PRIVATE embree)
+endif()
+
+generate_export_header(gfxcore BASE_NAME GFXCORE EXPORT_MACRO_NAME GFXCORE_API
+  EXPORT_FILE_NAME ${CMAKE_CURRENT_BINARY_DIR}/include/gfxcore/export.h)
+configure_file(include/gfxcore/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/gfxcore/version.h @ONLY)
+configure_file(src/core/build_config.h.in ${CMAKE_CURRENT_BINARY_DIR}/private/build_config.h @ONLY)
+
+target_include_directories(gfxcore
+  PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
+  PRIVATE
+    ${CMAKE_CURRENT_SOURCE_DIR}/src
+    ${CMAKE_CURRENT_BINARY_DIR}/private)
+target_compile_features(gfxcore PUBLIC cxx_std_17)
+target_compile_options(gfxcore PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+target_link_libraries(gfxcore PRIVATE TBB::tbb glm::glm Threads::Threads)
+
+if(SKBUILD)
+  # Wheels hold no symlinks: one file, found by the extension through $ORIGIN.
+  set_target_properties(gfxcore PROPERTIES INSTALL_RPATH "$ORIGIN")
+else()
+  set_target_properties(gfxcore PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+endif()

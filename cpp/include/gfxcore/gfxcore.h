@@ -1,0 +1,8 @@
+// gfxcore/gfxcore.h: the whole public API.
+#pragma once
+
+#include <gfxcore/build_info.h>
+#include <gfxcore/cpu.h>
+#include <gfxcore/math.h>
+#include <gfxcore/version.h>
+#include <gfxcore/view.h>

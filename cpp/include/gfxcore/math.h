@@ -1,0 +1,100 @@
+// gfxcore/math.h: points, vectors, 4x4 matrices and the transform builders.
+//
+// Conventions (the whole library follows them):
+// - Right-handed world; the camera looks down its -z axis (OpenGL).
+// - Matrices are row-major and act on column vectors: clip = P * V * M * p, the same
+//   layout as a NumPy (4, 4) array, so m(r, c) is row r, column c. Builders return
+//   double precision; kernels round what they need to float once, per call.
+// - Clip space is OpenGL's: the visible volume is -w <= x, y, z <= w, NDC = clip / w
+//   lies in [-1, 1]^3, and the stored depth is (z_ndc + 1) / 2 in [0, 1].
+// - Reversed-Z (an option of every projection builder) maps the near plane to stored
+//   depth 1 and the far plane to 0; depth tests then use GREATER.
+// - Screen space: origin at the top-left corner, x right, y down, in pixels; pixel
+//   (i, j) covers [i, i + 1) x [j, j + 1) and its center is (i + 0.5, j + 0.5).
+// - Angles are in degrees at the API.
+// Thread safety: everything here is a pure function of its arguments.
+#pragma once
+
+#include <gfxcore/export.h>
+#include <gfxcore/view.h>
+
+#include <array>
+#include <cstddef>
+
+namespace gfxcore {
+
+// A position and a direction are distinct types: a translation moves a point and
+// leaves a vector alone (w = 1 versus w = 0 in homogeneous coordinates).
+template <class T>
+struct Point3 {
+  T x{}, y{}, z{};
+};
+template <class T>
+struct Vector3 {
+  T x{}, y{}, z{};
+};
+using Point3f = Point3<float>;
+using Point3d = Point3<double>;
+using Vector3f = Vector3<float>;
+using Vector3d = Vector3<double>;
+
+// 4x4 double matrix, row-major (see the conventions above).
+struct Mat4 {
+  std::array<double, 16> m{};
+
+  static constexpr Mat4 identity() {
+    Mat4 r;
+    r.m[0] = r.m[5] = r.m[10] = r.m[15] = 1.0;
+    return r;
+  }
+  constexpr double& operator()(int row, int col) { return m[row * 4 + col]; }
+  constexpr double operator()(int row, int col) const { return m[row * 4 + col]; }
+};
+
+GFXCORE_API Mat4 operator*(const Mat4& a, const Mat4& b);
+
+// Perspective projection from a vertical field of view (degrees, in (0, 180)), the
+// aspect ratio width / height (> 0) and the near and far distances (0 < near < far;
+// far may be +infinity for an infinite far plane). Throws std::invalid_argument.
+GFXCORE_API Mat4 perspective(double fovy_deg, double aspect, double near, double far,
+                             bool reversed_z = false);
+// General (possibly off-center) perspective frustum: the near-plane window [l, r] x [b, t]
+// at distance n, far plane at f (0 < n < f, f may be +infinity; l != r, b != t).
+GFXCORE_API Mat4 frustum(double l, double r, double b, double t, double n, double f,
+                         bool reversed_z = false);
+// Orthographic projection of the box [l, r] x [b, t] x [-n, -f] (eye space) onto NDC.
+// n and f are finite and distinct (n may be negative: the box may reach behind the eye).
+GFXCORE_API Mat4 orthographic(double l, double r, double b, double t, double n, double f,
+                              bool reversed_z = false);
+// View matrix of a camera at `eye` looking at `target`; `up` must not be parallel to
+// the view direction, and eye != target.
+GFXCORE_API Mat4 look_at(Point3d eye, Point3d target, Vector3d up);
+GFXCORE_API Mat4 translate(double x, double y, double z);
+// Rotation by `deg` degrees about `axis` (any non-zero length), counter-clockwise when
+// the axis points at the viewer (right-hand rule).
+GFXCORE_API Mat4 rotate(double deg, Vector3d axis);
+GFXCORE_API Mat4 scale(double x, double y, double z);
+
+// Where a point lands on a framebuffer: pixel coordinates (see the conventions above)
+// and the stored depth.
+struct ScreenPoint {
+  float x, y, depth;
+};
+
+// Vertex stage: carries object-space points through `mvp`, the perspective divide and
+// the viewport of a width x height framebuffer. out[i] receives (x_s, y_s, depth) with
+//   x_s = (x_ndc + 1) / 2 * width,  y_s = (1 - y_ndc) / 2 * height,  depth = (z_ndc + 1) / 2.
+// The viewport and the depth mapping are folded into the matrix in double precision
+// before it is rounded to float, so the depth is formed as d_clip / w without the
+// cancellation of (z / w + 1) / 2: with reversed-Z, distant depths keep float's full
+// relative precision. A point whose clip w is <= 0 (on or behind the eye plane) or
+// NaN is never divided; all three outputs are NaN. Points outside the frustum are
+// still transformed (this is not a clipper).
+// Preconditions: width, height > 0, out.size() == points.size(); `out` may be the
+// same memory as `points` (in place) but must not otherwise overlap it.
+// Throws std::invalid_argument. Runs the active ISA's kernel (gfxcore/cpu.h); the
+// result is bit-identical for every ISA. Single-threaded: callers split big batches.
+GFXCORE_API void project(StridedView<const Point3f> points, const Mat4& mvp, int width,
+                         int height, StridedView<ScreenPoint> out);
+
+}  // namespace gfxcore

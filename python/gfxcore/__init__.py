@@ -1,0 +1,52 @@
+"""gfxcore: a CPU graphics core.
+
+Transforms follow OpenGL's conventions: right-handed world, camera looking down -z,
+clip space -w <= x, y, z <= w, stored depth (z_ndc + 1) / 2. Matrices are (4, 4)
+float64 NumPy arrays, row-major, acting on column vectors: clip = P @ V @ M @ p.
+Screen space has its origin at the top-left corner with y pointing down.
+"""
+
+from __future__ import annotations
+
+import os as _os
+
+from ._core import (
+    __version__,
+    active_isa,
+    build_info,
+    embree_runtime_version,
+    frustum,
+    look_at,
+    orthographic,
+    perspective,
+    project,
+    rotate,
+    scale,
+    set_max_isa,
+    supported_isa,
+    translate,
+)
+
+__all__ = [
+    "__version__",
+    "active_isa",
+    "build_info",
+    "cmake_dir",
+    "embree_runtime_version",
+    "frustum",
+    "look_at",
+    "orthographic",
+    "perspective",
+    "project",
+    "rotate",
+    "scale",
+    "set_max_isa",
+    "supported_isa",
+    "translate",
+]
+
+
+def cmake_dir() -> str:
+    """Folder holding gfxcoreConfig.cmake of this installation, for C++ projects:
+    cmake -Dgfxcore_DIR=$(python -c 'import gfxcore; print(gfxcore.cmake_dir())')."""
+    return _os.path.join(_os.path.dirname(__file__), "cmake", "gfxcore")

@@ -1,0 +1,3 @@
+from gfxcore.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,64 @@
+"""The gfxcore command: `gfxcore info`, `gfxcore demo`."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from . import _core
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(p) for p in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT, e.g. 640x480; got {text!r}") from None
+    if w <= 0 or h <= 0 or w > 16384 or h > 16384:
+        raise argparse.ArgumentTypeError(f"width and height must be in 1..16384; got {text!r}")
+    return w, h
+
+
+def cmd_info(_: argparse.Namespace) -> int:
+    info = _core.build_info()
+    print(f"gfxcore {info['version']}")
+    print(f"  ISA: active {_core.active_isa()}, supported {_core.supported_isa()}"
+          f" (AVX2 kernels {'built' if info['avx2_kernels'] else 'not built'})")
+    print(f"  build: {info['compiler']}, {info['build_type']}")
+    embree = info["embree"]
+    if embree:
+        print(f"  backends: native, embree (built against {embree}, runtime {_core.embree_runtime_version()})")
+    else:
+        print("  backends: native")
+    for key in ("tbb", "glm", "openimageio", "tinygltf"):
+        print(f"  {key}: {info[key]}")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from . import _demo
+
+    width, height = args.size
+    stats = _demo.run(args.output, width, height, args.samples)
+    print(f"wrote {args.output} ({width}x{height}): {int(stats['points'])} surface points of Spot "
+          f"projected in {stats['seconds'] * 1e3:.2f} ms ({stats['points_per_second'] / 1e6:.1f} M points/s, "
+          f"ISA {_core.active_isa()}); {100 * stats['coverage']:.1f}% of pixels covered")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="gfxcore", description="gfxcore command line")
+    sub = parser.add_subparsers(dest="command", required=True)
+    sub.add_parser("info", help="print the build: version, ISA, backends, dependency versions")
+    demo = sub.add_parser("demo", help="point-sampled depth render of the bundled Spot mesh (PGM)")
+    demo.add_argument("-o", "--output", type=Path, default=Path("gfxcore-demo.pgm"))
+    demo.add_argument("--size", type=_size, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)")
+    demo.add_argument("--samples", type=int, default=1_000_000, help="surface points (default 1000000)")
+    args = parser.parse_args(argv)
+    if args.command == "demo" and args.samples <= 0:
+        parser.error("--samples must be > 0")
+    return {"info": cmd_info, "demo": cmd_demo}[args.command](args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

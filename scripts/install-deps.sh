@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Installs the Debian packages gfxcore builds against. Idempotent: when every
+# package is already installed it only runs dpkg-query and exits (well under a second).
+# Works on Debian 12 (Embree 3.13) and Debian 13 (Embree 4.x); the package names are the same.
+set -euo pipefail
+
+packages=(
+  # toolchain and Python
+  build-essential cmake ninja-build pkg-config git python3 python3-dev python3-venv
+  # the design card
+  libembree-dev libglm-dev libopenimageio-dev libtinygltf-dev
+  libbenchmark-dev libgtest-dev libtbb-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  status=$(dpkg-query -W -f='${db:Status-Status}' "$p" 2>/dev/null || true)
+  [ "$status" = "installed" ] || missing+=("$p")
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+echo "install-deps: done"

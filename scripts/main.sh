@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# The main job: installs everything, builds gfxcore into .venv, runs the demo.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install-deps.sh
+source scripts/python-env.sh
+echo "main: building and installing gfxcore (pip install .)"
+"$PY" -m pip install -q --disable-pip-version-check --no-build-isolation -C build-dir=build/main .
+gfxcore info
+out="$PWD/gfxcore-demo.pgm"
+gfxcore demo -o "$out"
+echo "main: the image is $out"
