@@ -56,7 +56,9 @@ void check(const Array& a, const ArraySpec& s, nb::handle obj) {
   if (s.cols >= 0 && static_cast<long>(a.shape(a.ndim() - 1)) != s.cols)
     raise(PyExc_ValueError, s, "wrong size of the last axis", obj);
   // C order: the last axis has stride 1, each earlier one spans the rest. Axes of
-  // extent 1 may carry any stride.
+  // extent 1 may carry any stride, and an empty array is contiguous whatever its strides.
+  for (std::size_t i = 0; i < a.ndim(); ++i)
+    if (a.shape(i) == 0) return;
   std::int64_t expect = 1;
   for (std::size_t i = a.ndim(); i-- > 0;) {
     if (a.shape(i) != 1 && a.stride(i) != expect)

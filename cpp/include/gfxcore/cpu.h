@@ -4,7 +4,8 @@
 // CPU and the operating system support (CPUID plus XGETBV for the AVX register state)
 // and runs the best variant that is neither above that nor above a cap the user may
 // set (set_max_isa, or the environment variable GFXCORE_ISA=scalar|avx2 read at the
-// first query). Every variant produces bit-identical results; the cap exists for
+// first query). Every variant produces bit-identical results (NaN for NaN: only a
+// NaN's sign and payload may differ); the cap exists for
 // testing and for measuring. Thread safety: the queries are safe from any thread;
 // set_max_isa should not race with running kernels (a kernel reads the ISA once, at
 // its start).

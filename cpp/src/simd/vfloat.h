@@ -4,7 +4,8 @@
 //
 // Rounding contract: every operation rounds exactly as IEEE-754 single precision does,
 // and fmadd is fused in every width (std::fma / vfmadd), so all widths give
-// bit-identical results. (The build disables implicit FMA contraction.)
+// bit-identical results, NaN for NaN (a NaN's sign and payload depend on the
+// instruction that made it). The build disables implicit FMA contraction.
 #pragma once
 
 #include "simd/isa_namespace.h"

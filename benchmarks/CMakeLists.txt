@@ -1,0 +1,12 @@
+# Google Benchmark suites, one per module. Run with --benchmark_format=json for
+# dashboards; benchmarks/RESULTS.md records figures with their command and machine.
+add_executable(bench_transform bench_transform.cpp)
+target_link_libraries(bench_transform PRIVATE gfxcore::gfxcore benchmark::benchmark)
+
+if(GFXCORE_BUILD_TESTS)
+  # The suite runs and its JSON carries the counters dashboards read.
+  add_test(NAME bench_transform_json
+    COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:bench_transform>
+      -DOUT=${CMAKE_CURRENT_BINARY_DIR}/bench_transform.json
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/check_json.cmake)
+endif()

@@ -1,0 +1,21 @@
+# cmake -P driver: run a benchmark binary briefly with JSON output and check that each
+# benchmark reports items_per_second > 0.
+execute_process(COMMAND ${BENCH} --benchmark_min_time=0.01 --benchmark_format=json
+  OUTPUT_VARIABLE json RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "${BENCH} failed (${rc})")
+endif()
+file(WRITE ${OUT} "${json}")
+string(JSON count LENGTH "${json}" benchmarks)
+if(count EQUAL 0)
+  message(FATAL_ERROR "no benchmarks in the JSON output")
+endif()
+math(EXPR last "${count} - 1")
+foreach(i RANGE ${last})
+  string(JSON name GET "${json}" benchmarks ${i} name)
+  string(JSON rate GET "${json}" benchmarks ${i} items_per_second)
+  if(NOT rate GREATER 0)
+    message(FATAL_ERROR "${name}: items_per_second is ${rate}")
+  endif()
+  message(STATUS "${name}: ${rate} items/s")
+endforeach()

@@ -1,0 +1,21 @@
+# One test executable per module, each one ctest entry (few processes: cheap to start).
+function(gfxcore_add_test name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE gfxcore::gfxcore GTest::gtest_main)
+  add_test(NAME ${name} COMMAND ${name})
+endfunction()
+
+gfxcore_add_test(test_math)
+gfxcore_add_test(test_cpu)
+
+# The C++ package as a user meets it: install this tree into a staging prefix, then
+# configure, build and run tests/consumer against it with find_package(gfxcore).
+add_test(NAME consumer
+  COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${PROJECT_BINARY_DIR}
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR}/tests/consumer
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
+    -DGENERATOR=${CMAKE_GENERATOR}
+    -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+    -DSANITIZE=${GFXCORE_SANITIZE}
+    -P ${PROJECT_SOURCE_DIR}/tests/consumer/run_consumer.cmake)

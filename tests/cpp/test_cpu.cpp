@@ -1,0 +1,46 @@
+#include <gfxcore/build_info.h>
+#include <gfxcore/cpu.h>
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+#include <string>
+
+using namespace gfxcore;
+
+TEST(Cpu, ParseAndName) {
+  EXPECT_EQ(parse_isa("scalar"), Isa::scalar);
+  EXPECT_EQ(parse_isa("avx2"), Isa::avx2);
+  EXPECT_STREQ(isa_name(Isa::avx2), "avx2");
+  EXPECT_THROW(parse_isa("avx512"), std::invalid_argument);
+  EXPECT_THROW(parse_isa(nullptr), std::invalid_argument);
+}
+
+TEST(Cpu, CapNeverExceedsSupport) {
+  set_max_isa(Isa::scalar);
+  EXPECT_EQ(active_isa(), Isa::scalar);
+  set_max_isa(Isa::avx2);
+  EXPECT_EQ(active_isa(), supported_isa());
+}
+
+TEST(Cpu, AvxSupportMatchesCompiler) {
+  // Independent check of the CPUID/XGETBV detection: GCC's own runtime test.
+#if defined(__x86_64__)
+  const bool gcc_says = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  EXPECT_EQ(supported_isa() == Isa::avx2, gcc_says && build_info().avx2_kernels);
+#else
+  EXPECT_EQ(supported_isa(), Isa::scalar);
+#endif
+}
+
+TEST(BuildInfo, Versions) {
+  const BuildInfo& b = build_info();
+  EXPECT_EQ(std::string(b.version).empty(), false);
+  EXPECT_FALSE(std::string(b.tbb).empty());
+  if (std::string(b.embree).empty()) {
+    EXPECT_STREQ(embree_runtime_version(), "");
+  } else {
+    // The Embree library loaded at run time is the one built against.
+    EXPECT_STREQ(embree_runtime_version(), b.embree);
+  }
+}
