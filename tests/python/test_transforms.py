@@ -158,7 +158,7 @@ def test_project_matches_numpy_oracle(isa):
 
 
 def test_isa_variants_bit_identical():
-    """The AVX2 and scalar kernels round identically (fused multiply-adds in both)."""
+    """The AVX2 and scalar kernels round identically (the same operations in the same order)."""
     if gc.supported_isa() != "avx2":
         pytest.skip("CPU without AVX2")
     rng = np.random.default_rng(9)

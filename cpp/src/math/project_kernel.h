@@ -17,9 +17,9 @@ struct ProjectRows {
     for (int r = 0; r < 4; ++r)
       for (int c = 0; c < 4; ++c) m[r][c] = simd::vfloat<W>::broadcast(st.row[r][c]);
   }
-  // row . (x, y, z, 1), as a chain of fused multiply-adds in a fixed order.
+  // row . (x, y, z, 1), in a fixed order of operations.
   simd::vfloat<W> dot(int r, simd::vfloat<W> x, simd::vfloat<W> y, simd::vfloat<W> z) const {
-    return simd::fmadd(m[r][0], x, simd::fmadd(m[r][1], y, simd::fmadd(m[r][2], z, m[r][3])));
+    return simd::madd(m[r][0], x, simd::madd(m[r][1], y, simd::madd(m[r][2], z, m[r][3])));
   }
 };
 

@@ -3,9 +3,12 @@
 // templates over W and use only the operations below, so each kernel is written once.
 //
 // Rounding contract: every operation rounds exactly as IEEE-754 single precision does,
-// and fmadd is fused in every width (std::fma / vfmadd), so all widths give
-// bit-identical results, NaN for NaN (a NaN's sign and payload depend on the
-// instruction that made it). The build disables implicit FMA contraction.
+// in every width, so all widths give bit-identical results, NaN for NaN (a NaN's sign
+// and payload depend on the instruction that made it). madd(a, b, c) is a * b + c
+// rounded twice, never fused: a fused scalar variant would need libm's fmaf on CPUs
+// without FMA, a function call per operation (measured 35x slower than AVX2 on the
+// vertex stage). The build disables implicit FMA contraction, so the compiler does not
+// fuse either.
 #pragma once
 
 #include "simd/isa_namespace.h"
@@ -46,7 +49,7 @@ struct vfloat<1> {
   friend vmask<1> operator>(vfloat a, vfloat b) { return {a.v > b.v}; }
 };
 
-inline vfloat<1> fmadd(vfloat<1> a, vfloat<1> b, vfloat<1> c) { return {std::fma(a.v, b.v, c.v)}; }
+inline vfloat<1> madd(vfloat<1> a, vfloat<1> b, vfloat<1> c) { return a * b + c; }
 inline vfloat<1> select(vmask<1> m, vfloat<1> a, vfloat<1> b) { return m.v ? a : b; }
 
 // Three consecutive floats at `p`, for `count` = 1 element.
@@ -86,9 +89,7 @@ struct vfloat<8> {
   friend vmask<8> operator>(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GT_OQ)}; }
 };
 
-inline vfloat<8> fmadd(vfloat<8> a, vfloat<8> b, vfloat<8> c) {
-  return {_mm256_fmadd_ps(a.v, b.v, c.v)};
-}
+inline vfloat<8> madd(vfloat<8> a, vfloat<8> b, vfloat<8> c) { return a * b + c; }
 inline vfloat<8> select(vmask<8> m, vfloat<8> a, vfloat<8> b) {
   return {_mm256_blendv_ps(b.v, a.v, m.v)};
 }
