@@ -4,9 +4,12 @@ add_library(gfxcore SHARED
   src/core/cpu.cpp
   src/core/build_info.cpp
   src/math/transform.cpp
-  src/math/project.cpp)
+  src/math/project.cpp
+  src/raster/clip.cpp
+  src/raster/rasterizer.cpp
+  src/raster/setup.cpp)
 add_library(gfxcore::gfxcore ALIAS gfxcore)
-gfxcore_add_isa_kernels(gfxcore src/math/project)
+gfxcore_add_isa_kernels(gfxcore src/math/project src/raster/tile src/raster/vertex)
 if(GFXCORE_WITH_EMBREE)
   target_sources(gfxcore PRIVATE src/embree/embree_device.cpp)
   target_link_libraries(gfxcore PRIVATE embree)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import os as _os
 
 from ._core import (
+    Rasterizer,
     __version__,
     active_isa,
     build_info,
@@ -28,6 +29,7 @@ from ._core import (
 )
 
 __all__ = [
+    "Rasterizer",
     "__version__",
     "active_isa",
     "build_info",

@@ -2,7 +2,9 @@
 #pragma once
 
 #include <gfxcore/build_info.h>
+#include <gfxcore/clip.h>
 #include <gfxcore/cpu.h>
 #include <gfxcore/math.h>
+#include <gfxcore/raster.h>
 #include <gfxcore/version.h>
 #include <gfxcore/view.h>

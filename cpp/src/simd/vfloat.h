@@ -15,6 +15,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 
@@ -34,7 +35,34 @@ struct vmask;
 template <>
 struct vmask<1> {
   bool v;
+  friend vmask operator&(vmask a, vmask b) { return {a.v && b.v}; }
+  static vmask all() { return {true}; }
 };
+inline bool any(vmask<1> m) { return m.v; }
+inline int count(vmask<1> m) { return m.v ? 1 : 0; }
+
+template <int W>
+struct vint;
+
+// 32-bit signed integer lanes (wrap-around arithmetic is never relied on).
+template <>
+struct vint<1> {
+  std::int32_t v;
+  static vint broadcast(std::int32_t x) { return {x}; }
+  // Lane indices 0, 1, ..., width - 1.
+  static vint lanes() { return {0}; }
+  friend vint operator+(vint a, vint b) { return {a.v + b.v}; }
+  friend vint operator*(vint a, vint b) { return {a.v * b.v}; }
+  friend vint operator|(vint a, vint b) { return {a.v | b.v}; }
+};
+// Lanes whose value is >= 0.
+inline vmask<1> nonnegative(vint<1> a) { return {a.v >= 0}; }
+// Lanes i with first + i < limit.
+template <int W>
+vmask<W> lanes_below(std::int32_t first, std::int32_t limit);
+template <>
+inline vmask<1> lanes_below<1>(std::int32_t first, std::int32_t limit) { return {first < limit}; }
+inline vint<1> select(vmask<1> m, vint<1> a, vint<1> b) { return m.v ? a : b; }
 
 template <>
 struct vfloat<1> {
@@ -47,10 +75,24 @@ struct vfloat<1> {
   friend vfloat operator*(vfloat a, vfloat b) { return {a.v * b.v}; }
   friend vfloat operator/(vfloat a, vfloat b) { return {a.v / b.v}; }
   friend vmask<1> operator>(vfloat a, vfloat b) { return {a.v > b.v}; }
+  friend vmask<1> operator<(vfloat a, vfloat b) { return {a.v < b.v}; }
+  static vfloat lanes() { return {0.0f}; }
 };
+inline vfloat<1> min(vfloat<1> a, vfloat<1> b) { return {b.v < a.v ? b.v : a.v}; }
+inline vfloat<1> max(vfloat<1> a, vfloat<1> b) { return {b.v > a.v ? b.v : a.v}; }
 
 inline vfloat<1> madd(vfloat<1> a, vfloat<1> b, vfloat<1> c) { return a * b + c; }
 inline vfloat<1> select(vmask<1> m, vfloat<1> a, vfloat<1> b) { return m.v ? a : b; }
+
+// Contiguous lanes at p; lanes outside `valid` are neither read nor written.
+inline vfloat<1> load(const float* p, vmask<1> valid) { return {valid.v ? *p : 0.0f}; }
+inline vint<1> load(const std::int32_t* p, vmask<1> valid) { return {valid.v ? *p : 0}; }
+inline void store(float* p, vfloat<1> a, vmask<1> valid) {
+  if (valid.v) *p = a.v;
+}
+inline void store(std::int32_t* p, vint<1> a, vmask<1> valid) {
+  if (valid.v) *p = a.v;
+}
 
 // Three consecutive floats at `p`, for `count` = 1 element.
 inline void load3(const std::byte* p, std::size_t /*stride*/, vfloat<1>& x, vfloat<1>& y,
@@ -66,14 +108,55 @@ inline void store3(std::byte* p, std::size_t /*stride*/, vfloat<1> x, vfloat<1> 
   std::memcpy(p, f, sizeof f);
 }
 
+inline void load4(const std::byte* p, std::size_t /*stride*/, vfloat<1>& x, vfloat<1>& y, vfloat<1>& z,
+                  vfloat<1>& w) {
+  float f[4];
+  std::memcpy(f, p, sizeof f);
+  x.v = f[0];
+  y.v = f[1];
+  z.v = f[2];
+  w.v = f[3];
+}
+inline void store4(std::byte* p, vfloat<1> x, vfloat<1> y, vfloat<1> z, vfloat<1> w) {
+  const float f[4] = {x.v, y.v, z.v, w.v};
+  std::memcpy(p, f, sizeof f);
+}
+
 // ---- width 8 (AVX2) --------------------------------------------------------------
 
 #if defined(__AVX2__)
 
+// All-ones or all-zeros per lane, as float bits (what blendv and movemask read).
 template <>
 struct vmask<8> {
   __m256 v;
+  friend vmask operator&(vmask a, vmask b) { return {_mm256_and_ps(a.v, b.v)}; }
+  static vmask all() { return {_mm256_castsi256_ps(_mm256_set1_epi32(-1))}; }
 };
+inline bool any(vmask<8> m) { return _mm256_movemask_ps(m.v) != 0; }
+inline int count(vmask<8> m) { return __builtin_popcount(static_cast<unsigned>(_mm256_movemask_ps(m.v))); }
+
+template <>
+struct vint<8> {
+  __m256i v;
+  static vint broadcast(std::int32_t x) { return {_mm256_set1_epi32(x)}; }
+  static vint lanes() { return {_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7)}; }
+  friend vint operator+(vint a, vint b) { return {_mm256_add_epi32(a.v, b.v)}; }
+  friend vint operator*(vint a, vint b) { return {_mm256_mullo_epi32(a.v, b.v)}; }
+  friend vint operator|(vint a, vint b) { return {_mm256_or_si256(a.v, b.v)}; }
+};
+inline vmask<8> nonnegative(vint<8> a) {
+  // Sign bit clear <=> a >= 0; the mask wants the sign bit set, so invert all bits.
+  return {_mm256_castsi256_ps(_mm256_xor_si256(a.v, _mm256_set1_epi32(-1)))};
+}
+template <>
+inline vmask<8> lanes_below<8>(std::int32_t first, std::int32_t limit) {
+  const __m256i idx = _mm256_add_epi32(_mm256_set1_epi32(first), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+  return {_mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_set1_epi32(limit), idx))};
+}
+inline vint<8> select(vmask<8> m, vint<8> a, vint<8> b) {
+  return {_mm256_castps_si256(_mm256_blendv_ps(_mm256_castsi256_ps(b.v), _mm256_castsi256_ps(a.v), m.v))};
+}
 
 template <>
 struct vfloat<8> {
@@ -87,11 +170,30 @@ struct vfloat<8> {
   friend vfloat operator/(vfloat a, vfloat b) { return {_mm256_div_ps(a.v, b.v)}; }
   // Ordered compare: false where either side is NaN, as for scalar '>'.
   friend vmask<8> operator>(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GT_OQ)}; }
+  friend vmask<8> operator<(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LT_OQ)}; }
+  static vfloat lanes() { return {_mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7)}; }
 };
+// Same NaN handling as the scalar versions: min(a, b) = b < a ? b : a (vminps returns its
+// second operand when either is NaN, hence the swapped arguments).
+inline vfloat<8> min(vfloat<8> a, vfloat<8> b) { return {_mm256_min_ps(b.v, a.v)}; }
+inline vfloat<8> max(vfloat<8> a, vfloat<8> b) { return {_mm256_max_ps(b.v, a.v)}; }
 
 inline vfloat<8> madd(vfloat<8> a, vfloat<8> b, vfloat<8> c) { return a * b + c; }
 inline vfloat<8> select(vmask<8> m, vfloat<8> a, vfloat<8> b) {
   return {_mm256_blendv_ps(b.v, a.v, m.v)};
+}
+
+inline vfloat<8> load(const float* p, vmask<8> valid) {
+  return {_mm256_maskload_ps(p, _mm256_castps_si256(valid.v))};
+}
+inline vint<8> load(const std::int32_t* p, vmask<8> valid) {
+  return {_mm256_maskload_epi32(p, _mm256_castps_si256(valid.v))};
+}
+inline void store(float* p, vfloat<8> a, vmask<8> valid) {
+  _mm256_maskstore_ps(p, _mm256_castps_si256(valid.v), a.v);
+}
+inline void store(std::int32_t* p, vint<8> a, vmask<8> valid) {
+  _mm256_maskstore_epi32(p, _mm256_castps_si256(valid.v), a.v);
 }
 
 // Eight 3-float elements `stride` bytes apart, transposed to x, y, z lanes.
@@ -147,6 +249,51 @@ inline void store3(std::byte* p, std::size_t stride, vfloat<8> x, vfloat<8> y, v
     const float f[3] = {lx[i], ly[i], lz[i]};
     std::memcpy(p + static_cast<std::size_t>(i) * stride, f, sizeof f);
   }
+}
+
+// Eight 4-float elements `stride` bytes apart, transposed to x, y, z, w lanes.
+inline void load4(const std::byte* p, std::size_t stride, vfloat<8>& x, vfloat<8>& y, vfloat<8>& z,
+                  vfloat<8>& w) {
+  if (stride == 4 * sizeof(float)) {
+    const float* f = reinterpret_cast<const float*>(p);
+    auto rows = [f](int a, int b) {
+      return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(f + 4 * a)), _mm_loadu_ps(f + 4 * b), 1);
+    };
+    const __m256 v0 = rows(0, 4), v1 = rows(1, 5), v2 = rows(2, 6), v3 = rows(3, 7);
+    const __m256 t0 = _mm256_unpacklo_ps(v0, v1);  // x0 x1 y0 y1 | x4 x5 y4 y5
+    const __m256 t1 = _mm256_unpackhi_ps(v0, v1);  // z0 z1 w0 w1 | z4 z5 w4 w5
+    const __m256 t2 = _mm256_unpacklo_ps(v2, v3);  // x2 x3 y2 y3 | x6 x7 y6 y7
+    const __m256 t3 = _mm256_unpackhi_ps(v2, v3);  // z2 z3 w2 w3 | z6 z7 w6 w7
+    x.v = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0));
+    y.v = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2));
+    z.v = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0));
+    w.v = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2));
+    return;
+  }
+  const __m256i offsets = _mm256_mullo_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+                                             _mm256_set1_epi32(static_cast<int>(stride)));
+  const float* f = reinterpret_cast<const float*>(p);
+  x.v = _mm256_i32gather_ps(f + 0, offsets, 1);
+  y.v = _mm256_i32gather_ps(f + 1, offsets, 1);
+  z.v = _mm256_i32gather_ps(f + 2, offsets, 1);
+  w.v = _mm256_i32gather_ps(f + 3, offsets, 1);
+}
+
+// Eight packed 4-float elements (x, y, z, w) at p.
+inline void store4(std::byte* p, vfloat<8> x, vfloat<8> y, vfloat<8> z, vfloat<8> w) {
+  float* f = reinterpret_cast<float*>(p);
+  const __m256 t0 = _mm256_unpacklo_ps(x.v, y.v);  // x0 y0 x1 y1 | x4 y4 x5 y5
+  const __m256 t1 = _mm256_unpackhi_ps(x.v, y.v);  // x2 y2 x3 y3 | x6 y6 x7 y7
+  const __m256 t2 = _mm256_unpacklo_ps(z.v, w.v);  // z0 w0 z1 w1 | ...
+  const __m256 t3 = _mm256_unpackhi_ps(z.v, w.v);  // z2 w2 z3 w3 | ...
+  const __m256 u0 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0));  // p0 | p4
+  const __m256 u1 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2));  // p1 | p5
+  const __m256 u2 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0));  // p2 | p6
+  const __m256 u3 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2));  // p3 | p7
+  _mm256_storeu_ps(f + 0, _mm256_permute2f128_ps(u0, u1, 0x20));   // p0 p1
+  _mm256_storeu_ps(f + 8, _mm256_permute2f128_ps(u2, u3, 0x20));   // p2 p3
+  _mm256_storeu_ps(f + 16, _mm256_permute2f128_ps(u0, u1, 0x31));  // p4 p5
+  _mm256_storeu_ps(f + 24, _mm256_permute2f128_ps(u2, u3, 0x31));  // p6 p7
 }
 
 #endif  // __AVX2__

@@ -1,0 +1,133 @@
+// gfxcore/raster.h: the tiled edge-function rasterizer and its visibility buffer.
+//
+// Conventions (see gfxcore/math.h for the coordinate systems):
+// - Input: positions in object space with an MVP, or homogeneous clip coordinates
+//   (x, y, z, w) as a vertex shader outputs them. OpenGL clip space, -w <= x, y, z <= w.
+// - Winding: counter-clockwise in NDC (y up) is front-facing. In gfxcore's screen space
+//   (origin top-left, y down) a front face is therefore clockwise.
+// - Snapping: screen positions are rounded to fixed point with kSubpixelBits = 8
+//   fractional bits (1/256 px), to nearest with ties to even.
+// - Coverage: a pixel is covered when its center (x + 0.5, y + 0.5) is inside the
+//   snapped triangle. Edge functions are evaluated exactly in integers. A center exactly
+//   on an edge is covered only if the edge is a top edge (horizontal, interior below it)
+//   or a left edge (interior to its right): the top-left rule of Direct3D, in this
+//   y-down screen space. Shared edges are therefore covered exactly once. Triangles
+//   whose snapped area is zero draw nothing.
+// - Depth: the stored depth (z_ndc + 1) / 2 is affine in screen space. Each triangle's
+//   plane is derived in double precision from its three homogeneous vertices (no
+//   division by w), rounded to float once as depth(px, py) = z0 + zy * fy + zx * fx with
+//   fx, fy the pixel's offsets from the triangle's first covered pixel, evaluated in float
+//   in exactly that order, then clamped to [0, 1]. DepthTest::less passes when the new
+//   depth is < the stored one (greater: >, reversed-Z); passing fragments write depth,
+//   triangle id and draw id. DepthTest::off passes every fragment and still writes.
+//   Within a draw, triangles are drawn in index order, so ties go to the earlier one.
+// - Clipping: triangles crossing the near or far plane, or leaving the guard band
+//   (|x|, |y| <= kGuardBandPixels in screen space), are clipped in homogeneous
+//   coordinates (Sutherland-Hodgman) and drawn as a fan. No vertex with w <= 0 is divided.
+// - Barycentrics and attributes are perspective-correct and refer to the original
+//   triangle, also where it was clipped: (b1, b2) are the weights of its second and third
+//   vertex (b0 = 1 - b1 - b2), as in ray tracing's (u, v).
+// Thread safety: a Rasterizer may be used from one thread at a time (calls from several
+// threads are serialized by an internal lock). Work inside a call runs on the
+// rasterizer's own thread pool; results are identical for any thread count.
+#pragma once
+
+#include <gfxcore/export.h>
+#include <gfxcore/math.h>
+#include <gfxcore/view.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+
+namespace gfxcore {
+
+// Fixed-point precision of snapped screen positions: 1/256 pixel.
+inline constexpr int kSubpixelBits = 8;
+// Screen positions (pixels) beyond this magnitude are clipped away before snapping. With
+// 8 subpixel bits, edge deltas then stay below 2^23 and every in-block edge value fits
+// in 32 bits (see cpp/src/raster/setup.h for the derivation).
+inline constexpr int kGuardBandPixels = 1 << 14;
+// Largest framebuffer side.
+inline constexpr int kMaxFramebufferSize = 8192;
+
+enum class CullMode { none, back, front };
+enum class DepthTest { less, greater, off };
+
+// Homogeneous clip-space position, as a vertex shader outputs it.
+struct ClipPoint {
+  float x, y, z, w;
+};
+
+struct Triangle {
+  std::uint32_t v[3];
+};
+
+// One draw call. Exactly one of `positions` (object space, needs `mvp`) and
+// `clip_positions` (homogeneous; `mvp` optional, applied when given) is non-empty.
+// Every index must be < the number of vertices; positions must be finite. `attributes`
+// holds `attribute_count` floats per vertex (row stride `attribute_stride` floats), or is
+// null. All views are read during the call only.
+struct DrawCall {
+  StridedView<const Point3f> positions;
+  StridedView<const ClipPoint> clip_positions;
+  const Mat4* mvp = nullptr;
+  StridedView<const Triangle> triangles;
+  const float* attributes = nullptr;
+  std::size_t attribute_count = 0;
+  std::size_t attribute_stride = 0;
+  CullMode cull = CullMode::back;
+  DepthTest depth_test = DepthTest::less;
+};
+
+// What a draw did, for statistics and benchmarks.
+struct DrawStats {
+  std::uint64_t triangles_in = 0;      // triangles submitted
+  std::uint64_t triangles_culled = 0;  // back/front-face culled, zero-area or outside
+  std::uint64_t triangles_clipped = 0; // triangles that went through the clipper
+  std::uint64_t fragments = 0;         // fragments that passed the depth test
+};
+
+// A framebuffer with a visibility buffer: depth, draw id and triangle id per pixel, and
+// the perspective-correct barycentrics and attributes resolved from them. Buffers are
+// row-major (height, width[, channels]), contiguous, owned by the rasterizer; pointers
+// stay valid for its lifetime (the attribute buffer until its channel count changes).
+class GFXCORE_API Rasterizer {
+ public:
+  // 1 <= width, height <= kMaxFramebufferSize; threads = 0 uses every core.
+  Rasterizer(int width, int height, int threads = 0);
+  ~Rasterizer();
+  Rasterizer(Rasterizer&&) noexcept;
+  Rasterizer& operator=(Rasterizer&&) noexcept;
+  Rasterizer(const Rasterizer&) = delete;
+  Rasterizer& operator=(const Rasterizer&) = delete;
+
+  // Resets depth to `depth`, ids to -1, barycentrics and attributes to 0, and the draw
+  // counter to 0. The attribute channel count is fixed again by the next draw with
+  // attributes.
+  void clear(float depth = 1.0f);
+  // Rasterizes one draw; draws accumulate until clear(). Throws std::invalid_argument
+  // (bad sizes, non-finite positions, a channel count that differs from earlier draws
+  // since clear) or std::out_of_range (an index >= the vertex count); nothing is drawn then.
+  DrawStats draw(const DrawCall& call);
+
+  int width() const;
+  int height() const;
+  int threads() const;
+  int draw_count() const;               // draws since clear()
+  std::size_t attribute_channels() const;
+
+  const float* depth() const;           // (H, W)
+  const std::int32_t* draw_id() const;  // (H, W), -1 where nothing was drawn
+  const std::int32_t* triangle_id() const;  // (H, W), -1 where nothing was drawn
+  const float* barycentrics() const;    // (H, W, 2)
+  // (H, W, attribute_channels()); shared so that a view can keep an old buffer alive.
+  std::shared_ptr<const float[]> attributes() const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> m_impl;
+};
+
+}  // namespace gfxcore

@@ -1,0 +1,295 @@
+// Rasterizer: validation, the vertex stage, setup and binning, the tile pass and the
+// resolve pass, on the rasterizer's own oneTBB arena.
+#include <gfxcore/cpu.h>
+#include <gfxcore/raster.h>
+
+#include "build_config.h"
+#include "math/screen_transform.h"
+#include "raster/setup.h"
+#include "raster/tile.h"
+#include "raster/vertex.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace gfxcore {
+
+using raster::kTileSize;
+using raster::RasterTriangle;
+using raster::Xydw;
+
+namespace {
+
+// Triangles are set up and binned in chunks; each chunk keeps its pieces in triangle
+// order, and tiles walk the chunks in order, so the draw order survives any split.
+struct Chunk {
+  std::vector<RasterTriangle> pieces;
+  std::vector<std::vector<std::uint32_t>> bins;  // per tile: indices into pieces
+  raster::SetupCounts counts;
+};
+
+[[noreturn]] void invalid(const std::string& what) { throw std::invalid_argument("draw: " + what); }
+
+}  // namespace
+
+struct Rasterizer::Impl {
+  int width, height, threads;
+  int tiles_x, tiles_y;
+  tbb::task_arena arena;
+  std::vector<float> depth;
+  std::vector<std::int32_t> triangle_id, draw_id;
+  std::vector<float> barycentrics;
+  std::shared_ptr<float[]> attributes;
+  std::size_t attribute_channels = 0;
+  int draws = 0;
+  std::mutex mutex;
+  // Scratch kept between draws.
+  std::vector<Xydw> verts;
+  std::vector<Chunk> chunks;
+
+  Impl(int w, int h, int t)
+      : width(w), height(h), threads(t > 0 ? t : tbb::this_task_arena::max_concurrency()),
+        tiles_x((w + kTileSize - 1) / kTileSize), tiles_y((h + kTileSize - 1) / kTileSize),
+        arena(threads), depth(std::size_t(w) * h), triangle_id(depth.size()), draw_id(depth.size()),
+        barycentrics(depth.size() * 2) {}
+
+  void validate(const DrawCall& c) const;
+  void vertex_stage(const DrawCall& c);
+  void setup(const DrawCall& c);
+  std::uint64_t tile_pass(const DrawCall& c, std::int32_t draw);
+  void resolve_tile(const DrawCall& c, const raster::TileJob& job);
+};
+
+Rasterizer::Rasterizer(int width, int height, int threads) {
+  if (width < 1 || height < 1 || width > kMaxFramebufferSize || height > kMaxFramebufferSize)
+    throw std::invalid_argument("Rasterizer: width and height must be in 1.." + std::to_string(kMaxFramebufferSize) +
+                                ", got " + std::to_string(width) + "x" + std::to_string(height));
+  if (threads < 0) throw std::invalid_argument("Rasterizer: threads must be >= 0, got " + std::to_string(threads));
+  m_impl = std::make_unique<Impl>(width, height, threads);
+  clear();
+}
+Rasterizer::~Rasterizer() = default;
+Rasterizer::Rasterizer(Rasterizer&&) noexcept = default;
+Rasterizer& Rasterizer::operator=(Rasterizer&&) noexcept = default;
+
+int Rasterizer::width() const { return m_impl->width; }
+int Rasterizer::height() const { return m_impl->height; }
+int Rasterizer::threads() const { return m_impl->threads; }
+int Rasterizer::draw_count() const { return m_impl->draws; }
+std::size_t Rasterizer::attribute_channels() const { return m_impl->attribute_channels; }
+const float* Rasterizer::depth() const { return m_impl->depth.data(); }
+const std::int32_t* Rasterizer::draw_id() const { return m_impl->draw_id.data(); }
+const std::int32_t* Rasterizer::triangle_id() const { return m_impl->triangle_id.data(); }
+const float* Rasterizer::barycentrics() const { return m_impl->barycentrics.data(); }
+std::shared_ptr<const float[]> Rasterizer::attributes() const { return m_impl->attributes; }
+
+void Rasterizer::clear(float depth) {
+  Impl& s = *m_impl;
+  std::lock_guard<std::mutex> lock(s.mutex);
+  const std::size_t n = s.depth.size();
+  s.arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 16), [&](const tbb::blocked_range<std::size_t>& r) {
+      std::fill(s.depth.begin() + r.begin(), s.depth.begin() + r.end(), depth);
+      std::fill(s.triangle_id.begin() + r.begin(), s.triangle_id.begin() + r.end(), -1);
+      std::fill(s.draw_id.begin() + r.begin(), s.draw_id.begin() + r.end(), -1);
+      std::fill(s.barycentrics.begin() + 2 * r.begin(), s.barycentrics.begin() + 2 * r.end(), 0.0f);
+    });
+  });
+  // A new attribute buffer: views of the old one keep it alive, unchanged.
+  s.attributes.reset();
+  s.attribute_channels = 0;
+  s.draws = 0;
+}
+
+void Rasterizer::Impl::validate(const DrawCall& c) const {
+  const bool object = !c.positions.empty(), homogeneous = !c.clip_positions.empty();
+  if (object && homogeneous) invalid("give positions or clip_positions, not both");
+  if (object && c.mvp == nullptr) invalid("object-space positions need an mvp");
+  const std::size_t n = object ? c.positions.size() : c.clip_positions.size();
+  if (!c.triangles.empty() && n == 0) invalid("triangles given but no vertices");
+  for (std::size_t i = 0; i < n; ++i) {
+    bool finite;
+    if (object) {
+      const Point3f& p = c.positions[i];
+      finite = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+    } else {
+      const ClipPoint& p = c.clip_positions[i];
+      finite = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(p.w);
+    }
+    if (!finite) invalid("vertex " + std::to_string(i) + " is not finite (NaN or infinity)");
+  }
+  if (c.mvp)
+    for (double m : c.mvp->m)
+      if (!std::isfinite(m)) invalid("mvp has a non-finite entry");
+  for (std::size_t t = 0; t < c.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t v = c.triangles[t].v[k];
+      if (v >= n)
+        throw std::out_of_range("draw: triangle " + std::to_string(t) + " has vertex index " +
+                                std::to_string(v) + (v > 0x7fffffffu ? " (" + std::to_string(std::int32_t(v)) + " as int32)" : "") +
+                                ", but there are " + std::to_string(n) + " vertices");
+    }
+  if (c.attribute_count > 0) {
+    if (c.attributes == nullptr) invalid("attribute_count > 0 but no attribute data");
+    if (c.attribute_stride < c.attribute_count) invalid("attribute_stride < attribute_count");
+    if (attribute_channels != 0 && c.attribute_count != attribute_channels)
+      invalid("this draw has " + std::to_string(c.attribute_count) + " attribute channels, earlier draws since clear() had " +
+              std::to_string(attribute_channels));
+    if (c.attributes)
+      for (std::size_t i = 0; i < n; ++i)
+        for (std::size_t k = 0; k < c.attribute_count; ++k)
+          if (!std::isfinite(c.attributes[i * c.attribute_stride + k]))
+            invalid("attribute " + std::to_string(k) + " of vertex " + std::to_string(i) + " is not finite");
+  }
+}
+
+void Rasterizer::Impl::vertex_stage(const DrawCall& c) {
+  const bool homogeneous = c.positions.empty();
+  const std::size_t n = homogeneous ? c.clip_positions.size() : c.positions.size();
+  const void* src = homogeneous ? static_cast<const void*>(c.clip_positions.data()) : c.positions.data();
+  const std::size_t stride = homogeneous ? c.clip_positions.stride_bytes() : c.positions.stride_bytes();
+  const detail::ScreenTransform st = detail::make_screen_transform(c.mvp ? *c.mvp : Mat4::identity(), width, height);
+  verts.resize(n);
+  const Isa isa = active_isa();
+  constexpr std::size_t kGrain = 1 << 14;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain), [&](const tbb::blocked_range<std::size_t>& r) {
+    const void* from = static_cast<const std::byte*>(src) + r.begin() * stride;
+#if GFXCORE_HAVE_AVX2
+    if (isa == Isa::avx2) return avx2::transform_vertices(st, from, stride, r.size(), homogeneous, verts.data() + r.begin());
+#endif
+    (void)isa;
+    scalar::transform_vertices(st, from, stride, r.size(), homogeneous, verts.data() + r.begin());
+  });
+}
+
+void Rasterizer::Impl::setup(const DrawCall& c) {
+  const std::size_t m = c.triangles.size();
+  // Enough chunks to balance the threads; each big enough to amortize its bins.
+  const std::size_t want = std::size_t(threads) * 4;
+  const std::size_t per = std::max<std::size_t>(2048, (m + want - 1) / want);
+  const std::size_t count = (m + per - 1) / per;
+  const std::size_t tiles = std::size_t(tiles_x) * tiles_y;
+  if (chunks.size() < count) chunks.resize(count);
+  const raster::SetupParams params{width, height, c.cull};
+  // Packed triangles are read directly; strided ones are copied per chunk.
+  tbb::parallel_for(std::size_t(0), count, [&](std::size_t k) {
+    Chunk& ch = chunks[k];
+    ch.pieces.clear();
+    ch.counts = {};
+    ch.bins.resize(tiles);
+    for (auto& b : ch.bins) b.clear();
+    const std::size_t begin = k * per, end = std::min(m, begin + per);
+    if (c.triangles.packed()) {
+      raster::setup_triangles(verts.data(), c.triangles.data(), begin, end, params, ch.pieces, ch.counts);
+    } else {
+      std::vector<Triangle> local(end - begin);
+      for (std::size_t t = begin; t < end; ++t) local[t - begin] = c.triangles[t];
+      const std::size_t before = ch.pieces.size();
+      raster::setup_triangles(verts.data(), local.data(), 0, local.size(), params, ch.pieces, ch.counts);
+      for (std::size_t i = before; i < ch.pieces.size(); ++i) ch.pieces[i].triangle_id += static_cast<std::int32_t>(begin);
+    }
+    for (std::size_t i = 0; i < ch.pieces.size(); ++i) {
+      const RasterTriangle& t = ch.pieces[i];
+      for (int ty = t.min_y / kTileSize; ty <= t.max_y / kTileSize; ++ty)
+        for (int tx = t.min_x / kTileSize; tx <= t.max_x / kTileSize; ++tx)
+          ch.bins[std::size_t(ty) * tiles_x + tx].push_back(static_cast<std::uint32_t>(i));
+    }
+  });
+  for (std::size_t k = count; k < chunks.size(); ++k) {
+    chunks[k].pieces.clear();
+    for (auto& b : chunks[k].bins) b.clear();
+    chunks[k].counts = {};
+  }
+}
+
+void Rasterizer::Impl::resolve_tile(const DrawCall& c, const raster::TileJob& job) {
+  const std::size_t k = c.attribute_count;
+  float* attr = attributes.get();
+  for (int y = job.y0; y < job.y1; ++y)
+    for (int x = job.x0; x < job.x1; ++x) {
+      const std::size_t p = std::size_t(y) * width + x;
+      if (draw_id[p] != job.draw) continue;
+      const Triangle& tri = c.triangles[std::size_t(triangle_id[p])];
+      // Perspective-correct barycentrics from the homogeneous vertices: b_i is
+      // proportional to the 2D homogeneous edge function e_i(p) (Olano and Greer 1997).
+      const double px = x + 0.5, py = y + 0.5;
+      double e[3];
+      for (int i = 0; i < 3; ++i) {
+        const Xydw& a = verts[tri.v[(i + 1) % 3]];
+        const Xydw& b = verts[tri.v[(i + 2) % 3]];
+        const double ax = a.X, ay = a.Y, aw = a.W, bx = b.X, by = b.Y, bw = b.W;
+        e[i] = (ay * bw - by * aw) * px + (bx * aw - ax * bw) * py + (ax * by - bx * ay);
+      }
+      const double sum = e[0] + e[1] + e[2];
+      const double b1 = e[1] / sum, b2 = e[2] / sum, b0 = 1.0 - b1 - b2;
+      barycentrics[2 * p] = static_cast<float>(b1);
+      barycentrics[2 * p + 1] = static_cast<float>(b2);
+      if (k == 0) continue;
+      const float* a0 = c.attributes + std::size_t(tri.v[0]) * c.attribute_stride;
+      const float* a1 = c.attributes + std::size_t(tri.v[1]) * c.attribute_stride;
+      const float* a2 = c.attributes + std::size_t(tri.v[2]) * c.attribute_stride;
+      for (std::size_t ch = 0; ch < k; ++ch)
+        attr[p * k + ch] = static_cast<float>(b0 * a0[ch] + b1 * a1[ch] + b2 * a2[ch]);
+    }
+}
+
+std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw) {
+  std::atomic<std::uint64_t> fragments{0};
+  const Isa isa = active_isa();
+  tbb::parallel_for(0, tiles_x * tiles_y, [&](int tile) {
+    std::vector<const RasterTriangle*> list;
+    for (const Chunk& ch : chunks)
+      for (std::uint32_t i : ch.bins.empty() ? std::vector<std::uint32_t>{} : ch.bins[tile]) list.push_back(&ch.pieces[i]);
+    if (list.empty()) return;
+    const int tx = tile % tiles_x, ty = tile / tiles_x;
+    raster::TileJob job{depth.data(), triangle_id.data(), draw_id.data(), std::size_t(width),
+                        tx * kTileSize, ty * kTileSize, std::min((tx + 1) * kTileSize, width),
+                        std::min((ty + 1) * kTileSize, height), c.depth_test, draw};
+    std::uint64_t f;
+#if GFXCORE_HAVE_AVX2
+    if (isa == Isa::avx2) f = avx2::raster_tile(job, list.data(), list.size());
+    else
+#endif
+      f = scalar::raster_tile(job, list.data(), list.size());
+    (void)isa;
+    fragments += f;
+    resolve_tile(c, job);
+  });
+  return fragments.load();
+}
+
+DrawStats Rasterizer::draw(const DrawCall& call) {
+  Impl& s = *m_impl;
+  std::lock_guard<std::mutex> lock(s.mutex);
+  s.validate(call);
+  if (call.attribute_count > 0 && s.attribute_channels == 0) {
+    const std::size_t n = s.depth.size() * call.attribute_count;
+    s.attributes = std::shared_ptr<float[]>(new float[n]());
+    s.attribute_channels = call.attribute_count;
+  }
+  DrawStats stats;
+  stats.triangles_in = call.triangles.size();
+  const std::int32_t draw = s.draws++;
+  if (call.triangles.empty()) return stats;
+  s.arena.execute([&] {
+    s.vertex_stage(call);
+    s.setup(call);
+    stats.fragments = s.tile_pass(call, draw);
+  });
+  for (const Chunk& ch : s.chunks) {
+    stats.triangles_culled += ch.counts.culled;
+    stats.triangles_clipped += ch.counts.clipped;
+  }
+  return stats;
+}
+
+}  // namespace gfxcore

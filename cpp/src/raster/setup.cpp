@@ -1,0 +1,174 @@
+// Triangle setup (see setup.h for the fixed-point derivation).
+#include "raster/setup.h"
+
+#include <gfxcore/clip.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace gfxcore::raster {
+namespace {
+
+constexpr int kUnit = 1 << kSubpixelBits;  // fixed-point units per pixel
+constexpr int kHalf = kUnit / 2;           // pixel center offset
+constexpr float kGuard = static_cast<float>(kGuardBandPixels);
+
+// Planes in homogeneous screen coordinates (X, Y, D, W); a point is inside when
+// a X + b Y + c D + d W >= 0. Bit k of an outcode is set when plane k excludes a vertex.
+constexpr ClipPlane kPlanes[6] = {
+    {0, 0, 1, 0},                                    // near:   D >= 0   (z_ndc >= -1)
+    {0, 0, -1, 1},                                   // far:    D <= W   (z_ndc <= 1)
+    {1, 0, 0, kGuardBandPixels},                     // left:   x_s >= -G
+    {-1, 0, 0, kGuardBandPixels},                    // right:  x_s <= G
+    {0, 1, 0, kGuardBandPixels},                     // top:    y_s >= -G
+    {0, -1, 0, kGuardBandPixels},                    // bottom: y_s <= G
+};
+
+unsigned outcode(const Xydw& v) {
+  unsigned c = 0;
+  if (!(v.D >= 0.0f)) c |= 1u;
+  if (!(v.D <= v.W)) c |= 2u;
+  if (!(v.X >= -kGuard * v.W)) c |= 4u;
+  if (!(v.X <= kGuard * v.W)) c |= 8u;
+  if (!(v.Y >= -kGuard * v.W)) c |= 16u;
+  if (!(v.Y <= kGuard * v.W)) c |= 32u;
+  return c;
+}
+
+// depth(px, py) = zx px + zy py + zc over the whole screen, for one original triangle:
+// D / W is affine in screen space, and its plane follows from the adjugate of
+// M = [X; Y; W] (rows) of the three vertices without dividing by any w.
+struct DepthPlane {
+  double zx, zy, zc;
+};
+
+bool depth_plane(const Xydw& p0, const Xydw& p1, const Xydw& p2, DepthPlane& out) {
+  const double X[3] = {p0.X, p1.X, p2.X}, Y[3] = {p0.Y, p1.Y, p2.Y};
+  const double W[3] = {p0.W, p1.W, p2.W}, D[3] = {p0.D, p1.D, p2.D};
+  double a[3], b[3], c[3];
+  for (int i = 0; i < 3; ++i) {
+    const int j = (i + 1) % 3, k = (i + 2) % 3;
+    a[i] = Y[j] * W[k] - Y[k] * W[j];
+    b[i] = X[k] * W[j] - X[j] * W[k];
+    c[i] = X[j] * Y[k] - X[k] * Y[j];
+  }
+  const double det = W[0] * c[0] + W[1] * c[1] + W[2] * c[2];
+  if (!(det != 0.0) || !std::isfinite(det)) return false;
+  out.zx = (a[0] * D[0] + a[1] * D[1] + a[2] * D[2]) / det;
+  out.zy = (b[0] * D[0] + b[1] * D[1] + b[2] * D[2]) / det;
+  out.zc = (c[0] * D[0] + c[1] * D[1] + c[2] * D[2]) / det;
+  return std::isfinite(out.zx) && std::isfinite(out.zy) && std::isfinite(out.zc);
+}
+
+std::int32_t snap_d(double pixels) { return static_cast<std::int32_t>(std::nearbyint(pixels * kUnit)); }
+
+// Smallest i with 256 i + 128 >= v (the first pixel whose center is at or after v), and
+// largest i with 256 i + 128 <= v.
+std::int32_t first_center_at_or_after(std::int32_t v) { return -((kHalf - v) >> kSubpixelBits); }
+std::int32_t last_center_at_or_before(std::int32_t v) { return (v - kHalf) >> kSubpixelBits; }
+
+// Appends the snapped triangle (x[i], y[i]) unless it is culled, empty, or off screen.
+bool emit(const std::int32_t x_in[3], const std::int32_t y_in[3], const DepthPlane& plane,
+          std::int32_t id, const SetupParams& p, std::vector<RasterTriangle>& out) {
+  std::int32_t x[3] = {x_in[0], x_in[1], x_in[2]}, y[3] = {y_in[0], y_in[1], y_in[2]};
+  const std::int64_t area = std::int64_t(x[1] - x[0]) * (y[2] - y[0]) - std::int64_t(y[1] - y[0]) * (x[2] - x[0]);
+  if (area == 0) return false;
+  // Counter-clockwise in NDC (y up) is clockwise on screen (y down): negative area.
+  const bool front = area < 0;
+  if ((p.cull == CullMode::back && !front) || (p.cull == CullMode::front && front)) return false;
+  if (area < 0) {
+    std::swap(x[1], x[2]);
+    std::swap(y[1], y[2]);
+  }
+  RasterTriangle t;
+  t.min_x = std::max(first_center_at_or_after(std::min({x[0], x[1], x[2]})), 0);
+  t.min_y = std::max(first_center_at_or_after(std::min({y[0], y[1], y[2]})), 0);
+  t.max_x = std::min(last_center_at_or_before(std::max({x[0], x[1], x[2]})), p.width - 1);
+  t.max_y = std::min(last_center_at_or_before(std::max({y[0], y[1], y[2]})), p.height - 1);
+  if (t.min_x > t.max_x || t.min_y > t.max_y) return false;
+  const std::int64_t cx = std::int64_t(t.min_x) * kUnit + kHalf, cy = std::int64_t(t.min_y) * kUnit + kHalf;
+  for (int e = 0; e < 3; ++e) {
+    // Edge e runs from vertex e + 1 to vertex e + 2 (it is opposite vertex e).
+    const int a = (e + 1) % 3, b = (e + 2) % 3;
+    const std::int64_t dx = x[b] - x[a], dy = y[b] - y[a];
+    const int top_left = (dy < 0 || (dy == 0 && dx > 0)) ? 1 : 0;
+    const std::int64_t f = dx * (cy - y[a]) - dy * (cx - x[a]) - 1 + top_left;
+    t.q0[e] = f >> kSubpixelBits;  // arithmetic shift: floor division by 256
+    t.qx[e] = static_cast<std::int32_t>(-dy);
+    t.qy[e] = static_cast<std::int32_t>(dx);
+  }
+  t.zx = static_cast<float>(plane.zx);
+  t.zy = static_cast<float>(plane.zy);
+  t.z0 = static_cast<float>(plane.zx * (t.min_x + 0.5) + plane.zy * (t.min_y + 0.5) + plane.zc);
+  t.triangle_id = id;
+  out.push_back(t);
+  return true;
+}
+
+// Clips against the planes in `code`, then draws the polygon as a fan.
+bool clip_and_emit(const Xydw v[3], unsigned code, const DepthPlane& plane, std::int32_t id,
+                   const SetupParams& p, std::vector<RasterTriangle>& out) {
+  ClipPlane planes[6];
+  std::size_t count = 0;
+  for (int k = 0; k < 6; ++k)
+    if (code & (1u << k)) planes[count++] = kPlanes[k];
+  const Vec4d in[3] = {{v[0].X, v[0].Y, v[0].D, v[0].W}, {v[1].X, v[1].Y, v[1].D, v[1].W},
+                       {v[2].X, v[2].Y, v[2].D, v[2].W}};
+  Vec4d poly[max_clipped_vertices(6)];
+  int original[max_clipped_vertices(6)];
+  const std::size_t n = clip_polygon(in, 3, planes, count, poly, max_clipped_vertices(6), original);
+  std::int32_t x[max_clipped_vertices(6)], y[max_clipped_vertices(6)];
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(poly[i].w > 0.0)) return false;  // only the degenerate point w = 0 can remain
+    if (original[i] >= 0) {
+      // An input vertex snaps exactly as in the unclipped path, so edges shared with
+      // unclipped neighbours stay watertight.
+      const Xydw& o = v[original[i]];
+      x[i] = snap(o.X / o.W);
+      y[i] = snap(o.Y / o.W);
+    } else {
+      x[i] = snap_d(poly[i].x / poly[i].w);
+      y[i] = snap_d(poly[i].y / poly[i].w);
+    }
+  }
+  bool any = false;
+  for (std::size_t i = 1; i + 1 < n; ++i) {
+    const std::int32_t fx[3] = {x[0], x[i], x[i + 1]}, fy[3] = {y[0], y[i], y[i + 1]};
+    any |= emit(fx, fy, plane, id, p, out);
+  }
+  return any;
+}
+
+}  // namespace
+
+std::int32_t snap(float pixels) { return static_cast<std::int32_t>(std::nearbyint(pixels * float(kUnit))); }
+
+void setup_triangles(const Xydw* verts, const Triangle* tris, std::size_t begin, std::size_t end,
+                     const SetupParams& params, std::vector<RasterTriangle>& out, SetupCounts& counts) {
+  for (std::size_t t = begin; t < end; ++t) {
+    const Xydw v[3] = {verts[tris[t].v[0]], verts[tris[t].v[1]], verts[tris[t].v[2]]};
+    const unsigned c0 = outcode(v[0]), c1 = outcode(v[1]), c2 = outcode(v[2]);
+    DepthPlane plane;
+    if ((c0 & c1 & c2) != 0 || !depth_plane(v[0], v[1], v[2], plane)) {
+      ++counts.culled;
+      continue;
+    }
+    const auto id = static_cast<std::int32_t>(t);
+    bool drawn;
+    if ((c0 | c1 | c2) == 0) {
+      if (!(v[0].W > 0.0f && v[1].W > 0.0f && v[2].W > 0.0f)) {
+        ++counts.culled;
+        continue;
+      }
+      const std::int32_t x[3] = {snap(v[0].X / v[0].W), snap(v[1].X / v[1].W), snap(v[2].X / v[2].W)};
+      const std::int32_t y[3] = {snap(v[0].Y / v[0].W), snap(v[1].Y / v[1].W), snap(v[2].Y / v[2].W)};
+      drawn = emit(x, y, plane, id, params, out);
+    } else {
+      ++counts.clipped;
+      drawn = clip_and_emit(v, c0 | c1 | c2, plane, id, params, out);
+    }
+    if (!drawn) ++counts.culled;
+  }
+}
+
+}  // namespace gfxcore::raster

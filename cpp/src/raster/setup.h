@@ -1,0 +1,67 @@
+// Triangle setup: clipping, snapping, edge equations and the depth plane.
+//
+// Edge functions, exactly. With snapped vertices a, b (integers, 1/256 px) and a pixel
+// center p = (256 i + 128, 256 j + 128),
+//   E(p) = (b.x - a.x)(p.y - a.y) - (b.y - a.y)(p.x - a.x)          (int64, exact)
+// is > 0 inside a triangle oriented so that its area is positive. The top-left rule
+// covers a center with E = 0 when the edge is top-left (bias tl = 1), so the pixel is
+// covered iff F = E - 1 + tl >= 0. Moving one pixel changes E by a multiple of 256, so
+// F = 256 Q + r with r = F mod 256 the same at every center, and F >= 0 <=> Q >= 0.
+// Q = floor(F / 256) is an integer affine function of the pixel indices (i, j) with
+// steps qx = -(b.y - a.y) and qy = b.x - a.x: the factor 256 is gone, which is what
+// keeps the per-pixel values small.
+//
+// Ranges. The guard band keeps |x|, |y| <= 2^14 px = 2^22 units, so |qx|, |qy| < 2^23.
+// In an 8 x 8 block that an edge crosses (its Q takes both signs there), every value is
+// within 7 (|qx| + |qy|) < 2^27 of zero: 32-bit lanes are exact. Blocks an edge does not
+// cross are accepted or rejected whole from int64 corner values.
+#pragma once
+
+#include <gfxcore/raster.h>
+
+#include <cstdint>
+#include <vector>
+
+namespace gfxcore::raster {
+
+// The vertex stage's output: homogeneous screen coordinates (see math/screen_transform.h):
+// x_s = X / W, y_s = Y / W, depth = D / W.
+struct Xydw {
+  float X, Y, D, W;
+};
+
+// Screen tiles: the unit of binning and of parallel work. Blocks of kBlockSize^2 pixels
+// are the unit of trivial accept / reject inside a tile; a block row is one 8-lane vector.
+inline constexpr int kTileSize = 64;
+inline constexpr int kBlockSize = 8;
+static_assert(kTileSize % kBlockSize == 0);
+
+// One triangle (or clipped piece of one) ready for the tile kernel. Plain data, the
+// same layout in every ISA variant.
+struct RasterTriangle {
+  std::int32_t min_x, min_y, max_x, max_y;  // covered pixel range, inclusive, in the viewport
+  std::int64_t q0[3];                       // Q of each edge at pixel (min_x, min_y)
+  std::int32_t qx[3], qy[3];                // Q steps per pixel in x and y
+  float z0, zx, zy;                         // depth = z0 + zy * (j - min_y) + zx * (i - min_x)
+  std::int32_t triangle_id;                 // index of the original triangle in the draw
+};
+
+struct SetupParams {
+  int width = 0, height = 0;
+  CullMode cull = CullMode::back;
+};
+
+struct SetupCounts {
+  std::uint64_t culled = 0;
+  std::uint64_t clipped = 0;
+};
+
+// Sets up triangles [begin, end) of `tris` (vertex indices into `verts`), appending the
+// pieces to `out` in triangle order.
+void setup_triangles(const Xydw* verts, const Triangle* tris, std::size_t begin, std::size_t end,
+                     const SetupParams& params, std::vector<RasterTriangle>& out, SetupCounts& counts);
+
+// Snapping: pixels to 1/256 px, round to nearest, ties to even.
+std::int32_t snap(float pixels);
+
+}  // namespace gfxcore::raster

@@ -1,0 +1,31 @@
+// The tile kernels' interface (tile_<isa>.cpp).
+#pragma once
+
+#include "raster/setup.h"
+
+#include <cstddef>
+#include <cstdint>
+
+namespace gfxcore::raster {
+
+// One tile of the framebuffer: pixels [x0, x1) x [y0, y1), clipped to the framebuffer.
+struct TileJob {
+  float* depth;
+  std::int32_t* triangle_id;
+  std::int32_t* draw_id;
+  std::size_t stride;  // pixels per framebuffer row
+  int x0, y0, x1, y1;
+  DepthTest test;
+  std::int32_t draw;
+};
+
+}  // namespace gfxcore::raster
+
+namespace gfxcore {
+namespace scalar {
+std::uint64_t raster_tile(const raster::TileJob& job, const raster::RasterTriangle* const* tris, std::size_t count);
+}
+namespace avx2 {
+std::uint64_t raster_tile(const raster::TileJob& job, const raster::RasterTriangle* const* tris, std::size_t count);
+}
+}  // namespace gfxcore

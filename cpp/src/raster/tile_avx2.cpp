@@ -1,0 +1,10 @@
+#include "raster/tile.h"
+#include "raster/tile_kernel.h"
+
+namespace gfxcore::avx2 {
+
+std::uint64_t raster_tile(const raster::TileJob& job, const raster::RasterTriangle* const* tris, std::size_t count) {
+  return raster_tile<8>(job, tris, count);
+}
+
+}  // namespace gfxcore::avx2

@@ -1,0 +1,109 @@
+// Coverage, depth test and visibility-buffer writes for one tile, written once over the
+// lane width W (1 or 8). Included only by tile_<isa>.cpp.
+//
+// The tile is walked in 8 x 8 blocks. Per block and edge, the int64 value of Q at the
+// block corner and the edge's steps give the block's Q range: an edge whose Q is < 0 on
+// the whole block rejects it; one whose Q is >= 0 on the whole block is dropped from the
+// per-pixel test; the rest (edges crossing the block) are evaluated per pixel in exact
+// 32-bit lanes (see setup.h for the bound). A block row is one 8-lane step (W = 8) or
+// eight scalar steps (W = 1); both compute the same integers and the same float depths.
+#pragma once
+
+#include "raster/tile.h"
+#include "simd/vfloat.h"
+
+#include <algorithm>
+#include <cstdint>
+
+namespace gfxcore::GFXCORE_ISA {
+
+template <int W>
+struct TileKernel {
+  using vf = simd::vfloat<W>;
+  using vi = simd::vint<W>;
+  using vm = simd::vmask<W>;
+
+  const raster::TileJob& job;
+  std::uint64_t fragments = 0;
+
+  // Processes the pixels [x, x + W) of row y: `q` holds the row's Q for each crossing
+  // edge at pixel x (n of them), `zrow` the row's depth term.
+  void span(const raster::RasterTriangle& t, int x, int y, int n, const std::int32_t* q,
+            const vi* lane_q, float zrow, vm inside_fb) {
+    vm cover = inside_fb;
+    if (n > 0) {
+      vi acc = vi::broadcast(q[0]) + lane_q[0];
+      for (int e = 1; e < n; ++e) acc = acc | (vi::broadcast(q[e]) + lane_q[e]);
+      cover = cover & simd::nonnegative(acc);
+    }
+    if (!simd::any(cover)) return;
+    const std::size_t at = std::size_t(y) * job.stride + std::size_t(x);
+    float* depth = job.depth + at;
+    const vf fx = vf::broadcast(float(x - t.min_x)) + vf::lanes();
+    vf z = simd::madd(vf::broadcast(t.zx), fx, vf::broadcast(zrow));
+    z = simd::min(simd::max(z, vf::broadcast(0.0f)), vf::broadcast(1.0f));
+    const vf old = simd::load(depth, inside_fb);
+    vm pass = cover;
+    if (job.test == DepthTest::less) pass = pass & (z < old);
+    else if (job.test == DepthTest::greater) pass = pass & (z > old);
+    if (!simd::any(pass)) return;
+    simd::store(depth, z, pass);
+    simd::store(job.triangle_id + at, vi::broadcast(t.triangle_id), pass);
+    simd::store(job.draw_id + at, vi::broadcast(job.draw), pass);
+    fragments += static_cast<std::uint64_t>(simd::count(pass));
+  }
+
+  void block(const raster::RasterTriangle& t, int bx, int by, const vi lane_q_all[3]) {
+    constexpr int B = raster::kBlockSize;
+    // The crossing edges: their Q at pixel (bx, by), their steps and lane offsets.
+    std::int32_t q[3], step_x[3], step_y[3];
+    vi lane_q[3];
+    int n = 0;
+    for (int e = 0; e < 3; ++e) {
+      const std::int64_t qb = t.q0[e] + std::int64_t(t.qx[e]) * (bx - t.min_x) + std::int64_t(t.qy[e]) * (by - t.min_y);
+      const std::int64_t sx = std::int64_t(t.qx[e]) * (B - 1), sy = std::int64_t(t.qy[e]) * (B - 1);
+      const std::int64_t lo = qb + std::min<std::int64_t>(sx, 0) + std::min<std::int64_t>(sy, 0);
+      const std::int64_t hi = qb + std::max<std::int64_t>(sx, 0) + std::max<std::int64_t>(sy, 0);
+      if (hi < 0) return;     // the edge excludes the whole block
+      if (lo >= 0) continue;  // the edge includes the whole block
+      q[n] = static_cast<std::int32_t>(qb);  // |qb| <= hi - lo < 2^27
+      step_x[n] = t.qx[e];
+      step_y[n] = t.qy[e];
+      lane_q[n] = lane_q_all[e];
+      ++n;
+    }
+    const int y_end = std::min(by + B, job.y1);
+    for (int y = by; y < y_end; ++y) {
+      const float zrow = t.zy * float(y - t.min_y) + t.z0;
+      for (int x = bx; x < bx + B; x += W) {
+        std::int32_t qs[3];
+        for (int i = 0; i < n; ++i) qs[i] = q[i] + step_x[i] * (x - bx);
+        span(t, x, y, n, qs, lane_q, zrow, simd::lanes_below<W>(x, job.x1));
+      }
+      for (int i = 0; i < n; ++i) q[i] += step_y[i];
+    }
+  }
+
+  void triangle(const raster::RasterTriangle& t) {
+    constexpr int B = raster::kBlockSize;
+    const int x0 = std::max(t.min_x, job.x0), x1 = std::min(t.max_x + 1, job.x1);
+    const int y0 = std::max(t.min_y, job.y0), y1 = std::min(t.max_y + 1, job.y1);
+    if (x0 >= x1 || y0 >= y1) return;
+    vi lane_q_all[3];
+    for (int e = 0; e < 3; ++e) lane_q_all[e] = vi::lanes() * vi::broadcast(t.qx[e]);
+    // Blocks are aligned to the tile (tile origins are multiples of the block size).
+    const int bx0 = job.x0 + (x0 - job.x0) / B * B, by0 = job.y0 + (y0 - job.y0) / B * B;
+    for (int by = by0; by < y1; by += B)
+      for (int bx = bx0; bx < x1; bx += B) block(t, bx, by, lane_q_all);
+  }
+};
+
+// Draws `count` triangles, in order, into the tile of `job`; returns the fragments written.
+template <int W>
+std::uint64_t raster_tile(const raster::TileJob& job, const raster::RasterTriangle* const* tris, std::size_t count) {
+  TileKernel<W> k{job};
+  for (std::size_t i = 0; i < count; ++i) k.triangle(*tris[i]);
+  return k.fragments;
+}
+
+}  // namespace gfxcore::GFXCORE_ISA

@@ -1,0 +1,16 @@
+// The vertex-stage kernels' interface (vertex_<isa>.cpp).
+#pragma once
+
+#include "math/screen_transform.h"
+#include "raster/setup.h"
+
+namespace gfxcore {
+namespace scalar {
+void transform_vertices(const detail::ScreenTransform& st, const void* in, std::size_t stride, std::size_t n,
+                        bool homogeneous, raster::Xydw* out);
+}
+namespace avx2 {
+void transform_vertices(const detail::ScreenTransform& st, const void* in, std::size_t stride, std::size_t n,
+                        bool homogeneous, raster::Xydw* out);
+}
+}  // namespace gfxcore

@@ -1,0 +1,12 @@
+#include "raster/vertex.h"
+#include "raster/vertex_kernel.h"
+
+namespace gfxcore::avx2 {
+
+void transform_vertices(const detail::ScreenTransform& st, const void* in, std::size_t stride, std::size_t n,
+                        bool homogeneous, raster::Xydw* out) {
+  if (homogeneous) transform_vertices<8, true>(st, in, stride, n, out);
+  else transform_vertices<8, false>(st, in, stride, n, out);
+}
+
+}  // namespace gfxcore::avx2

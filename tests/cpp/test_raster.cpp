@@ -1,0 +1,393 @@
+// The rasterizer against the reference of raster_reference.h (bit for bit), and its
+// properties: shared edges covered exactly once, clipping, depth, threads, bad input.
+#include <gfxcore/cpu.h>
+#include <gfxcore/raster.h>
+
+#include "raster_reference.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+using namespace gfxcore;
+
+namespace {
+
+constexpr int kW = 203, kH = 131;  // not multiples of the tile or block size
+
+// Clip coordinates (w = 1 unless given) of screen position (sx, sy) in pixels.
+ClipPoint at_pixel(double sx, double sy, double z_ndc, int w, int h, double cw = 1.0) {
+  return {float((2.0 * sx / w - 1.0) * cw), float((1.0 - 2.0 * sy / h) * cw), float(z_ndc * cw), float(cw)};
+}
+
+struct Scene {
+  std::vector<ClipPoint> pts;
+  std::vector<Triangle> tris;
+  void add(ClipPoint a, ClipPoint b, ClipPoint c) {
+    const auto n = static_cast<std::uint32_t>(pts.size());
+    pts.insert(pts.end(), {a, b, c});
+    tris.push_back({{n, n + 1, n + 2}});
+  }
+};
+
+// Thousands of triangles of every awkward kind, all needing no clipping (the reference
+// does not clip): tiny, thin, huge, partly or wholly off screen, vertices on pixel centers
+// and on 1/512-pixel ties, random winding, random depths and perspective w.
+Scene random_scene(unsigned seed, int count, int w, int h) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  Scene s;
+  auto coord = [&](double lo, double hi, int kind) {
+    double v = lo + (hi - lo) * u(rng);
+    if (kind == 1) v = std::floor(v) + 0.5;                       // a pixel center
+    if (kind == 2) v = std::floor(v * 256) / 256 + 1.0 / 512;     // a snapping tie
+    if (kind == 3) v = std::floor(v * 256) / 256;                 // exactly on the grid
+    return v;
+  };
+  for (int i = 0; i < count; ++i) {
+    const int shape = i % 5, kind = (i / 5) % 4;
+    double cx = coord(-20, w + 20, kind), cy = coord(-20, h + 20, kind);
+    double size = shape == 0 ? 0.3 + 2 * u(rng) : shape == 1 ? 3 + 20 * u(rng) : shape == 2 ? 200 + 3000 * u(rng) : 8 * u(rng);
+    ClipPoint v[3];
+    for (int k = 0; k < 3; ++k) {
+      double x = coord(cx - size, cx + size, kind), y = coord(cy - size, cy + size, kind);
+      if (shape == 3 && k == 2) {  // a sliver: nearly collinear third vertex
+        x = 0.5 * (v[0].x + v[1].x);
+        y = coord(cy - 0.01, cy + 0.01, 0);
+        const auto a = v[0], b = v[1];
+        const double sx0 = (a.x / a.w + 1) * w / 2, sy0 = (1 - a.y / a.w) * h / 2;
+        const double sx1 = (b.x / b.w + 1) * w / 2, sy1 = (1 - b.y / b.w) * h / 2;
+        const double t = u(rng);
+        x = sx0 + t * (sx1 - sx0);
+        y = sy0 + t * (sy1 - sy0) + (u(rng) - 0.5) * 0.02;
+      }
+      const double cw = shape == 4 ? 0.5 + 4 * u(rng) : 1.0;  // perspective: varying w
+      v[k] = at_pixel(x, y, 2 * u(rng) - 1, w, h, cw);
+    }
+    s.add(v[0], v[1], v[2]);
+  }
+  return s;
+}
+
+bool same_bits(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+void expect_equal(const Rasterizer& r, const reference::Image& ref, const char* what) {
+  const std::size_t n = std::size_t(r.width()) * r.height();
+  std::size_t bad = 0, first = n;
+  for (std::size_t p = 0; p < n; ++p)
+    if (r.triangle_id()[p] != ref.tri[p] || r.draw_id()[p] != ref.draw[p] || !same_bits(r.depth()[p], ref.depth[p])) {
+      if (bad++ == 0) first = p;
+    }
+  EXPECT_EQ(bad, 0u) << what << ": first mismatch at pixel (" << first % r.width() << ", " << first / r.width()
+                     << "): triangle " << (first < n ? r.triangle_id()[first] : 0) << " vs "
+                     << (first < n ? ref.tri[first] : 0);
+}
+
+DrawCall clip_call(const Scene& s, CullMode cull, DepthTest test) {
+  DrawCall c;
+  c.clip_positions = {s.pts.data(), s.pts.size()};
+  c.triangles = {s.tris.data(), s.tris.size()};
+  c.cull = cull;
+  c.depth_test = test;
+  return c;
+}
+
+class Raster : public ::testing::TestWithParam<std::tuple<Isa, int>> {
+ protected:
+  void SetUp() override {
+    if (supported_isa() < std::get<0>(GetParam())) GTEST_SKIP() << "ISA not supported";
+    set_max_isa(std::get<0>(GetParam()));
+  }
+  void TearDown() override { set_max_isa(Isa::avx2); }
+  int threads() const { return std::get<1>(GetParam()); }
+};
+
+}  // namespace
+
+TEST_P(Raster, MatchesReferenceBitForBit) {
+  const CullMode culls[] = {CullMode::none, CullMode::back, CullMode::front};
+  const DepthTest tests[] = {DepthTest::less, DepthTest::greater, DepthTest::off};
+  for (int round = 0; round < 3; ++round) {
+    const Scene s = random_scene(100 + round, 3000, kW, kH);
+    Rasterizer r(kW, kH, threads());
+    const float clear = tests[round] == DepthTest::greater ? 0.0f : 1.0f;
+    r.clear(clear);
+    reference::Image ref(kW, kH, clear);
+    // Two draws, so draw ids and accumulation are checked too.
+    const DrawStats st = r.draw(clip_call(s, culls[round], tests[round]));
+    reference::draw(ref, s.pts, s.tris, culls[round], tests[round], 0);
+    const Scene s2 = random_scene(200 + round, 500, kW, kH);
+    r.draw(clip_call(s2, culls[(round + 1) % 3], tests[round]));
+    reference::draw(ref, s2.pts, s2.tris, culls[(round + 1) % 3], tests[round], 1);
+    expect_equal(r, ref, "random triangles");
+    EXPECT_EQ(st.triangles_clipped, 0u);
+  }
+}
+
+// Fragments counted with the depth test off equal the covered pixels: each pixel of a
+// mesh is hit by exactly one triangle. And every pixel center strictly inside the
+// mesh's outline is covered, none strictly outside.
+namespace {
+
+struct Mesh {
+  std::vector<std::array<double, 2>> v;  // screen positions (pixels)
+  std::vector<Triangle> tris;
+};
+
+// A (nx x ny) grid over [x0, x1] x [y0, y1] with interior vertices jittered (by up to
+// `jitter` per axis) or moved to the nearest pixel center, random diagonals and winding.
+Mesh grid(std::mt19937& rng, int nx, int ny, double x0, double y0, double x1, double y1, double jitter, bool centers) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  Mesh m;
+  for (int j = 0; j <= ny; ++j)
+    for (int i = 0; i <= nx; ++i) {
+      double x = x0 + (x1 - x0) * i / nx, y = y0 + (y1 - y0) * j / ny;
+      if (i > 0 && i < nx && j > 0 && j < ny) {
+        if (centers) {
+          x = std::floor(x) + 0.5;
+          y = std::floor(y) + 0.5;
+        } else {
+          x += jitter * u(rng);
+          y += jitter * u(rng);
+        }
+      }
+      m.v.push_back({x, y});
+    }
+  auto id = [&](int i, int j) { return std::uint32_t(j * (nx + 1) + i); };
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const std::uint32_t a = id(i, j), b = id(i + 1, j), c = id(i + 1, j + 1), d = id(i, j + 1);
+      Triangle t1{{a, b, c}}, t2{{a, c, d}};
+      if (u(rng) < 0) t1 = {{a, b, d}}, t2 = {{b, c, d}};
+      if (u(rng) < 0) std::swap(t1.v[1], t1.v[2]);
+      if (u(rng) < 0) std::swap(t2.v[1], t2.v[2]);
+      m.tris.push_back(t1);
+      m.tris.push_back(t2);
+    }
+  return m;
+}
+
+// A fan of `n` slivers around (cx, cy), radius r, random winding per triangle.
+Mesh fan(std::mt19937& rng, int n, double cx, double cy, double r) {
+  Mesh m;
+  m.v.push_back({cx, cy});
+  for (int i = 0; i < n; ++i) {
+    const double a = 2 * M_PI * i / n;
+    m.v.push_back({cx + r * std::cos(a), cy + r * std::sin(a)});
+  }
+  std::uniform_int_distribution<int> coin(0, 1);
+  for (int i = 0; i < n; ++i) {
+    Triangle t{{0, std::uint32_t(1 + i), std::uint32_t(1 + (i + 1) % n)}};
+    if (coin(rng)) std::swap(t.v[1], t.v[2]);
+    m.tris.push_back(t);
+  }
+  return m;
+}
+
+// Winding number of the snapped outline at a pixel center; `on` reports a center on it.
+int winding(const std::vector<std::array<std::int64_t, 2>>& poly, std::int64_t px, std::int64_t py, bool& on) {
+  int wn = 0;
+  on = false;
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const auto& a = poly[i];
+    const auto& b = poly[(i + 1) % poly.size()];
+    const std::int64_t cross = (b[0] - a[0]) * (py - a[1]) - (b[1] - a[1]) * (px - a[0]);
+    if (cross == 0 && std::min(a[0], b[0]) <= px && px <= std::max(a[0], b[0]) && std::min(a[1], b[1]) <= py &&
+        py <= std::max(a[1], b[1]))
+      on = true;
+    if (a[1] <= py) {
+      if (b[1] > py && cross > 0) ++wn;
+    } else if (b[1] <= py && cross < 0) {
+      --wn;
+    }
+  }
+  return wn;
+}
+
+void check_exactly_once(const Mesh& m, const std::vector<std::array<double, 2>>& outline, int threads) {
+  constexpr int w = 96, h = 80;
+  std::vector<ClipPoint> pts;
+  for (const auto& v : m.v) pts.push_back(at_pixel(v[0], v[1], 0.0, w, h));
+  Rasterizer r(w, h, threads);
+  DrawCall c;
+  c.clip_positions = {pts.data(), pts.size()};
+  c.triangles = {m.tris.data(), m.tris.size()};
+  c.cull = CullMode::none;
+  c.depth_test = DepthTest::off;
+  const DrawStats st = r.draw(c);
+  std::uint64_t covered = 0;
+  std::vector<std::array<std::int64_t, 2>> poly;
+  for (const auto& p : outline) {
+    // Snap the outline as the rasterizer snaps vertices.
+    const ClipPoint cp = at_pixel(p[0], p[1], 0, w, h);
+    const reference::Hom hs = reference::to_screen(cp, w, h);
+    poly.push_back({reference::snap(hs.X / hs.W), reference::snap(hs.Y / hs.W)});
+  }
+  int cracks = 0, spills = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const bool hit = r.triangle_id()[std::size_t(y) * w + x] >= 0;
+      covered += hit;
+      bool on;
+      const int wn = winding(poly, std::int64_t(x) * 256 + 128, std::int64_t(y) * 256 + 128, on);
+      if (on) continue;
+      if (wn != 0 && !hit) ++cracks;
+      if (wn == 0 && hit) ++spills;
+    }
+  EXPECT_EQ(st.fragments, covered) << "some pixel was covered twice";
+  EXPECT_EQ(cracks, 0);
+  EXPECT_EQ(spills, 0);
+  EXPECT_GT(covered, 0u);
+}
+
+}  // namespace
+
+TEST_P(Raster, SharedEdgesCoveredExactlyOnce) {
+  std::mt19937 rng(3);
+  const std::vector<std::array<double, 2>> square = {{3.25, 2.75}, {90.75, 2.75}, {90.75, 77.25}, {3.25, 77.25}};
+  for (int round = 0; round < 4; ++round) {
+    check_exactly_once(grid(rng, 9, 7, 3.25, 2.75, 90.75, 77.25, 0.0, true), square, threads());
+    // Jitter below a quarter of the cell keeps every quad convex, so either diagonal
+    // splits it into two non-overlapping triangles.
+    check_exactly_once(grid(rng, 13, 11, 3.25, 2.75, 90.75, 77.25, 1.6, false), square, threads());
+    check_exactly_once(grid(rng, 40, 37, 3.25, 2.75, 90.75, 77.25, 0.49, false), square, threads());
+  }
+  // 360 one-degree slivers around a pixel center, and around an arbitrary point.
+  for (const auto& c : {std::array<double, 2>{48.5, 40.5}, std::array<double, 2>{47.123, 39.877}}) {
+    const Mesh m = fan(rng, 360, c[0], c[1], 36.0);
+    std::vector<std::array<double, 2>> outline(m.v.begin() + 1, m.v.end());
+    check_exactly_once(m, outline, threads());
+  }
+}
+
+TEST_P(Raster, ThreadCountsGiveIdenticalBuffers) {
+  const Scene s = random_scene(7, 4000, 300, 200);
+  Rasterizer a(300, 200, 1), b(300, 200, threads()), c(300, 200, 8);
+  for (Rasterizer* r : {&a, &b, &c}) r->draw(clip_call(s, CullMode::none, DepthTest::less));
+  const std::size_t n = 300 * 200;
+  EXPECT_EQ(std::memcmp(a.depth(), b.depth(), n * 4), 0);
+  EXPECT_EQ(std::memcmp(a.depth(), c.depth(), n * 4), 0);
+  EXPECT_EQ(std::memcmp(a.triangle_id(), c.triangle_id(), n * 4), 0);
+  EXPECT_EQ(std::memcmp(a.barycentrics(), c.barycentrics(), n * 8), 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(IsaThreads, Raster,
+                         ::testing::Combine(::testing::Values(Isa::scalar, Isa::avx2), ::testing::Values(1, 2)),
+                         [](const auto& info) {
+                           return std::string(isa_name(std::get<0>(info.param))) + "_threads" +
+                                  std::to_string(std::get<1>(info.param));
+                         });
+
+// A triangle crossing the near plane draws exactly its visible part: the same pixels and
+// depths as the visible polygon cut out by hand and drawn as two triangles.
+TEST(RasterClip, NearPlaneCrossingDrawsTheVisiblePart) {
+  const Mat4 proj = perspective(60, 1.0, 1.0, 10.0);
+  // Eye space: the triangle spans z from -3 to +1 (behind the eye).
+  const Point3f tri[3] = {{-1, -1, -3}, {1, -1, -3}, {0, 1.5f, 1}};
+  Rasterizer r(64, 64, 1);
+  const Triangle t{{0, 1, 2}};
+  DrawCall c;
+  c.positions = {tri, 3};
+  c.mvp = &proj;
+  c.triangles = {&t, 1};
+  c.cull = CullMode::none;
+  const DrawStats st = r.draw(c);
+  EXPECT_EQ(st.triangles_clipped, 1u);
+  EXPECT_GT(st.fragments, 0u);
+  // Every drawn depth is in [0, 1] and nothing is NaN.
+  for (int p = 0; p < 64 * 64; ++p) {
+    EXPECT_FALSE(std::isnan(r.depth()[p]));
+    if (r.triangle_id()[p] >= 0) EXPECT_GE(r.depth()[p], 0.0f);
+  }
+  // The part in front of z = -1 (the near plane) is the quad cut by hand.
+  auto cut = [](Point3f a, Point3f b) {  // point on segment a-b at z = -1
+    const float s = (-1 - a.z) / (b.z - a.z);
+    return Point3f{a.x + s * (b.x - a.x), a.y + s * (b.y - a.y), -1.0f};
+  };
+  const Point3f quad[4] = {tri[0], tri[1], cut(tri[1], tri[2]), cut(tri[0], tri[2])};
+  const Triangle qt[2] = {{{0, 1, 2}}, {{0, 2, 3}}};
+  Rasterizer q(64, 64, 1);
+  DrawCall c2 = c;
+  c2.positions = {quad, 4};
+  c2.triangles = {qt, 2};
+  q.draw(c2);
+  int differ = 0, total = 0;
+  for (int p = 0; p < 64 * 64; ++p) {
+    const bool a = r.triangle_id()[p] >= 0, b = q.triangle_id()[p] >= 0;
+    total += b;
+    // Pixels along the cut edge may differ by the rounding of the hand-made cut.
+    if (a != b) ++differ;
+  }
+  EXPECT_GT(total, 100);
+  EXPECT_LE(differ, 3);
+}
+
+// Vertices with w <= 0 and w == 0, and huge coordinates: no NaN, no wraparound, no write
+// outside the buffers (ASan watches the latter).
+TEST(RasterClip, DegenerateAndHugeInputs) {
+  std::vector<ClipPoint> pts = {
+      {0, 0, 0, 0},        {1, 1, 0.5f, 0},   {-1, 0.5f, 0, -1},  {0.2f, 0.1f, 0.3f, 1}, {1e30f, 0, 0, 1},
+      {0, -1e30f, 0, 1},   {1e20f, 1e20f, 0, 1e-20f}, {-0.5f, 0.5f, 0, 1}, {0.5f, -0.5f, 0, 1}, {3e38f, -3e38f, 0, 1}};
+  std::vector<Triangle> tris;
+  for (std::uint32_t a = 0; a < pts.size(); ++a)
+    for (std::uint32_t b = 0; b < pts.size(); ++b)
+      for (std::uint32_t c = 0; c < pts.size(); ++c)
+        if (a != b && b != c && a != c) tris.push_back({{a, b, c}});
+  Rasterizer r(97, 61, 2);
+  DrawCall call;
+  call.clip_positions = {pts.data(), pts.size()};
+  call.triangles = {tris.data(), tris.size()};
+  call.cull = CullMode::none;
+  r.draw(call);
+  for (int p = 0; p < 97 * 61; ++p) {
+    EXPECT_TRUE(r.depth()[p] >= 0.0f && r.depth()[p] <= 1.0f);
+    EXPECT_FALSE(std::isnan(r.barycentrics()[2 * p]));
+  }
+}
+
+TEST(RasterDepth, NearerWinsAndReversedZGivesTheSameIds) {
+  const Scene s = random_scene(11, 2000, 160, 120);
+  // Perspective depth: draw with standard and with reversed depth (z -> -z, test greater).
+  Scene rev = s;
+  for (auto& p : rev.pts) p.z = -p.z;
+  Rasterizer a(160, 120, 2), b(160, 120, 2);
+  a.clear(1.0f);
+  b.clear(0.0f);
+  a.draw(clip_call(s, CullMode::none, DepthTest::less));
+  b.draw(clip_call(rev, CullMode::none, DepthTest::greater));
+  int same = 0, drawn = 0;
+  for (int p = 0; p < 160 * 120; ++p) {
+    drawn += a.triangle_id()[p] >= 0;
+    same += a.triangle_id()[p] == b.triangle_id()[p];
+    EXPECT_NEAR(a.depth()[p], 1.0f - b.depth()[p], 1e-6f);
+  }
+  EXPECT_GT(drawn, 1000);
+  EXPECT_EQ(same, 160 * 120);
+}
+
+TEST(RasterApi, BadInput) {
+  EXPECT_THROW(Rasterizer(0, 10), std::invalid_argument);
+  EXPECT_THROW(Rasterizer(10, kMaxFramebufferSize + 1), std::invalid_argument);
+  Rasterizer r(8, 8, 1);
+  std::vector<ClipPoint> pts = {{0, 0, 0, 1}, {1, 0, 0, 1}, {0, 1, 0, 1}};
+  Triangle t{{0, 1, 3}};
+  DrawCall c;
+  c.clip_positions = {pts.data(), 3};
+  c.triangles = {&t, 1};
+  EXPECT_THROW(r.draw(c), std::out_of_range);
+  t = {{0, 1, 2}};
+  pts[1].x = NAN;
+  EXPECT_THROW(r.draw(c), std::invalid_argument);
+  Point3f p3[3] = {};
+  DrawCall d;
+  d.positions = {p3, 3};
+  d.triangles = {&t, 1};
+  EXPECT_THROW(r.draw(d), std::invalid_argument);  // object space without an mvp
+  EXPECT_EQ(r.draw_count(), 0);
+}
