@@ -153,6 +153,7 @@ void bind_raster(nb::module_& m) {
             const float* data = c ? keep->get() : &kEmpty;
             return nb::ndarray<nb::numpy, const float>(data, {std::size_t(r.height()), std::size_t(r.width()), c}, owner);
           },
+          nb::rv_policy::reference,  // the capsule owns it; nothing to tie to self
           "(H, W, K) float32 perspective-correct attributes of the visible triangle (K = 0 before any draw "
           "with attributes).");
 }
