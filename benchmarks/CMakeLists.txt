@@ -2,6 +2,8 @@
 # dashboards; benchmarks/RESULTS.md records figures with their command and machine.
 add_executable(bench_transform bench_transform.cpp)
 target_link_libraries(bench_transform PRIVATE gfxcore::gfxcore benchmark::benchmark)
+add_executable(bench_raster bench_raster.cpp)
+target_link_libraries(bench_raster PRIVATE gfxcore::gfxcore benchmark::benchmark)
 
 if(GFXCORE_BUILD_TESTS)
   # The suite runs and its JSON carries the counters dashboards read.

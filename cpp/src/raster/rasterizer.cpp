@@ -29,11 +29,12 @@ using raster::Xydw;
 
 namespace {
 
-// Triangles are set up and binned in chunks; each chunk keeps its pieces in triangle
-// order, and tiles walk the chunks in order, so the draw order survives any split.
+// Triangles are set up and binned in chunks; each chunk's bins hold copies of its pieces
+// in triangle order (contiguous per tile, so the tile pass streams them), and tiles walk
+// the chunks in order, so the draw order survives any split.
 struct Chunk {
-  std::vector<RasterTriangle> pieces;
-  std::vector<std::vector<std::uint32_t>> bins;  // per tile: indices into pieces
+  std::vector<RasterTriangle> pieces;            // scratch for one batch of setup
+  std::vector<std::vector<RasterTriangle>> bins;  // per tile
   raster::SetupCounts counts;
 };
 
@@ -48,6 +49,8 @@ struct Rasterizer::Impl {
   std::vector<float> depth;
   std::vector<std::int32_t> triangle_id, draw_id;
   std::vector<float> barycentrics;
+  int blocks_x, blocks_y;
+  std::vector<float> block_min, block_max;  // hierarchical depth, per 8 x 8 block
   std::shared_ptr<float[]> attributes;
   std::size_t attribute_channels = 0;
   int draws = 0;
@@ -60,7 +63,9 @@ struct Rasterizer::Impl {
       : width(w), height(h), threads(t > 0 ? t : tbb::this_task_arena::max_concurrency()),
         tiles_x((w + kTileSize - 1) / kTileSize), tiles_y((h + kTileSize - 1) / kTileSize),
         arena(threads), depth(std::size_t(w) * h), triangle_id(depth.size()), draw_id(depth.size()),
-        barycentrics(depth.size() * 2) {}
+        barycentrics(depth.size() * 2), blocks_x((w + raster::kBlockSize - 1) / raster::kBlockSize),
+        blocks_y((h + raster::kBlockSize - 1) / raster::kBlockSize), block_min(std::size_t(blocks_x) * blocks_y),
+        block_max(block_min.size()) {}
 
   void validate(const DrawCall& c) const;
   void vertex_stage(const DrawCall& c);
@@ -104,6 +109,8 @@ void Rasterizer::clear(float depth) {
       std::fill(s.barycentrics.begin() + 2 * r.begin(), s.barycentrics.begin() + 2 * r.end(), 0.0f);
     });
   });
+  std::fill(s.block_min.begin(), s.block_min.end(), depth);
+  std::fill(s.block_max.begin(), s.block_max.end(), depth);
   // A new attribute buffer: views of the old one keep it alive, unchanged.
   s.attributes.reset();
   s.attribute_channels = 0;
@@ -180,65 +187,52 @@ void Rasterizer::Impl::setup(const DrawCall& c) {
   const std::size_t tiles = std::size_t(tiles_x) * tiles_y;
   if (chunks.size() < count) chunks.resize(count);
   const raster::SetupParams params{width, height, c.cull};
-  // Packed triangles are read directly; strided ones are copied per chunk.
+  // Setup runs in small batches whose pieces stay in cache until they are binned.
+  constexpr std::size_t kBatch = 256;
   tbb::parallel_for(std::size_t(0), count, [&](std::size_t k) {
     Chunk& ch = chunks[k];
-    ch.pieces.clear();
     ch.counts = {};
     ch.bins.resize(tiles);
     for (auto& b : ch.bins) b.clear();
     const std::size_t begin = k * per, end = std::min(m, begin + per);
-    if (c.triangles.packed()) {
-      raster::setup_triangles(verts.data(), c.triangles.data(), begin, end, params, ch.pieces, ch.counts);
-    } else {
-      std::vector<Triangle> local(end - begin);
-      for (std::size_t t = begin; t < end; ++t) local[t - begin] = c.triangles[t];
-      const std::size_t before = ch.pieces.size();
-      raster::setup_triangles(verts.data(), local.data(), 0, local.size(), params, ch.pieces, ch.counts);
-      for (std::size_t i = before; i < ch.pieces.size(); ++i) ch.pieces[i].triangle_id += static_cast<std::int32_t>(begin);
-    }
-    for (std::size_t i = 0; i < ch.pieces.size(); ++i) {
-      const RasterTriangle& t = ch.pieces[i];
-      for (int ty = t.min_y / kTileSize; ty <= t.max_y / kTileSize; ++ty)
-        for (int tx = t.min_x / kTileSize; tx <= t.max_x / kTileSize; ++tx)
-          ch.bins[std::size_t(ty) * tiles_x + tx].push_back(static_cast<std::uint32_t>(i));
+    Triangle local[kBatch];
+    for (std::size_t b0 = begin; b0 < end; b0 += kBatch) {
+      const std::size_t b1 = std::min(end, b0 + kBatch);
+      ch.pieces.clear();
+      if (c.triangles.packed()) {
+        raster::setup_triangles(verts.data(), c.triangles.data(), b0, b1, params, ch.pieces, ch.counts);
+      } else {
+        for (std::size_t t = b0; t < b1; ++t) local[t - b0] = c.triangles[t];
+        raster::setup_triangles(verts.data(), local, 0, b1 - b0, params, ch.pieces, ch.counts);
+        for (RasterTriangle& t : ch.pieces) t.triangle_id += static_cast<std::int32_t>(b0);
+      }
+      for (const RasterTriangle& t : ch.pieces)
+        for (int ty = t.min_y / kTileSize; ty <= t.max_y / kTileSize; ++ty)
+          for (int tx = t.min_x / kTileSize; tx <= t.max_x / kTileSize; ++tx)
+            ch.bins[std::size_t(ty) * tiles_x + tx].push_back(t);
     }
   });
   for (std::size_t k = count; k < chunks.size(); ++k) {
-    chunks[k].pieces.clear();
     for (auto& b : chunks[k].bins) b.clear();
     chunks[k].counts = {};
   }
 }
 
+// Attributes of the pixels this draw won, from the barycentrics the tile kernel wrote.
 void Rasterizer::Impl::resolve_tile(const DrawCall& c, const raster::TileJob& job) {
   const std::size_t k = c.attribute_count;
+  if (k == 0) return;
   float* attr = attributes.get();
   for (int y = job.y0; y < job.y1; ++y)
     for (int x = job.x0; x < job.x1; ++x) {
       const std::size_t p = std::size_t(y) * width + x;
       if (draw_id[p] != job.draw) continue;
       const Triangle& tri = c.triangles[std::size_t(triangle_id[p])];
-      // Perspective-correct barycentrics from the homogeneous vertices: b_i is
-      // proportional to the 2D homogeneous edge function e_i(p) (Olano and Greer 1997).
-      const double px = x + 0.5, py = y + 0.5;
-      double e[3];
-      for (int i = 0; i < 3; ++i) {
-        const Xydw& a = verts[tri.v[(i + 1) % 3]];
-        const Xydw& b = verts[tri.v[(i + 2) % 3]];
-        const double ax = a.X, ay = a.Y, aw = a.W, bx = b.X, by = b.Y, bw = b.W;
-        e[i] = (ay * bw - by * aw) * px + (bx * aw - ax * bw) * py + (ax * by - bx * ay);
-      }
-      const double sum = e[0] + e[1] + e[2];
-      const double b1 = e[1] / sum, b2 = e[2] / sum, b0 = 1.0 - b1 - b2;
-      barycentrics[2 * p] = static_cast<float>(b1);
-      barycentrics[2 * p + 1] = static_cast<float>(b2);
-      if (k == 0) continue;
+      const float b1 = barycentrics[2 * p], b2 = barycentrics[2 * p + 1], b0 = 1.0f - b1 - b2;
       const float* a0 = c.attributes + std::size_t(tri.v[0]) * c.attribute_stride;
       const float* a1 = c.attributes + std::size_t(tri.v[1]) * c.attribute_stride;
       const float* a2 = c.attributes + std::size_t(tri.v[2]) * c.attribute_stride;
-      for (std::size_t ch = 0; ch < k; ++ch)
-        attr[p * k + ch] = static_cast<float>(b0 * a0[ch] + b1 * a1[ch] + b2 * a2[ch]);
+      for (std::size_t ch = 0; ch < k; ++ch) attr[p * k + ch] = b0 * a0[ch] + b1 * a1[ch] + b2 * a2[ch];
     }
 }
 
@@ -246,21 +240,27 @@ std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw) 
   std::atomic<std::uint64_t> fragments{0};
   const Isa isa = active_isa();
   tbb::parallel_for(0, tiles_x * tiles_y, [&](int tile) {
-    std::vector<const RasterTriangle*> list;
-    for (const Chunk& ch : chunks)
-      for (std::uint32_t i : ch.bins.empty() ? std::vector<std::uint32_t>{} : ch.bins[tile]) list.push_back(&ch.pieces[i]);
-    if (list.empty()) return;
     const int tx = tile % tiles_x, ty = tile / tiles_x;
-    raster::TileJob job{depth.data(), triangle_id.data(), draw_id.data(), std::size_t(width),
+    raster::TileJob job{depth.data(), triangle_id.data(), draw_id.data(), barycentrics.data(), block_min.data(),
+                        block_max.data(), std::size_t(blocks_x), std::size_t(width),
                         tx * kTileSize, ty * kTileSize, std::min((tx + 1) * kTileSize, width),
                         std::min((ty + 1) * kTileSize, height), c.depth_test, draw};
-    std::uint64_t f;
+    std::uint64_t f = 0;
+    bool any = false;
+    for (const Chunk& ch : chunks) {
+      if (ch.bins.empty() || ch.bins[std::size_t(tile)].empty()) continue;
+      const std::vector<RasterTriangle>& bin = ch.bins[std::size_t(tile)];
+      any = true;
 #if GFXCORE_HAVE_AVX2
-    if (isa == Isa::avx2) f = avx2::raster_tile(job, list.data(), list.size());
-    else
+      if (isa == Isa::avx2) {
+        f += avx2::raster_tile(job, bin.data(), bin.size());
+        continue;
+      }
 #endif
-      f = scalar::raster_tile(job, list.data(), list.size());
+      f += scalar::raster_tile(job, bin.data(), bin.size());
+    }
     (void)isa;
+    if (!any) return;
     fragments += f;
     resolve_tile(c, job);
   });

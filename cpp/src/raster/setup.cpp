@@ -35,14 +35,16 @@ unsigned outcode(const Xydw& v) {
   return c;
 }
 
-// depth(px, py) = zx px + zy py + zc over the whole screen, for one original triangle:
-// D / W is affine in screen space, and its plane follows from the adjugate of
-// M = [X; Y; W] (rows) of the three vertices without dividing by any w.
-struct DepthPlane {
-  double zx, zy, zc;
+// Affine functions of the screen position (px, py), over the whole screen, for one
+// original triangle, all from the adjugate of M = [X; Y; W] (rows) of its three vertices,
+// without dividing by any w: e_i(p) = a_i px + b_i py + c_i is proportional to the
+// perspective-correct barycentric b_i, and D / W (the depth) is sum_i e_i D_i / det(M).
+struct ScreenPlanes {
+  double zx, zy, zc;           // depth
+  double a[3], b[3], c[3];     // e_i
 };
 
-bool depth_plane(const Xydw& p0, const Xydw& p1, const Xydw& p2, DepthPlane& out) {
+bool screen_planes(const Xydw& p0, const Xydw& p1, const Xydw& p2, ScreenPlanes& out) {
   const double X[3] = {p0.X, p1.X, p2.X}, Y[3] = {p0.Y, p1.Y, p2.Y};
   const double W[3] = {p0.W, p1.W, p2.W}, D[3] = {p0.D, p1.D, p2.D};
   double a[3], b[3], c[3];
@@ -57,7 +59,18 @@ bool depth_plane(const Xydw& p0, const Xydw& p1, const Xydw& p2, DepthPlane& out
   out.zx = (a[0] * D[0] + a[1] * D[1] + a[2] * D[2]) / det;
   out.zy = (b[0] * D[0] + b[1] * D[1] + b[2] * D[2]) / det;
   out.zc = (c[0] * D[0] + c[1] * D[1] + c[2] * D[2]) / det;
+  for (int i = 0; i < 3; ++i) {
+    out.a[i] = a[i];
+    out.b[i] = b[i];
+    out.c[i] = c[i];
+  }
   return std::isfinite(out.zx) && std::isfinite(out.zy) && std::isfinite(out.zc);
+}
+
+// The plane f(px, py) = fx px + fy py + fc relative to pixel (i0, j0), times `scale`.
+Plane relative(double fx, double fy, double fc, std::int32_t i0, std::int32_t j0, double scale) {
+  return {static_cast<float>((fx * (i0 + 0.5) + fy * (j0 + 0.5) + fc) * scale), static_cast<float>(fx * scale),
+          static_cast<float>(fy * scale)};
 }
 
 std::int32_t snap_d(double pixels) { return static_cast<std::int32_t>(std::nearbyint(pixels * kUnit)); }
@@ -68,7 +81,7 @@ std::int32_t first_center_at_or_after(std::int32_t v) { return -((kHalf - v) >> 
 std::int32_t last_center_at_or_before(std::int32_t v) { return (v - kHalf) >> kSubpixelBits; }
 
 // Appends the snapped triangle (x[i], y[i]) unless it is culled, empty, or off screen.
-bool emit(const std::int32_t x_in[3], const std::int32_t y_in[3], const DepthPlane& plane,
+bool emit(const std::int32_t x_in[3], const std::int32_t y_in[3], const ScreenPlanes& plane,
           std::int32_t id, const SetupParams& p, std::vector<RasterTriangle>& out) {
   std::int32_t x[3] = {x_in[0], x_in[1], x_in[2]}, y[3] = {y_in[0], y_in[1], y_in[2]};
   const std::int64_t area = std::int64_t(x[1] - x[0]) * (y[2] - y[0]) - std::int64_t(y[1] - y[0]) * (x[2] - x[0]);
@@ -97,16 +110,25 @@ bool emit(const std::int32_t x_in[3], const std::int32_t y_in[3], const DepthPla
     t.qx[e] = static_cast<std::int32_t>(-dy);
     t.qy[e] = static_cast<std::int32_t>(dx);
   }
-  t.zx = static_cast<float>(plane.zx);
-  t.zy = static_cast<float>(plane.zy);
-  t.z0 = static_cast<float>(plane.zx * (t.min_x + 0.5) + plane.zy * (t.min_y + 0.5) + plane.zc);
+  t.z = relative(plane.zx, plane.zy, plane.zc, t.min_x, t.min_y, 1.0);
+  const double sa = plane.a[0] + plane.a[1] + plane.a[2], sb = plane.b[0] + plane.b[1] + plane.b[2];
+  const double sc = plane.c[0] + plane.c[1] + plane.c[2];
+  // Scale by 1 / s at the piece's centroid: inside the visible triangle, where
+  // s = det(M) / w is finite and non-zero (at a bounding-box corner it might not be).
+  const double gx = (x[0] + x[1] + x[2]) / (3.0 * kUnit), gy = (y[0] + y[1] + y[2]) / (3.0 * kUnit);
+  const double s_mid = sa * gx + sb * gy + sc;
+  if (!(s_mid != 0.0) || !std::isfinite(s_mid)) return false;
+  const double k = 1.0 / s_mid;
+  t.e1 = relative(plane.a[1], plane.b[1], plane.c[1], t.min_x, t.min_y, k);
+  t.e2 = relative(plane.a[2], plane.b[2], plane.c[2], t.min_x, t.min_y, k);
+  t.s = relative(sa, sb, sc, t.min_x, t.min_y, k);
   t.triangle_id = id;
   out.push_back(t);
   return true;
 }
 
 // Clips against the planes in `code`, then draws the polygon as a fan.
-bool clip_and_emit(const Xydw v[3], unsigned code, const DepthPlane& plane, std::int32_t id,
+bool clip_and_emit(const Xydw v[3], unsigned code, const ScreenPlanes& plane, std::int32_t id,
                    const SetupParams& p, std::vector<RasterTriangle>& out) {
   ClipPlane planes[6];
   std::size_t count = 0;
@@ -148,8 +170,8 @@ void setup_triangles(const Xydw* verts, const Triangle* tris, std::size_t begin,
   for (std::size_t t = begin; t < end; ++t) {
     const Xydw v[3] = {verts[tris[t].v[0]], verts[tris[t].v[1]], verts[tris[t].v[2]]};
     const unsigned c0 = outcode(v[0]), c1 = outcode(v[1]), c2 = outcode(v[2]);
-    DepthPlane plane;
-    if ((c0 & c1 & c2) != 0 || !depth_plane(v[0], v[1], v[2], plane)) {
+    ScreenPlanes plane;
+    if ((c0 & c1 & c2) != 0 || !screen_planes(v[0], v[1], v[2], plane)) {
       ++counts.culled;
       continue;
     }

@@ -38,11 +38,23 @@ static_assert(kTileSize % kBlockSize == 0);
 
 // One triangle (or clipped piece of one) ready for the tile kernel. Plain data, the
 // same layout in every ISA variant.
+//
+// Affine functions of the pixel (i, j) are stored as a Plane {c, cx, cy} relative to the
+// first pixel, f = (c + cy * (j - min_y)) + cx * (i - min_x), evaluated in float in that
+// order. Depth is one. The perspective-correct barycentrics are b1 = e1 / s and
+// b2 = e2 / s, where e1, e2 and s = e0 + e1 + e2 are the homogeneous 2D edge functions
+// of the original triangle (Olano and Greer 1997): affine in screen space, so three more
+// planes, scaled so that s = 1 at the first pixel.
+struct Plane {
+  float c, cx, cy;
+};
+
 struct RasterTriangle {
   std::int32_t min_x, min_y, max_x, max_y;  // covered pixel range, inclusive, in the viewport
   std::int64_t q0[3];                       // Q of each edge at pixel (min_x, min_y)
   std::int32_t qx[3], qy[3];                // Q steps per pixel in x and y
-  float z0, zx, zy;                         // depth = z0 + zy * (j - min_y) + zx * (i - min_x)
+  Plane z;                                  // stored depth
+  Plane e1, e2, s;                          // barycentrics b1 = e1 / s, b2 = e2 / s
   std::int32_t triangle_id;                 // index of the original triangle in the draw
 };
 

@@ -13,6 +13,12 @@ struct TileJob {
   float* depth;
   std::int32_t* triangle_id;
   std::int32_t* draw_id;
+  float* barycentrics;  // 2 per pixel
+  // Hierarchical depth: the least and greatest stored depth of each 8 x 8 block
+  // (conservative bounds, exact after every write to the block).
+  float* block_min;
+  float* block_max;
+  std::size_t block_stride;  // blocks per framebuffer row
   std::size_t stride;  // pixels per framebuffer row
   int x0, y0, x1, y1;
   DepthTest test;
@@ -23,9 +29,9 @@ struct TileJob {
 
 namespace gfxcore {
 namespace scalar {
-std::uint64_t raster_tile(const raster::TileJob& job, const raster::RasterTriangle* const* tris, std::size_t count);
+std::uint64_t raster_tile(const raster::TileJob& job, const raster::RasterTriangle* tris, std::size_t count);
 }
 namespace avx2 {
-std::uint64_t raster_tile(const raster::TileJob& job, const raster::RasterTriangle* const* tris, std::size_t count);
+std::uint64_t raster_tile(const raster::TileJob& job, const raster::RasterTriangle* tris, std::size_t count);
 }
 }  // namespace gfxcore

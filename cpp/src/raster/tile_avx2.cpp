@@ -3,7 +3,7 @@
 
 namespace gfxcore::avx2 {
 
-std::uint64_t raster_tile(const raster::TileJob& job, const raster::RasterTriangle* const* tris, std::size_t count) {
+std::uint64_t raster_tile(const raster::TileJob& job, const raster::RasterTriangle* tris, std::size_t count) {
   return raster_tile<8>(job, tris, count);
 }
 

@@ -49,6 +49,7 @@ template <>
 struct vint<1> {
   std::int32_t v;
   static vint broadcast(std::int32_t x) { return {x}; }
+  static vint load(const std::int32_t* p) { return {*p}; }
   // Lane indices 0, 1, ..., width - 1.
   static vint lanes() { return {0}; }
   friend vint operator+(vint a, vint b) { return {a.v + b.v}; }
@@ -70,6 +71,7 @@ struct vfloat<1> {
   float v;
 
   static vfloat broadcast(float x) { return {x}; }
+  static vfloat load(const float* p) { return {*p}; }
   friend vfloat operator+(vfloat a, vfloat b) { return {a.v + b.v}; }
   friend vfloat operator-(vfloat a, vfloat b) { return {a.v - b.v}; }
   friend vfloat operator*(vfloat a, vfloat b) { return {a.v * b.v}; }
@@ -80,6 +82,8 @@ struct vfloat<1> {
 };
 inline vfloat<1> min(vfloat<1> a, vfloat<1> b) { return {b.v < a.v ? b.v : a.v}; }
 inline vfloat<1> max(vfloat<1> a, vfloat<1> b) { return {b.v > a.v ? b.v : a.v}; }
+inline float reduce_min(vfloat<1> a) { return a.v; }
+inline float reduce_max(vfloat<1> a) { return a.v; }
 
 inline vfloat<1> madd(vfloat<1> a, vfloat<1> b, vfloat<1> c) { return a * b + c; }
 inline vfloat<1> select(vmask<1> m, vfloat<1> a, vfloat<1> b) { return m.v ? a : b; }
@@ -93,6 +97,18 @@ inline void store(float* p, vfloat<1> a, vmask<1> valid) {
 inline void store(std::int32_t* p, vint<1> a, vmask<1> valid) {
   if (valid.v) *p = a.v;
 }
+// Pairs (a_i, b_i) at p[2 i], p[2 i + 1] for the lanes in `m` (`full`: all W lanes
+// are inside the buffer).
+inline void store_pairs(float* p, vfloat<1> a, vfloat<1> b, vmask<1> m, bool /*full*/) {
+  if (m.v) {
+    p[0] = a.v;
+    p[1] = b.v;
+  }
+}
+
+// All lanes (vfloat<W>::load and vint<W>::load read W contiguous values).
+inline void store(float* p, vfloat<1> a) { *p = a.v; }
+inline void store(std::int32_t* p, vint<1> a) { *p = a.v; }
 
 // Three consecutive floats at `p`, for `count` = 1 element.
 inline void load3(const std::byte* p, std::size_t /*stride*/, vfloat<1>& x, vfloat<1>& y,
@@ -140,6 +156,7 @@ template <>
 struct vint<8> {
   __m256i v;
   static vint broadcast(std::int32_t x) { return {_mm256_set1_epi32(x)}; }
+  static vint load(const std::int32_t* p) { return {_mm256_loadu_si256(reinterpret_cast<const __m256i*>(p))}; }
   static vint lanes() { return {_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7)}; }
   friend vint operator+(vint a, vint b) { return {_mm256_add_epi32(a.v, b.v)}; }
   friend vint operator*(vint a, vint b) { return {_mm256_mullo_epi32(a.v, b.v)}; }
@@ -164,6 +181,7 @@ struct vfloat<8> {
   __m256 v;
 
   static vfloat broadcast(float x) { return {_mm256_set1_ps(x)}; }
+  static vfloat load(const float* p) { return {_mm256_loadu_ps(p)}; }
   friend vfloat operator+(vfloat a, vfloat b) { return {_mm256_add_ps(a.v, b.v)}; }
   friend vfloat operator-(vfloat a, vfloat b) { return {_mm256_sub_ps(a.v, b.v)}; }
   friend vfloat operator*(vfloat a, vfloat b) { return {_mm256_mul_ps(a.v, b.v)}; }
@@ -177,6 +195,18 @@ struct vfloat<8> {
 // second operand when either is NaN, hence the swapped arguments).
 inline vfloat<8> min(vfloat<8> a, vfloat<8> b) { return {_mm256_min_ps(b.v, a.v)}; }
 inline vfloat<8> max(vfloat<8> a, vfloat<8> b) { return {_mm256_max_ps(b.v, a.v)}; }
+inline float reduce_min(vfloat<8> a) {
+  __m128 m = _mm_min_ps(_mm256_castps256_ps128(a.v), _mm256_extractf128_ps(a.v, 1));
+  m = _mm_min_ps(m, _mm_movehl_ps(m, m));
+  m = _mm_min_ss(m, _mm_shuffle_ps(m, m, 1));
+  return _mm_cvtss_f32(m);
+}
+inline float reduce_max(vfloat<8> a) {
+  __m128 m = _mm_max_ps(_mm256_castps256_ps128(a.v), _mm256_extractf128_ps(a.v, 1));
+  m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+  m = _mm_max_ss(m, _mm_shuffle_ps(m, m, 1));
+  return _mm_cvtss_f32(m);
+}
 
 inline vfloat<8> madd(vfloat<8> a, vfloat<8> b, vfloat<8> c) { return a * b + c; }
 inline vfloat<8> select(vmask<8> m, vfloat<8> a, vfloat<8> b) {
@@ -195,6 +225,8 @@ inline void store(float* p, vfloat<8> a, vmask<8> valid) {
 inline void store(std::int32_t* p, vint<8> a, vmask<8> valid) {
   _mm256_maskstore_epi32(p, _mm256_castps_si256(valid.v), a.v);
 }
+inline void store(float* p, vfloat<8> a) { _mm256_storeu_ps(p, a.v); }
+inline void store(std::int32_t* p, vint<8> a) { _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), a.v); }
 
 // Eight 3-float elements `stride` bytes apart, transposed to x, y, z lanes.
 // Packed elements (stride 12) are loaded as six 128-bit rows and shuffled into place
@@ -248,6 +280,21 @@ inline void store3(std::byte* p, std::size_t stride, vfloat<8> x, vfloat<8> y, v
   for (int i = 0; i < 8; ++i) {
     const float f[3] = {lx[i], ly[i], lz[i]};
     std::memcpy(p + static_cast<std::size_t>(i) * stride, f, sizeof f);
+  }
+}
+
+inline void store_pairs(float* p, vfloat<8> a, vfloat<8> b, vmask<8> m, bool full) {
+  // Interleave: lo = a0 b0 a1 b1 | a4 b4 a5 b5, hi = a2 b2 a3 b3 | a6 b6 a7 b7.
+  const __m256 lo = _mm256_unpacklo_ps(a.v, b.v), hi = _mm256_unpackhi_ps(a.v, b.v);
+  const __m256 ml = _mm256_unpacklo_ps(m.v, m.v), mh = _mm256_unpackhi_ps(m.v, m.v);
+  const __m256 v0 = _mm256_permute2f128_ps(lo, hi, 0x20), v1 = _mm256_permute2f128_ps(lo, hi, 0x31);
+  const __m256 m0 = _mm256_permute2f128_ps(ml, mh, 0x20), m1 = _mm256_permute2f128_ps(ml, mh, 0x31);
+  if (full) {
+    _mm256_storeu_ps(p, _mm256_blendv_ps(_mm256_loadu_ps(p), v0, m0));
+    _mm256_storeu_ps(p + 8, _mm256_blendv_ps(_mm256_loadu_ps(p + 8), v1, m1));
+  } else {
+    _mm256_maskstore_ps(p, _mm256_castps_si256(m0), v0);
+    _mm256_maskstore_ps(p + 8, _mm256_castps_si256(m1), v1);
   }
 }
 

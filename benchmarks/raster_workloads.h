@@ -1,0 +1,148 @@
+// The rasterizer's benchmark workloads (issue 3), seeded. bench_raster draws them, and
+// `bench_raster --dump-workloads DIR` writes them as raw arrays for the peers script,
+// so that llvmpipe draws exactly the same triangles.
+#pragma once
+
+#include <gfxcore/math.h>
+#include <gfxcore/raster.h>
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace workloads {
+
+inline constexpr int kWidth = 1920, kHeight = 1080;
+
+struct Workload {
+  std::string name;
+  std::vector<gfxcore::ClipPoint> positions;  // homogeneous; transformed by mvp
+  std::vector<gfxcore::Triangle> triangles;
+  gfxcore::Mat4 mvp = gfxcore::Mat4::identity();
+  gfxcore::CullMode cull = gfxcore::CullMode::none;
+};
+
+// Clip coordinates (w = 1) of a screen position in pixels.
+inline gfxcore::ClipPoint screen(double x, double y, double z_ndc) {
+  return {float(2 * x / kWidth - 1), float(1 - 2 * y / kHeight), float(z_ndc), 1.0f};
+}
+
+// W1: 1M small triangles, area 10-20 px, random winding, cull none, depth test on.
+inline Workload w1_small(std::size_t count = 1000000) {
+  Workload w{"W1_small"};
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (std::size_t i = 0; i < count; ++i) {
+    const double cx = u(rng) * kWidth, cy = u(rng) * kHeight, z = 2 * u(rng) - 1;
+    const double area = 10 + 10 * u(rng), a0 = u(rng) * 2 * M_PI;
+    // An equilateral-ish triangle of the wanted area, randomly rotated and mirrored.
+    const double r = std::sqrt(area * 4 / (3 * std::sqrt(3.0)));
+    const int dir = u(rng) < 0.5 ? 1 : -1;
+    const auto n = static_cast<std::uint32_t>(w.positions.size());
+    for (int k = 0; k < 3; ++k) {
+      const double a = a0 + dir * k * 2 * M_PI / 3;
+      w.positions.push_back(screen(cx + r * std::cos(a), cy + r * std::sin(a), z + 0.01 * (u(rng) - 0.5)));
+    }
+    w.triangles.push_back({{n, n + 1, n + 2}});
+  }
+  return w;
+}
+
+// An icosphere: 20 * 4^level triangles on the unit sphere, counter-clockwise outside.
+inline void icosphere(int level, std::vector<gfxcore::ClipPoint>& v, std::vector<gfxcore::Triangle>& f) {
+  const double t = (1 + std::sqrt(5.0)) / 2;
+  std::vector<std::array<double, 3>> p = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+                                          {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<std::array<std::uint32_t, 3>> tris = {
+      {0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+      {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8}, {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  auto norm = [](std::array<double, 3> a) {
+    const double l = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    return std::array<double, 3>{a[0] / l, a[1] / l, a[2] / l};
+  };
+  for (auto& q : p) q = norm(q);
+  for (int l = 0; l < level; ++l) {
+    std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> mid;
+    auto m = [&](std::uint32_t a, std::uint32_t b) {
+      const auto key = std::make_pair(std::min(a, b), std::max(a, b));
+      auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      p.push_back(norm({p[a][0] + p[b][0], p[a][1] + p[b][1], p[a][2] + p[b][2]}));
+      return mid[key] = static_cast<std::uint32_t>(p.size() - 1);
+    };
+    std::vector<std::array<std::uint32_t, 3>> next;
+    next.reserve(tris.size() * 4);
+    for (auto& tr : tris) {
+      const std::uint32_t ab = m(tr[0], tr[1]), bc = m(tr[1], tr[2]), ca = m(tr[2], tr[0]);
+      next.push_back({tr[0], ab, ca});
+      next.push_back({tr[1], bc, ab});
+      next.push_back({tr[2], ca, bc});
+      next.push_back({ab, bc, ca});
+    }
+    tris.swap(next);
+  }
+  v.clear();
+  for (auto& q : p) v.push_back({float(q[0]), float(q[1]), float(q[2]), 1.0f});
+  f.clear();
+  for (auto& tr : tris) f.push_back({{tr[0], tr[1], tr[2]}});
+}
+
+// W2: the 1,310,720-triangle icosphere (level 8), eye (0, 0, 1.44), fovy 60, near 0.1,
+// far 100, back-face culling, depth test.
+inline Workload w2_sphere() {
+  Workload w{"W2_sphere"};
+  icosphere(8, w.positions, w.triangles);
+  w.mvp = gfxcore::perspective(60, double(kWidth) / kHeight, 0.1, 100) *
+          gfxcore::look_at({0, 0, 1.44}, {0, 0, 0}, {0, 1, 0});
+  w.cull = gfxcore::CullMode::back;
+  return w;
+}
+
+// W3: 10k large triangles (~5% of the screen each), tilted depths, depth only.
+inline Workload w3_large(std::size_t count = 10000) {
+  Workload w{"W3_large"};
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0, 1);
+  const double area = 0.05 * kWidth * kHeight;
+  const double r = std::sqrt(area * 4 / (3 * std::sqrt(3.0)));
+  for (std::size_t i = 0; i < count; ++i) {
+    const double cx = r + u(rng) * (kWidth - 2 * r), cy = r / 2 + u(rng) * (kHeight - r), a0 = u(rng) * 2 * M_PI;
+    const auto n = static_cast<std::uint32_t>(w.positions.size());
+    for (int k = 0; k < 3; ++k) {
+      const double a = a0 + k * 2 * M_PI / 3;
+      w.positions.push_back(screen(cx + r * std::cos(a), cy + r * std::sin(a), 1.8 * u(rng) - 0.9));
+    }
+    w.triangles.push_back({{n, n + 1, n + 2}});
+  }
+  return w;
+}
+
+// W4: 100k triangles in eye space under a perspective camera; a third cross the near
+// plane, and half of those have a vertex behind the eye.
+inline Workload w4_near(std::size_t count = 100000) {
+  Workload w{"W4_near"};
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> u(0, 1);
+  const double n = 0.1;
+  for (std::size_t i = 0; i < count; ++i) {
+    const int kind = int(i % 6);  // 0..3 in front, 4 crosses near in front of the eye, 5 reaches behind it
+    const double zc = kind < 4 ? -(0.5 + 5 * u(rng)) : -(n + 0.02 + 0.3 * u(rng));
+    const double x = (2 * u(rng) - 1) * 0.5 * -zc, y = (2 * u(rng) - 1) * 0.3 * -zc, s = 0.02 * -zc + 0.01;
+    const auto b = static_cast<std::uint32_t>(w.positions.size());
+    for (int k = 0; k < 3; ++k) {
+      double z = zc + s * (u(rng) - 0.5);
+      if (k == 2 && kind == 4) z = -n * 0.5;         // in front of the eye, before the near plane
+      if (k == 2 && kind == 5) z = 0.05 + 0.1 * u(rng);  // behind the eye
+      w.positions.push_back({float(x + s * (u(rng) - 0.5) * 3), float(y + s * (u(rng) - 0.5) * 3), float(z), 1.0f});
+    }
+    w.triangles.push_back({{b, b + 1, b + 2}});
+  }
+  w.mvp = gfxcore::perspective(60, double(kWidth) / kHeight, n, 100);
+  return w;
+}
+
+}  // namespace workloads
