@@ -9,8 +9,9 @@ if [ ! -x "$venv/bin/python" ]; then
   python3 -m venv "$venv"
 fi
 PY="$venv/bin/python"
-requirements=(scikit-build-core nanobind numpy pytest mypy cmake ninja)
-if ! "$PY" -c "import scikit_build_core, nanobind, numpy, pytest, mypy, cmake, ninja" 2>/dev/null; then
+# moderngl and PyOpenGL drive Mesa llvmpipe for the rasterizer's peer comparison.
+requirements=(scikit-build-core nanobind numpy pytest mypy cmake ninja moderngl PyOpenGL)
+if ! "$PY" -c "import scikit_build_core, nanobind, numpy, pytest, mypy, cmake, ninja, moderngl, OpenGL" 2>/dev/null; then
   "$PY" -m pip install -q --disable-pip-version-check "${requirements[@]}"
 fi
 export PATH="$venv/bin:$PATH"

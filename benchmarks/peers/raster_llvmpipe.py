@@ -1,0 +1,209 @@
+"""gc.Rasterizer side by side with Mesa llvmpipe, on the same triangles in the same run.
+
+  python benchmarks/peers/raster_llvmpipe.py check   coverage equality on random and
+                                                     shared-edge triangles (exit 1 on any
+                                                     difference)
+  python benchmarks/peers/raster_llvmpipe.py bench [--bench-binary PATH] [--threads 1 2]
+                                                     times W1-W4 (benchmarks/raster_workloads.h,
+                                                     dumped by bench_raster) on both and prints
+                                                     gfxcore / llvmpipe time ratios
+
+Timing: best of 5 after 2 warm-ups, each a clear plus the whole draw; llvmpipe's ends with
+glFinish. llvmpipe runs in a subprocess per thread count (LP_NUM_THREADS is read when its
+screen is created); gfxcore runs with threads=N in this process.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import llvmpipe  # noqa: E402
+
+WORKLOADS = ["W1_small", "W2_sphere", "W3_large", "W4_near"]
+ROOT = Path(__file__).resolve().parents[2]
+
+
+# ---- coverage check ---------------------------------------------------------------
+
+def random_triangles(rng: np.random.Generator, count: int, size: int) -> np.ndarray:
+    """(count * 3, 4) clip positions (w = 1) on the 1/512 px grid of a size x size viewport
+    (exact in float for both rasterizers), inside the viewport, of many shapes."""
+    pts = []
+    for i in range(count):
+        c = rng.uniform(8, size - 8, 2)
+        r = [0.7, 3, 12, 40][i % 4]
+        v = np.clip(c + rng.uniform(-r, r, (3, 2)), 0, size - 1)  # inside, also after + 0.5
+        if i % 3 == 0:
+            v = np.floor(v) + 0.5                      # on pixel centers
+        else:
+            v = np.round(v * 512) / 512                # on 1/512-px ties
+        x = v[:, 0] / size * 2 - 1
+        y = 1 - v[:, 1] / size * 2                     # gfxcore screen y down -> NDC y up
+        pts += [[x[k], y[k], 0, 1] for k in range(3)]
+    return np.array(pts, np.float32)
+
+
+def grid_triangles(rng: np.random.Generator, n: int, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """A shared-edge grid with vertices on pixel centers and 1/256 px steps."""
+    lin = np.linspace(4, size - 4, n + 1)
+    xs, ys = np.meshgrid(lin, lin)
+    xs = np.round((xs + rng.uniform(-1, 1, xs.shape)) * 256) / 256
+    ys = np.round((ys + rng.uniform(-1, 1, ys.shape)) * 256) / 256
+    xs[:, [0, -1]] = lin[[0, -1]]
+    ys[[0, -1], :] = lin[[0, -1]][:, None]
+    pos = np.stack([xs.ravel() / size * 2 - 1, 1 - ys.ravel() / size * 2, np.zeros(xs.size), np.ones(xs.size)], 1)
+    tris = []
+    for j in range(n):
+        for i in range(n):
+            a, b, c, d = j * (n + 1) + i, j * (n + 1) + i + 1, (j + 1) * (n + 1) + i + 1, (j + 1) * (n + 1) + i
+            tris += [[a, b, c], [a, c, d]] if rng.random() < 0.5 else [[a, b, d], [b, c, d]]
+    return pos.astype(np.float32), np.array(tris, np.uint32)
+
+
+def coverage_check(size: int = 256, seed: int = 5) -> dict:
+    """Draws the same triangles on both, depth test off (the last triangle wins in both),
+    and counts differing pixels. Returns counts per set."""
+    import gfxcore as gc
+
+    rng = np.random.default_rng(seed)
+    sets = {}
+    pts = random_triangles(rng, 2000, size)
+    sets["random"] = (pts, np.arange(len(pts), dtype=np.uint32).reshape(-1, 3))
+    sets["grid"] = grid_triangles(rng, 24, size)
+    peer = llvmpipe.Llvmpipe(size, size)
+    result = {}
+    for name, (pos, tris) in sets.items():
+        r = gc.Rasterizer(size, size)
+        r.draw(pos, tris.astype(np.int32), cull="none", depth_test="off")
+        peer.load(pos, tris, np.eye(4), mirror=True)
+        peer.draw(cull="none", depth_test=False)
+        theirs = peer.triangle_ids()
+        ours = r.triangle_id
+        result[name] = {"pixels": int(ours.size), "covered": int((ours >= 0).sum()),
+                        "different": int((ours != theirs).sum())}
+    result["renderer"] = peer.renderer
+    return result
+
+
+# ---- timing -------------------------------------------------------------------------
+
+def load_workloads(binary: Path) -> dict:
+    out = {}
+    with tempfile.TemporaryDirectory() as d:
+        subprocess.run([str(binary), "--dump-workloads", d], check=True)
+        for name in WORKLOADS:
+            meta = Path(d, f"{name}.meta.txt").read_text().split("\n")
+            cull = meta[0].split()[1]
+            mvp = np.array([float(v) for v in meta[1].split()[1:]]).reshape(4, 4)
+            pos = np.fromfile(Path(d, f"{name}.positions.f32"), np.float32).reshape(-1, 4)
+            tris = np.fromfile(Path(d, f"{name}.triangles.u32"), np.uint32).reshape(-1, 3)
+            out[name] = (pos, tris, mvp, cull)
+    return out
+
+
+def best_of(fn, warmups: int = 2, runs: int = 5) -> float:
+    for _ in range(warmups):
+        fn()
+    best = float("inf")
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def time_llvmpipe(binary: Path, threads: int) -> dict:
+    """Runs in a fresh process (LP_NUM_THREADS)."""
+    out = subprocess.run([sys.executable, __file__, "_llvmpipe_worker", str(binary), str(threads)],
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _llvmpipe_worker(binary: Path, threads: int) -> None:
+    work = load_workloads(binary)
+    peer = llvmpipe.Llvmpipe(1920, 1080, threads=threads)
+    times = {}
+    for name, (pos, tris, mvp, cull) in work.items():
+        peer.load(pos, tris, mvp, mirror=True)
+
+        def run():
+            peer.draw(cull=cull, depth_test=True)
+            peer.finish()
+
+        times[name] = best_of(run)
+    print(json.dumps({"renderer": peer.renderer, "times": times}))
+
+
+def time_gfxcore(work: dict, threads: int) -> dict:
+    import gfxcore as gc
+
+    r = gc.Rasterizer(1920, 1080, threads=threads)
+    times = {}
+    for name, (pos, tris, mvp, cull) in work.items():
+        idx = tris.astype(np.int32)
+
+        def run():
+            r.clear()
+            r.draw(pos, idx, mvp=mvp, cull=cull, depth_test="less")
+
+        times[name] = best_of(run)
+    return times
+
+
+def default_binary() -> Path:
+    return ROOT / "build" / "test" / "benchmarks" / "bench_raster"
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    sub.add_parser("check")
+    b = sub.add_parser("bench")
+    b.add_argument("--bench-binary", type=Path, default=default_binary())
+    b.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    b.add_argument("--json", action="store_true")
+    w = sub.add_parser("_llvmpipe_worker")
+    w.add_argument("binary", type=Path)
+    w.add_argument("threads", type=int)
+    args = ap.parse_args()
+    if not llvmpipe.available():
+        print("llvmpipe is not available (moderngl + Mesa EGL)", file=sys.stderr)
+        return 2
+    if args.cmd == "_llvmpipe_worker":
+        _llvmpipe_worker(args.binary, args.threads)
+        return 0
+    if args.cmd == "check":
+        res = coverage_check()
+        print(json.dumps(res, indent=2))
+        return 0 if all(v["different"] == 0 for k, v in res.items() if k != "renderer") else 1
+    work = load_workloads(args.bench_binary)
+    rows = []
+    for t in args.threads:
+        ours = time_gfxcore(work, t)
+        theirs = time_llvmpipe(args.bench_binary, t)
+        for name in WORKLOADS:
+            rows.append({"workload": name, "threads": t, "gfxcore_ms": 1e3 * ours[name],
+                         "llvmpipe_ms": 1e3 * theirs["times"][name],
+                         "speedup": theirs["times"][name] / ours[name], "renderer": theirs["renderer"]})
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    print(f"{'workload':<10} {'threads':>7} {'gfxcore ms':>11} {'llvmpipe ms':>12} {'llvmpipe/gfxcore':>17}")
+    for r in rows:
+        print(f"{r['workload']:<10} {r['threads']:>7} {r['gfxcore_ms']:>11.1f} {r['llvmpipe_ms']:>12.1f} {r['speedup']:>16.2f}x")
+    print(f"# {rows[0]['renderer']}; gfxcore ISA {__import__('gfxcore').active_isa()}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
