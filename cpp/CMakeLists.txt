@@ -4,11 +4,17 @@ add_library(gfxcore SHARED
   src/core/cpu.cpp
   src/core/build_info.cpp
   src/math/transform.cpp
-  src/math/project.cpp)
+  src/math/project.cpp
+  src/bvh/bvh.cpp
+  src/bvh/build_binned.cpp
+  src/bvh/build_sweep.cpp
+  src/bvh/intersect.cpp
+  src/scene/scene.cpp
+  src/scene/native_backend.cpp)
 add_library(gfxcore::gfxcore ALIAS gfxcore)
 gfxcore_add_isa_kernels(gfxcore src/math/project)
 if(GFXCORE_WITH_EMBREE)
-  target_sources(gfxcore PRIVATE src/embree/embree_device.cpp)
+  target_sources(gfxcore PRIVATE src/embree/embree_device.cpp src/embree/embree_backend.cpp)
   target_link_libraries(gfxcore PRIVATE embree)
 endif()
 

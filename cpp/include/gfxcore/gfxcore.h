@@ -2,7 +2,9 @@
 #pragma once
 
 #include <gfxcore/build_info.h>
+#include <gfxcore/bvh.h>
 #include <gfxcore/cpu.h>
 #include <gfxcore/math.h>
+#include <gfxcore/scene.h>
 #include <gfxcore/version.h>
 #include <gfxcore/view.h>

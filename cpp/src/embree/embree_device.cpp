@@ -1,16 +1,9 @@
-// The Embree backend. Embree 3 (Debian 12) and Embree 4 (Debian 13) differ in header
-// path and in some calls; that difference lives in this directory only.
+// Embree's runtime version. Embree 3 (Debian 12) and Embree 4 (Debian 13) differ in
+// header path and in some calls; that difference lives in this directory only
+// (embree_api.h); embree_backend.cpp is the Scene backend.
 #include <gfxcore/build_info.h>
 
-#include "build_config.h"
-
-#if GFXCORE_EMBREE_MAJOR == 4
-#include <embree4/rtcore.h>
-#elif GFXCORE_EMBREE_MAJOR == 3
-#include <embree3/rtcore.h>
-#else
-#error "embree_device.cpp is compiled only when gfxcore is built with Embree"
-#endif
+#include "embree/embree_api.h"
 
 #include <cstdio>
 #include <stdexcept>

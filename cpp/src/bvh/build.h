@@ -1,0 +1,40 @@
+// The two SAH builders behind Bvh::build (build_binned.cpp, build_sweep.cpp) and what
+// they share. Both write nodes into a vector sized for the worst case (2N - 1) through
+// an atomic pair allocator: children always get larger indices than their parent, so
+// a reverse pass over the nodes visits children before parents (Bvh::refit relies on
+// it). Which indices a subtree gets depends on scheduling; the tree itself does not.
+#pragma once
+
+#include <gfxcore/bvh.h>
+
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace gfxcore::detail {
+
+// Below this depth splits follow the SAH; deeper nodes split at the object median of
+// their widest centroid axis, so a tree is at most kMaxSahDepth + 32 levels deep
+// (median splits halve the count; N < 2^32). Traversal stacks are sized from this.
+inline constexpr int kMaxSahDepth = 48;
+inline constexpr int kMaxDepth = kMaxSahDepth + 33;
+// Subtrees with more primitives than this are built as parallel tasks.
+inline constexpr std::size_t kParallelThreshold = 4096;
+
+struct BuildState {
+  const BuildOptions& options;
+  const std::vector<Aabb>& boxes;       // per primitive
+  std::vector<Point3f> centroids;       // per primitive
+  std::vector<BvhNode>& nodes;          // sized 2N - 1
+  std::atomic<std::uint32_t> next_node{1};
+
+  BuildState(const BuildOptions& o, const std::vector<Aabb>& b, std::vector<BvhNode>& n);
+  std::uint32_t allocate_pair() { return next_node.fetch_add(2, std::memory_order_relaxed); }
+};
+
+// Each fills state.nodes[0 .. next_node) and `prims` (the leaf order, size N).
+void build_binned(BuildState& state, std::vector<std::uint32_t>& prims);
+void build_sweep(BuildState& state, std::vector<std::uint32_t>& prims);
+
+}  // namespace gfxcore::detail

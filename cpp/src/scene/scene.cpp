@@ -1,0 +1,439 @@
+// Scene, the front shared by both backends: argument checks, the scene's own copies
+// of its inputs, change tracking, ray preparation, the thread pool and the normals.
+#include <gfxcore/scene.h>
+
+#include "build_config.h"
+#include "bvh/aabb_ops.h"
+#include "scene/scene_data.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace gfxcore {
+
+using detail::GeometryData;
+using detail::GeomKind;
+
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+// Rays handed to a backend at a time: small enough to live on the stack, large enough
+// for packet calls.
+constexpr std::size_t kChunk = 64;
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+void check_finite_points(StridedView<const Point3f> p, const char* fn, const char* what) {
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!std::isfinite(p[i].x) || !std::isfinite(p[i].y) || !std::isfinite(p[i].z))
+      throw std::invalid_argument(std::string(fn) + ": " + what + " must be finite; " + what + "[" +
+                                  std::to_string(i) + "] is (" + num(p[i].x) + ", " + num(p[i].y) + ", " +
+                                  num(p[i].z) + ")");
+}
+
+Mat4 inverse_affine(const Mat4& m, const char* fn) {
+  for (double v : m.m)
+    if (!std::isfinite(v)) throw std::invalid_argument(std::string(fn) + ": the transform has a non-finite entry");
+  if (m(3, 0) != 0 || m(3, 1) != 0 || m(3, 2) != 0 || m(3, 3) != 1)
+    throw std::invalid_argument(std::string(fn) + ": the transform must be affine (last row 0 0 0 1), got (" +
+                                num(m(3, 0)) + ", " + num(m(3, 1)) + ", " + num(m(3, 2)) + ", " + num(m(3, 3)) + ")");
+  const double a = m(0, 0), b = m(0, 1), c = m(0, 2), d = m(1, 0), e = m(1, 1), f = m(1, 2), g = m(2, 0),
+               h = m(2, 1), k = m(2, 2);
+  const double A = e * k - f * h, B = -(d * k - f * g), C = d * h - e * g;
+  const double det = a * A + b * B + c * C;
+  double scale = 0;
+  for (int r = 0; r < 3; ++r)
+    for (int col = 0; col < 3; ++col) scale = std::max(scale, std::fabs(m(r, col)));
+  if (!(std::fabs(det) > 1e-12 * scale * scale * scale))
+    throw std::invalid_argument(std::string(fn) + ": the transform is singular (determinant " + num(det) + ")");
+  Mat4 inv = Mat4::identity();
+  const double id = 1.0 / det;
+  inv(0, 0) = A * id, inv(0, 1) = -(b * k - c * h) * id, inv(0, 2) = (b * f - c * e) * id;
+  inv(1, 0) = B * id, inv(1, 1) = (a * k - c * g) * id, inv(1, 2) = -(a * f - c * d) * id;
+  inv(2, 0) = C * id, inv(2, 1) = -(a * h - b * g) * id, inv(2, 2) = (a * e - b * d) * id;
+  for (int r = 0; r < 3; ++r)
+    inv(r, 3) = -(inv(r, 0) * m(0, 3) + inv(r, 1) * m(1, 3) + inv(r, 2) * m(2, 3));
+  return inv;
+}
+
+detail::Affine to_affine(const Mat4& m) {
+  detail::Affine a{};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) a.m[r * 4 + c] = static_cast<float>(m(r, c));
+  return a;
+}
+
+}  // namespace
+
+// ---- small types ---------------------------------------------------------------
+
+void Hits::resize(std::size_t n) {
+  t.resize(n);
+  u.resize(n);
+  v.resize(n);
+  prim_id.resize(n);
+  geom_id.resize(n);
+  inst_id.resize(n);
+  normal.resize(3 * n);
+}
+
+RayBatch RayBatch::from_rows(StridedView<const Point3f> origins, StridedView<const Vector3f> directions,
+                             StridedView<const float> tnear, StridedView<const float> tfar) {
+  RayBatch b;
+  for (int k = 0; k < 3; ++k) {
+    if (!origins.empty())
+      b.org[k] = StridedView<const float>(&origins[0].x + k, origins.size(), origins.stride_bytes());
+    if (!directions.empty())
+      b.dir[k] = StridedView<const float>(&directions[0].x + k, directions.size(), directions.stride_bytes());
+  }
+  b.tnear = tnear;
+  b.tfar = tfar;
+  return b;
+}
+
+bool have_embree() noexcept { return GFXCORE_EMBREE_MAJOR != 0; }
+
+#if GFXCORE_EMBREE_MAJOR == 0
+namespace detail {
+std::unique_ptr<SceneBackend> make_embree_backend(const SceneOptions&) {
+  throw std::invalid_argument("Scene: backend 'embree' is not available (gfxcore was built without Embree)");
+}
+}  // namespace detail
+#endif
+
+const char* backend_name(Backend b) noexcept { return b == Backend::embree ? "embree" : "native"; }
+
+Backend parse_backend(const char* name) {
+  const std::string s = name ? name : "";
+  if (s == "native") return Backend::native;
+  if (s == "embree") return Backend::embree;
+  throw std::invalid_argument("unknown backend '" + s + "' (expected 'native' or 'embree')");
+}
+
+namespace detail {
+
+Aabb GeometryData::prim_bounds(std::size_t prim) const {
+  Aabb b;
+  if (kind == GeomKind::mesh) {
+    for (int k = 0; k < 3; ++k) {
+      const float* v = triangle_vertex(prim, k);
+      extend(b, Point3f{v[0], v[1], v[2]});
+    }
+  } else {
+    const float* s = sphere(prim);
+    // Round outward: center +- radius in float may land inside the true extent.
+    for (int k = 0; k < 3; ++k) {
+      get(b.lo, k) = std::nextafter(s[k] - s[3], -kInf);
+      get(b.hi, k) = std::nextafter(s[k] + s[3], kInf);
+    }
+  }
+  return b;
+}
+
+void Affine::apply_point(const float p[3], float out[3]) const {
+  for (int r = 0; r < 3; ++r) out[r] = m[4 * r] * p[0] + m[4 * r + 1] * p[1] + m[4 * r + 2] * p[2] + m[4 * r + 3];
+}
+void Affine::apply_vector(const float v[3], float out[3]) const {
+  for (int r = 0; r < 3; ++r) out[r] = m[4 * r] * v[0] + m[4 * r + 1] * v[1] + m[4 * r + 2] * v[2];
+}
+
+}  // namespace detail
+
+// ---- the scene -------------------------------------------------------------------
+
+class SceneImpl {
+ public:
+  explicit SceneImpl(const SceneOptions& o)
+      : options(o), arena(o.threads == 0 ? tbb::task_arena::automatic : o.threads) {
+    backend = o.backend == Backend::embree ? detail::make_embree_backend(o) : detail::make_native_backend(o);
+  }
+
+  GeometryData& geometry(std::uint32_t id, const char* fn) {
+    if (id >= data.geoms.size())
+      throw std::out_of_range(std::string(fn) + ": geom_id " + std::to_string(id) + " out of range (the scene has " +
+                              std::to_string(data.geoms.size()) + " geometries)");
+    return *data.geoms[id];
+  }
+  void check_query(const RayBatch& rays, std::size_t out_size, const char* fn) const {
+    if (!committed || dirty)
+      throw std::invalid_argument(std::string(fn) + ": the scene has uncommitted changes; call commit() first");
+    const std::size_t n = rays.size();
+    auto same = [&](std::size_t m, const char* what) {
+      if (m != n)
+        throw std::invalid_argument(std::string(fn) + ": " + what + " has " + std::to_string(m) +
+                                    " elements, origins " + std::to_string(n));
+    };
+    for (int k = 0; k < 3; ++k) same(rays.org[k].size(), "an origin component");
+    for (int k = 0; k < 3; ++k) same(rays.dir[k].size(), "directions");
+    same(rays.tnear.size(), "tnear");
+    same(rays.tfar.size(), "tfar");
+    same(out_size, "the output");
+  }
+
+  // Prepares rays [begin, begin + n); invalid ones are marked by valid[i] = false.
+  static void prepare(const RayBatch& rays, std::size_t begin, std::size_t n, detail::Ray* out, bool* valid) {
+    for (std::size_t i = 0; i < n; ++i) {
+      detail::Ray& r = out[i];
+      bool ok = true;
+      for (int k = 0; k < 3; ++k) {
+        r.o[k] = rays.org[k][begin + i];
+        r.d[k] = rays.dir[k][begin + i];
+        ok = ok && std::isfinite(r.o[k]) && std::isfinite(r.d[k]);
+      }
+      r.tnear = rays.tnear[begin + i];
+      r.tfar = rays.tfar[begin + i];
+      ok = ok && (r.d[0] != 0 || r.d[1] != 0 || r.d[2] != 0) && r.tnear <= r.tfar && !std::isnan(r.tfar);
+      valid[i] = ok;
+    }
+  }
+
+  void normal(const detail::Ray& ray, const detail::Hit& h, float* n) const {
+    const GeometryData& g = *data.geoms[static_cast<std::size_t>(h.geom_id)];
+    const Mat4* inv = h.inst_id >= 0 ? &data.insts[static_cast<std::size_t>(h.inst_id)].to_object : nullptr;
+    double no[3];
+    if (g.kind == GeomKind::mesh) {
+      const float *a = g.triangle_vertex(std::size_t(h.prim_id), 0), *b = g.triangle_vertex(std::size_t(h.prim_id), 1),
+                  *c = g.triangle_vertex(std::size_t(h.prim_id), 2);
+      const double e1[3] = {double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]};
+      const double e2[3] = {double(c[0]) - a[0], double(c[1]) - a[1], double(c[2]) - a[2]};
+      no[0] = e1[1] * e2[2] - e1[2] * e2[1];
+      no[1] = e1[2] * e2[0] - e1[0] * e2[2];
+      no[2] = e1[0] * e2[1] - e1[1] * e2[0];
+    } else {
+      double p[3];
+      for (int k = 0; k < 3; ++k) p[k] = double(ray.o[k]) + double(h.t) * ray.d[k];
+      if (inv) {
+        double q[3];
+        for (int r = 0; r < 3; ++r) q[r] = (*inv)(r, 0) * p[0] + (*inv)(r, 1) * p[1] + (*inv)(r, 2) * p[2] + (*inv)(r, 3);
+        std::memcpy(p, q, sizeof p);
+      }
+      const float* s = g.sphere(std::size_t(h.prim_id));
+      for (int k = 0; k < 3; ++k) no[k] = p[k] - s[k];
+    }
+    double nw[3] = {no[0], no[1], no[2]};
+    if (inv)  // normals transform by the inverse transpose
+      for (int c = 0; c < 3; ++c) nw[c] = (*inv)(0, c) * no[0] + (*inv)(1, c) * no[1] + (*inv)(2, c) * no[2];
+    const double len = std::sqrt(nw[0] * nw[0] + nw[1] * nw[1] + nw[2] * nw[2]);
+    for (int k = 0; k < 3; ++k) n[k] = len > 0 ? static_cast<float>(nw[k] / len) : 0.0f;
+  }
+
+  void rebuild_traced() {
+    data.traced.clear();
+    for (std::uint32_t g = 0; g < data.geoms.size(); ++g)
+      if (data.geoms[g]->instances.empty()) data.traced.push_back({-1, g, true, {}, {}});
+    for (std::uint32_t i = 0; i < data.insts.size(); ++i) {
+      const auto& inst = data.insts[i];
+      data.traced.push_back({std::int32_t(i), inst.geom, false, to_affine(inst.to_object),
+                             to_affine(inst.to_world)});
+    }
+  }
+
+  SceneOptions options;
+  tbb::task_arena arena;
+  detail::SceneData data;
+  std::unique_ptr<detail::SceneBackend> backend;
+  bool committed = false;
+  bool dirty = true;
+};
+
+Scene::Scene(const SceneOptions& options) {
+  if (options.threads < 0)
+    throw std::invalid_argument("Scene: threads must be >= 0 (0: all cores), got " + std::to_string(options.threads));
+  m_impl = std::make_unique<SceneImpl>(options);
+}
+Scene::~Scene() = default;
+Scene::Scene(Scene&&) noexcept = default;
+Scene& Scene::operator=(Scene&&) noexcept = default;
+
+std::uint32_t Scene::add_mesh(StridedView<const Point3f> vertices,
+                              StridedView<const std::array<std::uint32_t, 3>> triangles) {
+  if (vertices.empty() || triangles.empty())
+    throw std::invalid_argument("add_mesh: a mesh needs at least one vertex and one triangle, got " +
+                                std::to_string(vertices.size()) + " vertices and " +
+                                std::to_string(triangles.size()) + " triangles");
+  if (triangles.size() > 0x7fffffffu || vertices.size() > 0xffffffffu)
+    throw std::invalid_argument("add_mesh: too many triangles or vertices");
+  check_finite_points(vertices, "add_mesh", "vertices");
+  auto g = std::make_unique<GeometryData>();
+  g->kind = GeomKind::mesh;
+  g->vertex_count = vertices.size();
+  g->prim_count = triangles.size();
+  g->vertices.resize(3 * vertices.size() + 1, 0.0f);
+  for (std::size_t i = 0; i < vertices.size(); ++i) std::memcpy(&g->vertices[3 * i], &vertices[i], 3 * sizeof(float));
+  g->indices.resize(3 * triangles.size());
+  for (std::size_t i = 0; i < triangles.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t idx = triangles[i][k];
+      if (idx >= vertices.size())
+        throw std::out_of_range("add_mesh: triangle " + std::to_string(i) + " has vertex index " +
+                                std::to_string(idx) + ", but there are " + std::to_string(vertices.size()) +
+                                " vertices");
+      g->indices[3 * i + k] = idx;
+    }
+  m_impl->data.geoms.push_back(std::move(g));
+  m_impl->data.top_dirty = true;
+  m_impl->dirty = true;
+  return static_cast<std::uint32_t>(m_impl->data.geoms.size() - 1);
+}
+
+std::uint32_t Scene::add_spheres(StridedView<const Point3f> centers, StridedView<const float> radii) {
+  if (centers.empty() || centers.size() != radii.size())
+    throw std::invalid_argument("add_spheres: need at least one sphere and as many radii as centers, got " +
+                                std::to_string(centers.size()) + " centers and " + std::to_string(radii.size()) +
+                                " radii");
+  check_finite_points(centers, "add_spheres", "centers");
+  auto g = std::make_unique<GeometryData>();
+  g->kind = GeomKind::spheres;
+  g->prim_count = centers.size();
+  g->spheres.resize(4 * centers.size());
+  for (std::size_t i = 0; i < centers.size(); ++i) {
+    const float r = radii[i];
+    if (!(r > 0) || !std::isfinite(r))
+      throw std::invalid_argument("add_spheres: radii must be finite and > 0; radii[" + std::to_string(i) +
+                                  "] is " + num(r));
+    const float s[4] = {centers[i].x, centers[i].y, centers[i].z, r};
+    std::memcpy(&g->spheres[4 * i], s, sizeof s);
+  }
+  m_impl->data.geoms.push_back(std::move(g));
+  m_impl->data.top_dirty = true;
+  m_impl->dirty = true;
+  return static_cast<std::uint32_t>(m_impl->data.geoms.size() - 1);
+}
+
+std::uint32_t Scene::add_instance(std::uint32_t geom_id, const Mat4& object_to_world) {
+  GeometryData& g = m_impl->geometry(geom_id, "add_instance");
+  const Mat4 inv = inverse_affine(object_to_world, "add_instance");
+  const auto id = static_cast<std::uint32_t>(m_impl->data.insts.size());
+  m_impl->data.insts.push_back({geom_id, object_to_world, inv});
+  g.instances.push_back(id);
+  m_impl->data.top_dirty = true;
+  m_impl->dirty = true;
+  return id;
+}
+
+void Scene::set_transform(std::uint32_t inst_id, const Mat4& object_to_world) {
+  auto& insts = m_impl->data.insts;
+  if (inst_id >= insts.size())
+    throw std::out_of_range("set_transform: inst_id " + std::to_string(inst_id) + " out of range (the scene has " +
+                            std::to_string(insts.size()) + " instances)");
+  insts[inst_id].to_object = inverse_affine(object_to_world, "set_transform");
+  insts[inst_id].to_world = object_to_world;
+  m_impl->data.top_dirty = true;
+  m_impl->dirty = true;
+}
+
+void Scene::update_vertices(std::uint32_t geom_id, StridedView<const Point3f> vertices) {
+  GeometryData& g = m_impl->geometry(geom_id, "update_vertices");
+  if (g.kind != GeomKind::mesh)
+    throw std::invalid_argument("update_vertices: geometry " + std::to_string(geom_id) + " is not a mesh");
+  if (vertices.size() != g.vertex_count)
+    throw std::invalid_argument("update_vertices: mesh " + std::to_string(geom_id) + " has " +
+                                std::to_string(g.vertex_count) + " vertices, got " + std::to_string(vertices.size()));
+  check_finite_points(vertices, "update_vertices", "vertices");
+  for (std::size_t i = 0; i < vertices.size(); ++i) std::memcpy(&g.vertices[3 * i], &vertices[i], 3 * sizeof(float));
+  if (g.change == detail::Change::none) g.change = detail::Change::refit;
+  m_impl->data.top_dirty = true;  // the instance bounds move with the mesh
+  m_impl->dirty = true;
+}
+
+void Scene::rebuild(std::uint32_t geom_id) {
+  m_impl->geometry(geom_id, "rebuild").change = detail::Change::rebuild;
+  m_impl->data.top_dirty = true;
+  m_impl->dirty = true;
+}
+
+void Scene::commit() {
+  SceneImpl& s = *m_impl;
+  if (s.data.geoms.empty()) throw std::invalid_argument("commit: the scene has no geometry");
+  if (!s.dirty) return;
+  if (s.data.top_dirty) s.rebuild_traced();
+  s.arena.execute([&] { s.backend->commit(s.data); });
+  for (auto& g : s.data.geoms) g->change = detail::Change::none;
+  s.data.top_dirty = false;
+  s.committed = true;
+  s.dirty = false;
+}
+
+void Scene::intersect(const RayBatch& rays, Hits& hits) const {
+  const SceneImpl& s = *m_impl;
+  s.check_query(rays, rays.size(), "intersect");
+  const std::size_t n = rays.size();
+  hits.resize(n);
+  auto body = [&](const tbb::blocked_range<std::size_t>& range) {
+    detail::Ray ray[kChunk];
+    detail::Hit hit[kChunk];
+    bool valid[kChunk];
+    for (std::size_t begin = range.begin(); begin < range.end(); begin += kChunk) {
+      const std::size_t m = std::min(kChunk, range.end() - begin);
+      SceneImpl::prepare(rays, begin, m, ray, valid);
+      std::size_t packed = 0;  // valid rays, compacted
+      detail::Ray live[kChunk];
+      for (std::size_t i = 0; i < m; ++i)
+        if (valid[i]) live[packed++] = ray[i];
+      for (std::size_t i = 0; i < packed; ++i) hit[i] = {kInf, 0, 0, -1, -1, -1};
+      s.backend->intersect(live, hit, packed);
+      std::size_t k = 0;
+      for (std::size_t i = 0; i < m; ++i) {
+        const std::size_t j = begin + i;
+        const detail::Hit h = valid[i] ? hit[k++] : detail::Hit{kInf, 0, 0, -1, -1, -1};
+        hits.t[j] = h.t, hits.u[j] = h.u, hits.v[j] = h.v;
+        hits.prim_id[j] = h.prim_id, hits.geom_id[j] = h.geom_id, hits.inst_id[j] = h.inst_id;
+        float* nrm = &hits.normal[3 * j];
+        if (h.geom_id >= 0) s.normal(ray[i], h, nrm);
+        else nrm[0] = nrm[1] = nrm[2] = 0.0f;
+      }
+    }
+  };
+  const_cast<tbb::task_arena&>(s.arena).execute(
+      [&] { tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4 * kChunk), body); });
+}
+
+void Scene::occluded(const RayBatch& rays, StridedView<bool> out) const {
+  const SceneImpl& s = *m_impl;
+  s.check_query(rays, out.size(), "occluded");
+  auto body = [&](const tbb::blocked_range<std::size_t>& range) {
+    detail::Ray ray[kChunk], live[kChunk];
+    bool valid[kChunk], hit[kChunk];
+    for (std::size_t begin = range.begin(); begin < range.end(); begin += kChunk) {
+      const std::size_t m = std::min(kChunk, range.end() - begin);
+      SceneImpl::prepare(rays, begin, m, ray, valid);
+      std::size_t packed = 0;
+      for (std::size_t i = 0; i < m; ++i)
+        if (valid[i]) live[packed++] = ray[i];
+      for (std::size_t i = 0; i < packed; ++i) hit[i] = false;
+      s.backend->occluded(live, hit, packed);
+      std::size_t k = 0;
+      for (std::size_t i = 0; i < m; ++i) out[begin + i] = valid[i] ? hit[k++] : false;
+    }
+  };
+  const_cast<tbb::task_arena&>(s.arena).execute(
+      [&] { tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays.size(), 4 * kChunk), body); });
+}
+
+SceneStats Scene::stats() const {
+  const SceneImpl& s = *m_impl;
+  SceneStats st;
+  st.backend = s.options.backend;
+  st.geometry_count = s.data.geoms.size();
+  st.instance_count = s.data.insts.size();
+  st.traced_instances = s.data.traced.size();
+  s.backend->stats(st);
+  return st;
+}
+
+Backend Scene::backend() const { return m_impl->options.backend; }
+int Scene::threads() const { return const_cast<tbb::task_arena&>(m_impl->arena).max_concurrency(); }
+bool Scene::committed() const { return m_impl->committed && !m_impl->dirty; }
+
+}  // namespace gfxcore

@@ -1,0 +1,560 @@
+// BVH builders, the watertight triangle test and scenes (both backends), against the
+// seed's worked numbers, brute-force oracles and each other.
+#include <gfxcore/bvh.h>
+#include <gfxcore/scene.h>
+
+#include "icosphere.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+using namespace gfxcore;
+
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+using Tri = std::array<std::uint32_t, 3>;
+
+Aabb box(float x0, float y0, float z0, float x1, float y1, float z1) {
+  Aabb b;
+  b.lo = {x0, y0, z0};
+  b.hi = {x1, y1, z1};
+  return b;
+}
+
+bool contains(const Aabb& o, const Aabb& i) {
+  return o.lo.x <= i.lo.x && o.lo.y <= i.lo.y && o.lo.z <= i.lo.z && o.hi.x >= i.hi.x && o.hi.y >= i.hi.y &&
+         o.hi.z >= i.hi.z;
+}
+bool same(const Aabb& a, const Aabb& b) {
+  return a.lo.x == b.lo.x && a.lo.y == b.lo.y && a.lo.z == b.lo.z && a.hi.x == b.hi.x && a.hi.y == b.hi.y &&
+         a.hi.z == b.hi.z;
+}
+Aabb merge(Aabb a, const Aabb& b) {
+  a.lo = {std::min(a.lo.x, b.lo.x), std::min(a.lo.y, b.lo.y), std::min(a.lo.z, b.lo.z)};
+  a.hi = {std::max(a.hi.x, b.hi.x), std::max(a.hi.y, b.hi.y), std::max(a.hi.z, b.hi.z)};
+  return a;
+}
+
+struct Soup {
+  std::vector<Point3f> v;
+  std::vector<Tri> f;
+  std::vector<Aabb> boxes() const {
+    std::vector<Aabb> b;
+    for (const Tri& t : f) {
+      Aabb x;
+      for (auto i : t) x = merge(x, box(v[i].x, v[i].y, v[i].z, v[i].x, v[i].y, v[i].z));
+      b.push_back(x);
+    }
+    return b;
+  }
+};
+
+// Small random triangles in a cube (seeded).
+Soup random_soup(std::size_t n, unsigned seed, float extent = 10.0f, float size = 0.5f) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> pos(-extent, extent), off(-size, size);
+  Soup s;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Point3f c{pos(rng), pos(rng), pos(rng)};
+    for (int k = 0; k < 3; ++k) s.v.push_back({c.x + off(rng), c.y + off(rng), c.z + off(rng)});
+    s.f.push_back({std::uint32_t(3 * i), std::uint32_t(3 * i + 1), std::uint32_t(3 * i + 2)});
+  }
+  return s;
+}
+
+// Checks that every node bounds what is under it and every primitive is in one leaf.
+void check_invariants(const Bvh& bvh, const std::vector<Aabb>& boxes, int max_leaf) {
+  const auto& nodes = bvh.nodes();
+  std::vector<int> seen(boxes.size(), 0);
+  std::vector<std::uint32_t> stack{0};
+  while (!stack.empty()) {
+    const BvhNode& n = nodes[stack.back()];
+    stack.pop_back();
+    if (n.is_leaf()) {
+      EXPECT_LE(n.count, std::uint32_t(max_leaf));
+      for (std::uint32_t k = 0; k < n.count; ++k) {
+        const std::uint32_t p = bvh.prim_indices()[n.first + k];
+        ++seen[p];
+        EXPECT_TRUE(contains(n.bounds, boxes[p]));
+      }
+    } else {
+      ASSERT_LT(n.first + 1, nodes.size());
+      EXPECT_TRUE(contains(n.bounds, nodes[n.first].bounds));
+      EXPECT_TRUE(contains(n.bounds, nodes[n.first + 1].bounds));
+      stack.push_back(n.first);
+      stack.push_back(n.first + 1);
+    }
+  }
+  for (int s : seen) EXPECT_EQ(s, 1);
+}
+
+RayBatch rows(const std::vector<Point3f>& o, const std::vector<Vector3f>& d, const float& tnear, const float& tfar) {
+  return RayBatch::from_rows({o.data(), o.size()}, {d.data(), d.size()}, RayBatch::uniform(tnear, o.size()),
+                             RayBatch::uniform(tfar, o.size()));
+}
+
+void random_rays(std::size_t n, unsigned seed, float extent, std::vector<Point3f>& o, std::vector<Vector3f>& d) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> pos(-extent, extent);
+  std::normal_distribution<float> g;
+  o.resize(n);
+  d.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    o[i] = {pos(rng), pos(rng), pos(rng)};
+    d[i] = {g(rng), g(rng), g(rng)};
+  }
+}
+
+}  // namespace
+
+// ---- seed numbers ------------------------------------------------------------------
+
+TEST(Triangle, SeedMollerTrumboreExample) {
+  const auto h = intersect_triangle({0.5f, 0.5f, 0}, {0, 0, -1}, {0, 0, -3}, {2, 0, -4}, {0, 2, -4});
+  ASSERT_TRUE(h.has_value());
+  EXPECT_FLOAT_EQ(h->t, 3.5f);
+  EXPECT_FLOAT_EQ(h->u, 0.25f);
+  EXPECT_FLOAT_EQ(h->v, 0.25f);
+  // Hit point from barycentrics (1 - u - v, u, v) = (0.5, 0.25, 0.25).
+  const float w = 1 - h->u - h->v;
+  EXPECT_FLOAT_EQ(w, 0.5f);
+  EXPECT_FLOAT_EQ(w * 0 + h->u * 2 + h->v * 0, 0.5f);
+  EXPECT_FLOAT_EQ(w * 0 + h->u * 0 + h->v * 2, 0.5f);
+  EXPECT_FLOAT_EQ(w * -3 + h->u * -4 + h->v * -4, -3.5f);
+  EXPECT_FALSE(intersect_triangle({0.5f, 0.5f, 0}, {0, 0, -1}, {0, 0, -3}, {2, 0, -4}, {0, 2, -4}, 0, 3.4f));
+  EXPECT_FALSE(intersect_triangle({0.5f, 0.5f, 0}, {0, 0, 1}, {0, 0, -3}, {2, 0, -4}, {0, 2, -4}));
+  EXPECT_FALSE(intersect_triangle({1.5f, 1.5f, 0}, {0, 0, -1}, {0, 0, -3}, {2, 0, -4}, {0, 2, -4}));
+  EXPECT_FALSE(intersect_triangle({0.5f, 0.5f, 0}, {0, 0, 0}, {0, 0, -3}, {2, 0, -4}, {0, 2, -4}));
+  EXPECT_FALSE(intersect_triangle({0.5f, 0.5f, 0}, {NAN, 0, -1}, {0, 0, -3}, {2, 0, -4}, {0, 2, -4}));
+}
+
+TEST(Sah, SeedBoxCosts) {
+  const Aabb parent = box(0, 0, 0, 4, 2, 2);  // area 40
+  EXPECT_DOUBLE_EQ(surface_area(parent), 40.0);
+  EXPECT_NEAR(sah_split_cost(parent, box(0, 0, 0, 2, 2, 2), 6, box(2, 0, 0, 4, 2, 2), 6), 8.2, 1e-12);
+  EXPECT_NEAR(sah_split_cost(parent, box(0, 0, 0, 1, 2, 2), 3, box(1, 0, 0, 4, 2, 2), 9), 9.4, 1e-12);
+  EXPECT_DOUBLE_EQ(sah_leaf_cost(12), 12.0);
+}
+
+TEST(Sah, BuildersPickTheSeedMidpointSplit) {
+  // 12 primitives: 6 fill the left 2x2x2 half, 6 the right one.
+  std::vector<Aabb> boxes;
+  for (int i = 0; i < 6; ++i) boxes.push_back(box(0, 0, 0, 2, 2, 2));
+  for (int i = 0; i < 6; ++i) boxes.push_back(box(2, 0, 0, 4, 2, 2));
+  for (BuildMethod m : {BuildMethod::binned, BuildMethod::sweep}) {
+    BuildOptions o;
+    o.method = m;
+    const Bvh bvh = Bvh::build({boxes.data(), boxes.size()}, o);
+    const BvhStats s = bvh.stats();
+    EXPECT_EQ(s.node_count, 3u);
+    EXPECT_EQ(s.leaf_count, 2u);
+    EXPECT_EQ(s.depth, 2u);
+    EXPECT_NEAR(s.sah_cost, 8.2, 1e-9);
+    // A leaf would cost 12: with a leaf limit of 12 and a dear traversal it stays one.
+    o.max_leaf_size = 12;
+    o.traversal_cost = 4.0f;  // 4 + 7.2 = 11.2 < 12: still split
+    EXPECT_EQ(Bvh::build({boxes.data(), boxes.size()}, o).stats().node_count, 3u);
+    o.traversal_cost = 5.0f;  // 12.2 > 12: leaf
+    const BvhStats leaf = Bvh::build({boxes.data(), boxes.size()}, o).stats();
+    EXPECT_EQ(leaf.node_count, 1u);
+    EXPECT_NEAR(leaf.sah_cost, 12.0, 1e-12);
+  }
+}
+
+// ---- BVH invariants ----------------------------------------------------------------
+
+TEST(Bvh, InvariantsAndSweepQuality) {
+  const Soup soup = random_soup(20000, 7);
+  const auto boxes = soup.boxes();
+  double cost[2];
+  for (BuildMethod m : {BuildMethod::binned, BuildMethod::sweep}) {
+    BuildOptions o;
+    o.method = m;
+    const Bvh bvh = Bvh::build({boxes.data(), boxes.size()}, o);
+    check_invariants(bvh, boxes, o.max_leaf_size);
+    const BvhStats s = bvh.stats();
+    EXPECT_EQ(s.node_count, 2 * s.leaf_count - 1);
+    EXPECT_LT(s.depth, 64u);
+    cost[int(m)] = s.sah_cost;
+  }
+  RecordProperty("sah_binned", std::to_string(cost[0]));
+  RecordProperty("sah_sweep", std::to_string(cost[1]));
+  std::printf("SAH cost, 20000 random triangles: binned(16) %.3f sweep %.3f\n", cost[0], cost[1]);
+  EXPECT_LE(cost[1], cost[0] * 1.01);
+  EXPECT_GT(cost[1], cost[0] * 0.85);
+}
+
+TEST(Bvh, BinCountAndLeafSizeAreHonoured) {
+  const auto boxes = random_soup(3000, 3).boxes();
+  BuildOptions o;
+  o.max_leaf_size = 2;
+  o.intersection_cost = 100.0f;  // prefers big leaves, capped at 2
+  o.bins = 4;
+  const Bvh bvh = Bvh::build({boxes.data(), boxes.size()}, o);
+  check_invariants(bvh, boxes, 2);
+  EXPECT_LE(bvh.stats().max_leaf_size, 2u);
+  // Identical centroids cannot be split by the SAH; a forced split halves them.
+  std::vector<Aabb> same_boxes(100, box(0, 0, 0, 1, 1, 1));
+  const Bvh b2 = Bvh::build({same_boxes.data(), same_boxes.size()});
+  check_invariants(b2, same_boxes, kDefaultMaxLeafSize);
+}
+
+TEST(Bvh, RefitEqualsBruteForceAndRebuildBounds) {
+  Soup soup = random_soup(5000, 11);
+  BuildOptions o;
+  Bvh bvh = Bvh::build({soup.boxes().data(), soup.f.size()}, o);
+  std::mt19937 rng(5);
+  std::normal_distribution<float> g(0, 0.3f);
+  for (auto& p : soup.v) p = {p.x * 1.1f + g(rng), p.y + g(rng), p.z - g(rng)};
+  const auto moved = soup.boxes();
+  bvh.refit({moved.data(), moved.size()});
+  check_invariants(bvh, moved, o.max_leaf_size);
+  // Each node's box is exactly the union of its primitives' boxes (brute force).
+  const auto& nodes = bvh.nodes();
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    Aabb want;
+    std::vector<std::uint32_t> stack{std::uint32_t(i)};
+    while (!stack.empty()) {
+      const BvhNode& n = nodes[stack.back()];
+      stack.pop_back();
+      if (n.is_leaf())
+        for (std::uint32_t k = 0; k < n.count; ++k) want = merge(want, moved[bvh.prim_indices()[n.first + k]]);
+      else
+        stack.push_back(n.first), stack.push_back(n.first + 1);
+    }
+    ASSERT_TRUE(same(nodes[i].bounds, want)) << "node " << i;
+  }
+  EXPECT_TRUE(same(bvh.bounds(), Bvh::build({moved.data(), moved.size()}, o).bounds()));
+  EXPECT_THROW(bvh.refit({moved.data(), 10}), std::invalid_argument);
+}
+
+TEST(Bvh, BadInputsThrow) {
+  std::vector<Aabb> boxes = {box(0, 0, 0, 1, 1, 1), box(0, 0, 0, NAN, 1, 1)};
+  EXPECT_THROW(Bvh::build({boxes.data(), 0}), std::invalid_argument);
+  EXPECT_THROW(Bvh::build({boxes.data(), 2}), std::invalid_argument);
+  BuildOptions o;
+  o.bins = 1;
+  EXPECT_THROW(Bvh::build({boxes.data(), 1}, o), std::invalid_argument);
+  o = {};
+  o.max_leaf_size = 0;
+  EXPECT_THROW(Bvh::build({boxes.data(), 1}, o), std::invalid_argument);
+}
+
+// ---- scenes --------------------------------------------------------------------------
+
+class SceneTest : public ::testing::TestWithParam<Backend> {
+ protected:
+  void SetUp() override {
+    if (GetParam() == Backend::embree && !have_embree()) GTEST_SKIP() << "built without Embree";
+  }
+  SceneOptions options(int threads = 0) const {
+    SceneOptions o;
+    o.backend = GetParam();
+    o.threads = threads;
+    return o;
+  }
+};
+
+TEST_P(SceneTest, ClosestHitEqualsBruteForce) {
+  const Soup soup = random_soup(3000, 21);
+  Scene scene(options());
+  scene.add_mesh({soup.v.data(), soup.v.size()}, {soup.f.data(), soup.f.size()});
+  scene.commit();
+  std::vector<Point3f> o;
+  std::vector<Vector3f> d;
+  random_rays(4000, 22, 12.0f, o, d);
+  const float tnear = 0, tfar = kInf;
+  Hits hits;
+  scene.intersect(rows(o, d, tnear, tfar), hits);
+  std::vector<bool> occ_buf(o.size());
+  std::unique_ptr<bool[]> occ(new bool[o.size()]);
+  scene.occluded(rows(o, d, tnear, tfar), {occ.get(), o.size()});
+  std::size_t hit_count = 0, disagree = 0;
+  for (std::size_t i = 0; i < o.size(); ++i) {
+    float best = kInf;
+    int best_prim = -1;
+    for (std::size_t p = 0; p < soup.f.size(); ++p) {
+      const auto& t = soup.f[p];
+      const auto h = intersect_triangle(o[i], d[i], soup.v[t[0]], soup.v[t[1]], soup.v[t[2]]);
+      if (h && h->t < best) best = h->t, best_prim = int(p);
+    }
+    hit_count += best_prim >= 0;
+    EXPECT_EQ(bool(occ[i]), best_prim >= 0);
+    if (hits.prim_id[i] != best_prim) {
+      ++disagree;
+      continue;
+    }
+    if (best_prim >= 0) {
+      EXPECT_NEAR(hits.t[i], best, 1e-5f * best) << i;
+      EXPECT_EQ(hits.geom_id[i], 0);
+      EXPECT_EQ(hits.inst_id[i], -1);
+    } else {
+      EXPECT_EQ(hits.t[i], kInf);
+    }
+  }
+  EXPECT_GT(hit_count, o.size() / 10);
+  // Native traces with the very test of the oracle: no disagreement at all. Embree's
+  // own test may differ on rays grazing an edge.
+  if (GetParam() == Backend::native) EXPECT_EQ(disagree, 0u);
+  else EXPECT_LE(disagree, 2u);
+}
+
+TEST_P(SceneTest, InstancesSpheresAndNormals) {
+  Scene scene(options());
+  const Point3f v[] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  const Tri f[] = {{0, 1, 2}};
+  const auto tri = scene.add_mesh({v, 3}, {f, 1});
+  const Point3f c[] = {{0, 0, -10}};
+  const float r[] = {2.0f};
+  const auto sph = scene.add_spheres({c, 1}, {r, 1});
+  scene.commit();
+  // In place: the triangle at z = 0 faces +z; the sphere.
+  std::vector<Point3f> o = {{0.25f, 0.25f, 5}, {0, 0, 5}, {0, 0, -10}};
+  std::vector<Vector3f> d = {{0, 0, -1}, {0, 0, -1}, {1, 0, 0}};
+  const float tn = 0, tf = kInf;
+  Hits h;
+  scene.intersect(rows(o, d, tn, tf), h);
+  EXPECT_EQ(h.geom_id[0], int(tri));
+  EXPECT_FLOAT_EQ(h.t[0], 5.0f);
+  EXPECT_FLOAT_EQ(h.normal[2], 1.0f);
+  EXPECT_FLOAT_EQ(h.u[0], 0.25f);
+  EXPECT_EQ(h.geom_id[1], int(tri));  // the vertex (0, 0, 0) is hit exactly
+  EXPECT_EQ(h.geom_id[2], int(sph));  // from the center: the far root
+  EXPECT_NEAR(h.t[2], 2.0f, 1e-6f);
+  EXPECT_NEAR(h.normal[6], 1.0f, 1e-6f);
+  // Once instanced, only the instances are traced.
+  const auto i0 = scene.add_instance(tri, translate(10, 0, 0) * scale(2, 2, 2));
+  scene.commit();
+  o = {{0.25f, 0.25f, 5}, {10.5f, 0.5f, 5}, {10.5f, 0.5f, -5}};
+  d = {{0, 0, -1}, {0, 0, -2}, {0, 0, 1}};
+  scene.intersect(rows(o, d, tn, tf), h);
+  EXPECT_EQ(h.geom_id[0], int(sph));  // the untransformed triangle is gone
+  EXPECT_EQ(h.geom_id[1], int(tri));
+  EXPECT_EQ(h.inst_id[1], int(i0));
+  EXPECT_FLOAT_EQ(h.t[1], 2.5f);  // t in units of |d|
+  EXPECT_NEAR(h.u[1], 0.25f, 1e-6f);
+  EXPECT_NEAR(h.normal[3 * 1 + 2], 1.0f, 1e-6f);
+  EXPECT_EQ(h.inst_id[2], int(i0));
+  EXPECT_NEAR(h.normal[3 * 2 + 2], 1.0f, 1e-6f);  // geometric normal, not flipped
+  // set_transform + commit moves it; the query before the commit is refused.
+  scene.set_transform(i0, translate(20, 0, 0) * rotate(90, {1, 0, 0}));
+  EXPECT_THROW(scene.intersect(rows(o, d, tn, tf), h), std::invalid_argument);
+  scene.commit();
+  o = {{20.25f, 5, 0.25f}};
+  d = {{0, -1, 0}};
+  scene.intersect(rows(o, d, tn, tf), h);
+  EXPECT_EQ(h.inst_id[0], int(i0));
+  EXPECT_NEAR(h.t[0], 5.0f, 1e-5f);
+  EXPECT_NEAR(h.normal[1], -1.0f, 1e-6f);  // Rx(90) carries +z to -y
+}
+
+TEST_P(SceneTest, DegenerateRaysMissWithoutFaults) {
+  const Soup soup = random_soup(500, 31, 2.0f, 1.0f);
+  Scene scene(options());
+  scene.add_mesh({soup.v.data(), soup.v.size()}, {soup.f.data(), soup.f.size()});
+  scene.commit();
+  std::vector<Point3f> o = {{0, 0, 0}, {NAN, 0, 0}, {0, 0, 0}, {0, 0, 0}, {0, 0, 5}, {0, 0, 0}, {0, 0, 0}};
+  std::vector<Vector3f> d = {{0, 0, 0}, {0, 0, 1}, {0, NAN, 1}, {0, 0, -1}, {0, 0, -1}, {1, 0, 0}, {0, INFINITY, 0}};
+  std::vector<float> tnear = {0, 0, 0, NAN, 0, 0, 0}, tfar = {kInf, kInf, kInf, kInf, kInf, kInf, kInf};
+  const RayBatch rays = RayBatch::from_rows({o.data(), o.size()}, {d.data(), d.size()}, {tnear.data(), 7},
+                                            {tfar.data(), 7});
+  Hits h;
+  scene.intersect(rays, h);
+  for (int i : {0, 1, 2, 3, 6}) {
+    EXPECT_EQ(h.t[i], kInf) << i;
+    EXPECT_EQ(h.prim_id[i], -1) << i;
+  }
+  EXPECT_GE(h.prim_id[4], 0);  // axis-parallel rays trace normally
+  EXPECT_GE(h.prim_id[5], 0);
+}
+
+TEST_P(SceneTest, ThreadCountDoesNotChangeResults) {
+  const Soup soup = random_soup(20000, 41);
+  std::vector<Point3f> o;
+  std::vector<Vector3f> d;
+  random_rays(20000, 42, 10.0f, o, d);
+  const float tn = 0, tf = kInf;
+  Hits h[2];
+  for (int threads : {1, 2}) {
+    Scene scene(options(threads));
+    scene.add_mesh({soup.v.data(), soup.v.size()}, {soup.f.data(), soup.f.size()});
+    scene.commit();
+    EXPECT_EQ(scene.threads(), threads);
+    scene.intersect(rows(o, d, tn, tf), h[threads - 1]);
+  }
+  EXPECT_EQ(h[0].t, h[1].t);
+  EXPECT_EQ(h[0].prim_id, h[1].prim_id);
+  EXPECT_EQ(h[0].u, h[1].u);
+  EXPECT_EQ(h[0].normal, h[1].normal);
+}
+
+// A closed icosphere (81,920 triangles, radius 100) moved to ~1e5: rays from inside
+// must all hit it (the seed allows 0.002%).
+TEST_P(SceneTest, WatertightClosedMeshFarFromOrigin) {
+  auto mesh = gfxcore::testing::make_icosphere(6);
+  const Point3f center{1e5f, -1e5f, 1e5f};
+  for (auto& p : mesh.vertices) p = {center.x + 100 * p.x, center.y + 100 * p.y, center.z + 100 * p.z};
+  Scene scene(options());
+  scene.add_mesh({mesh.vertices.data(), mesh.vertices.size()}, {mesh.triangles.data(), mesh.triangles.size()});
+  scene.commit();
+  std::vector<Point3f> o;
+  std::vector<Vector3f> d;
+  random_rays(100000, 51, 50.0f, o, d);
+  for (auto& p : o) p = {center.x + p.x, center.y + p.y, center.z + p.z};
+  // Rays aimed exactly at mesh vertices (shared by 5 or 6 triangles) too.
+  for (std::size_t i = 0; i < 20000; ++i) {
+    const Point3f& v = mesh.vertices[(i * 7919) % mesh.vertices.size()];
+    o.push_back(center);
+    d.push_back({v.x - center.x, v.y - center.y, v.z - center.z});
+  }
+  const float tn = 0, tf = kInf;
+  Hits h;
+  scene.intersect(rows(o, d, tn, tf), h);
+  std::size_t misses = 0, vertex_misses = 0;
+  for (std::size_t i = 0; i < 100000; ++i) misses += h.prim_id[i] < 0;
+  for (std::size_t i = 100000; i < o.size(); ++i) vertex_misses += h.prim_id[i] < 0;
+  std::printf("%s: %zu of 100000 random rays and %zu of 20000 vertex-aimed rays from inside missed\n",
+              backend_name(GetParam()), misses, vertex_misses);
+  EXPECT_LE(double(misses), 2e-5 * 100000);
+  // Native: the watertight test never misses. Embree's triangle test is not watertight
+  // at vertices; its count is reported, and bounded loosely.
+  if (GetParam() == Backend::native) EXPECT_EQ(misses + vertex_misses, 0u);
+  else EXPECT_LE(vertex_misses, 2000u);
+}
+
+// A grid of unit squares split into triangles; rays aimed exactly at the shared edges
+// and vertices, straight down and obliquely, never slip through.
+TEST(Watertight, GridEdgesAndVerticesNeverSlipThrough) {
+  const int n = 16;
+  for (float offset : {0.0f, 1e5f}) {
+    std::vector<Point3f> v;
+    std::vector<Tri> f;
+    for (int y = 0; y <= n; ++y)
+      for (int x = 0; x <= n; ++x) v.push_back({offset + float(x), offset + float(y), offset});
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const std::uint32_t a = std::uint32_t(y * (n + 1) + x), b = a + 1, c = a + std::uint32_t(n) + 1, e = c + 1;
+        f.push_back({a, b, e});
+        f.push_back({a, e, c});
+      }
+    Scene scene;
+    scene.add_mesh({v.data(), v.size()}, {f.data(), f.size()});
+    scene.commit();
+    std::vector<Point3f> o;
+    std::vector<Vector3f> d;
+    for (int y = 1; y < n; ++y)
+      for (int x = 1; x < n; ++x)
+        for (float fx : {0.0f, 0.5f})
+          for (float fy : {0.0f, 0.5f})
+            for (const Vector3f dir : {Vector3f{0, 0, -1}, Vector3f{0.3f, -0.2f, -1}, Vector3f{-0.7f, 0.7f, -1}}) {
+              const Point3f target{offset + x + fx, offset + y + fy, offset};  // vertices, edges, diagonals
+              o.push_back({target.x - 3 * dir.x, target.y - 3 * dir.y, target.z - 3 * dir.z});
+              d.push_back(dir);
+            }
+    const float tn = 0, tf = kInf;
+    Hits h;
+    scene.intersect(rows(o, d, tn, tf), h);
+    std::size_t misses = 0;
+    for (std::size_t i = 0; i < o.size(); ++i) misses += h.prim_id[i] < 0;
+    EXPECT_EQ(misses, 0u) << "offset " << offset;
+  }
+}
+
+TEST_P(SceneTest, RefitMatchesRebuild) {
+  Soup soup = random_soup(4000, 61);
+  Scene scene(options());
+  const auto m = scene.add_mesh({soup.v.data(), soup.v.size()}, {soup.f.data(), soup.f.size()});
+  scene.commit();
+  for (auto& p : soup.v) p = {p.x + 0.01f * p.y * p.y, p.y, p.z * 0.9f};
+  scene.update_vertices(m, {soup.v.data(), soup.v.size()});
+  scene.commit();
+  Scene fresh(options());
+  fresh.add_mesh({soup.v.data(), soup.v.size()}, {soup.f.data(), soup.f.size()});
+  fresh.commit();
+  std::vector<Point3f> o;
+  std::vector<Vector3f> d;
+  random_rays(5000, 62, 10.0f, o, d);
+  const float tn = 0, tf = kInf;
+  Hits a, b;
+  scene.intersect(rows(o, d, tn, tf), a);
+  fresh.intersect(rows(o, d, tn, tf), b);
+  EXPECT_EQ(a.prim_id, b.prim_id);
+  EXPECT_EQ(a.t, b.t);
+}
+
+TEST_P(SceneTest, MisuseThrows) {
+  Scene scene(options());
+  const Point3f v[] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  const Tri bad[] = {{0, 1, 3}};
+  const Tri good[] = {{0, 1, 2}};
+  EXPECT_THROW(scene.commit(), std::invalid_argument);  // empty
+  EXPECT_THROW(scene.add_mesh({v, 3}, {bad, 1}), std::out_of_range);
+  const auto m = scene.add_mesh({v, 3}, {good, 1});
+  std::vector<Point3f> o = {{0, 0, 1}};
+  std::vector<Vector3f> d = {{0, 0, -1}};
+  const float tn = 0, tf = kInf;
+  Hits h;
+  EXPECT_THROW(scene.intersect(rows(o, d, tn, tf), h), std::invalid_argument);  // not committed
+  Mat4 projective = Mat4::identity();
+  projective(3, 2) = -1;
+  EXPECT_THROW(scene.add_instance(m, projective), std::invalid_argument);
+  EXPECT_THROW(scene.add_instance(m, scale(0, 1, 1)), std::invalid_argument);
+  EXPECT_THROW(scene.add_instance(7, Mat4::identity()), std::out_of_range);
+  EXPECT_THROW(scene.set_transform(0, Mat4::identity()), std::out_of_range);
+  EXPECT_THROW(scene.update_vertices(m, {v, 2}), std::invalid_argument);
+  const float radius[] = {-1};
+  EXPECT_THROW(scene.add_spheres({v, 1}, {radius, 1}), std::invalid_argument);
+  SceneOptions bad_threads = options();
+  bad_threads.threads = -1;
+  EXPECT_THROW(Scene{bad_threads}, std::invalid_argument);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, SceneTest, ::testing::Values(Backend::native, Backend::embree),
+                         [](const auto& info) { return std::string(backend_name(info.param)); });
+
+TEST(SceneEmbree, AgreesWithNativeOnMixedInstancedScene) {
+  if (!have_embree()) GTEST_SKIP() << "built without Embree";
+  const Soup soup = random_soup(5000, 71, 3.0f, 0.4f);
+  std::vector<Point3f> centers;
+  std::vector<float> radii;
+  std::mt19937 rng(72);
+  std::uniform_real_distribution<float> u(-3, 3), ur(0.05f, 0.3f);
+  for (int i = 0; i < 300; ++i) centers.push_back({u(rng), u(rng), u(rng)}), radii.push_back(ur(rng));
+  Hits h[2];
+  std::vector<Point3f> o;
+  std::vector<Vector3f> d;
+  random_rays(30000, 73, 12.0f, o, d);
+  const float tn = 0, tf = kInf;
+  for (Backend b : {Backend::native, Backend::embree}) {
+    SceneOptions opt;
+    opt.backend = b;
+    Scene s(opt);
+    const auto m = s.add_mesh({soup.v.data(), soup.v.size()}, {soup.f.data(), soup.f.size()});
+    const auto sp = s.add_spheres({centers.data(), centers.size()}, {radii.data(), radii.size()});
+    s.add_instance(m, translate(4, 0, 0) * rotate(30, {0, 1, 1}));
+    s.add_instance(m, translate(-4, 1, 0) * scale(1, 2, 0.5));
+    s.add_instance(sp, translate(0, 5, 0));
+    s.commit();
+    s.intersect(rows(o, d, tn, tf), h[int(b)]);
+  }
+  std::size_t disagree = 0, hits = 0;
+  for (std::size_t i = 0; i < o.size(); ++i) {
+    hits += h[0].prim_id[i] >= 0;
+    const bool same_hit = h[0].prim_id[i] == h[1].prim_id[i] && h[0].geom_id[i] == h[1].geom_id[i] &&
+                          h[0].inst_id[i] == h[1].inst_id[i];
+    // Relative 1e-5, with a floor at t = 1: at t -> 0 the float ray transforms of the two
+    // backends differ by a fixed absolute amount.
+    const bool close_t =
+        h[0].prim_id[i] < 0 || std::fabs(h[0].t[i] - h[1].t[i]) <= 1e-5f * std::max(h[0].t[i], 1.0f);
+    disagree += !(same_hit && close_t);
+  }
+  std::printf("native vs embree, mixed instanced scene: %zu of %zu rays disagree (%zu hits)\n", disagree, o.size(), hits);
+  EXPECT_GT(hits, o.size() / 10);
+  EXPECT_LE(double(disagree), 1e-4 * double(o.size()));
+}
