@@ -11,6 +11,7 @@ nanobind_add_module(_core NB_STATIC
   arrays.cpp
   core.cpp
   math.cpp
+  scene.cpp
   testing.cpp)
 target_link_libraries(_core PRIVATE gfxcore)
 target_compile_options(_core PRIVATE -Wall -Wextra)

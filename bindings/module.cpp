@@ -8,6 +8,7 @@ namespace nb = nanobind;
 namespace gfxcore::py {
 void bind_core(nb::module_& m);
 void bind_math(nb::module_& m);
+void bind_scene(nb::module_& m);
 void bind_testing(nb::module_& m);
 }  // namespace gfxcore::py
 
@@ -16,5 +17,6 @@ NB_MODULE(_core, m) {
   m.attr("__version__") = GFXCORE_VERSION_STRING;
   gfxcore::py::bind_core(m);
   gfxcore::py::bind_math(m);
+  gfxcore::py::bind_scene(m);
   gfxcore::py::bind_testing(m);
 }

@@ -11,11 +11,14 @@ from __future__ import annotations
 import os as _os
 
 from ._core import (
+    Hits,
+    Scene,
     __version__,
     active_isa,
     build_info,
     embree_runtime_version,
     frustum,
+    intersect_triangle,
     look_at,
     orthographic,
     perspective,
@@ -28,12 +31,15 @@ from ._core import (
 )
 
 __all__ = [
+    "Hits",
+    "Scene",
     "__version__",
     "active_isa",
     "build_info",
     "cmake_dir",
     "embree_runtime_version",
     "frustum",
+    "intersect_triangle",
     "look_at",
     "orthographic",
     "perspective",
