@@ -3,10 +3,20 @@
 add_executable(bench_transform bench_transform.cpp)
 target_link_libraries(bench_transform PRIVATE gfxcore::gfxcore benchmark::benchmark)
 
+add_executable(bench_bvh bench_bvh.cpp)
+target_include_directories(bench_bvh PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)  # icosphere.h
+target_link_libraries(bench_bvh PRIVATE gfxcore::gfxcore benchmark::benchmark)
+
 if(GFXCORE_BUILD_TESTS)
   # The suite runs and its JSON carries the counters dashboards read.
   add_test(NAME bench_transform_json
     COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:bench_transform>
       -DOUT=${CMAKE_CURRENT_BINARY_DIR}/bench_transform.json
       -P ${CMAKE_CURRENT_SOURCE_DIR}/check_json.cmake)
+  # The ray tracing suite on its small workloads (GFXCORE_BENCH_SMALL), for speed.
+  add_test(NAME bench_bvh_json
+    COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:bench_bvh>
+      -DOUT=${CMAKE_CURRENT_BINARY_DIR}/bench_bvh.json
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/check_json.cmake)
+  set_tests_properties(bench_bvh_json PROPERTIES ENVIRONMENT GFXCORE_BENCH_SMALL=1)
 endif()

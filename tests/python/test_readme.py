@@ -13,3 +13,12 @@ def test_readme_example():
     exec(compile(blocks[0], str(README), "exec"), scope)
     x, y, depth = (float(v) for v in scope["xyd"][0])
     assert (round(x, 1), round(y, 1), round(depth, 4)) == (1126.3, 446.5, 0.8163)
+
+
+def test_readme_ray_tracing_example():
+    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), re.S)
+    block = next(b for b in blocks if "gc.Scene" in b)
+    scope: dict = {}
+    exec(compile(block, str(README), "exec"), scope)
+    h = scope["h"]
+    assert (float(h.t[0]), float(h.u[0]), float(h.v[0])) == (3.5, 0.25, 0.25)
