@@ -11,12 +11,15 @@ from __future__ import annotations
 import os as _os
 
 from ._core import (
+    Hits,
     Rasterizer,
+    Scene,
     __version__,
     active_isa,
     build_info,
     embree_runtime_version,
     frustum,
+    intersect_triangle,
     look_at,
     orthographic,
     perspective,
@@ -29,13 +32,16 @@ from ._core import (
 )
 
 __all__ = [
+    "Hits",
     "Rasterizer",
+    "Scene",
     "__version__",
     "active_isa",
     "build_info",
     "cmake_dir",
     "embree_runtime_version",
     "frustum",
+    "intersect_triangle",
     "look_at",
     "orthographic",
     "perspective",

@@ -2,9 +2,11 @@
 #pragma once
 
 #include <gfxcore/build_info.h>
+#include <gfxcore/bvh.h>
 #include <gfxcore/clip.h>
 #include <gfxcore/cpu.h>
 #include <gfxcore/math.h>
 #include <gfxcore/raster.h>
+#include <gfxcore/scene.h>
 #include <gfxcore/version.h>
 #include <gfxcore/view.h>
