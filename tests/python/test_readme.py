@@ -22,3 +22,14 @@ def test_readme_ray_tracing_example():
     exec(compile(block, str(README), "exec"), scope)
     h = scope["h"]
     assert (float(h.t[0]), float(h.u[0]), float(h.v[0])) == (3.5, 0.25, 0.25)
+
+
+def test_readme_rasterizer_example():
+    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), re.S)
+    block = next(b for b in blocks if "gc.Rasterizer" in b)
+    scope: dict = {}
+    exec(compile(block, str(README), "exec"), scope)
+    r = scope["r"]
+    assert r.triangle_id[0, 0] == 0
+    b1, b2 = (round(float(v), 4) for v in r.barycentrics[0, 0])
+    assert (b1, b2) == (0.25, 0.3333)

@@ -35,6 +35,10 @@ struct TileKernel {
     float z, e1, e2, s;
   };
 
+  // Depths written in the current block: their least and greatest, and how many.
+  vf written_min = vf::broadcast(1.0f), written_max = vf::broadcast(0.0f);
+  int written = 0;
+
   // Returns whether any fragment was written.
   bool span(const raster::RasterTriangle& t, int x, int y, int n, const std::int32_t* q,
             const vi* lane_q, const RowTerms& row, vm inside_fb, bool full) {
@@ -72,7 +76,11 @@ struct TileKernel {
     const vf b1 = simd::madd(vf::broadcast(t.e1.cx), fx, vf::broadcast(row.e1)) * inv;
     const vf b2 = simd::madd(vf::broadcast(t.e2.cx), fx, vf::broadcast(row.e2)) * inv;
     simd::store_pairs(job.barycentrics + 2 * at, b1, b2, pass, full);
-    fragments += static_cast<std::uint64_t>(simd::count(pass));
+    const int passed = simd::count(pass);
+    fragments += static_cast<std::uint64_t>(passed);
+    written += passed;
+    written_min = simd::min(written_min, simd::select(pass, z, vf::broadcast(1.0f)));
+    written_max = simd::max(written_max, simd::select(pass, z, vf::broadcast(0.0f)));
     return true;
   }
 
@@ -94,20 +102,40 @@ struct TileKernel {
     return hi > double(job.block_min[block]);
   }
 
-  // Recomputes the depth bounds of a block after writes.
+  // Updates a block's depth bounds after `written` fragments were written to it. Widening
+  // the bounds by the written depths always keeps them valid bounds; when the triangle
+  // wrote every pixel of the block, the written depths are the block's depths, and the
+  // bounds become exact (which is what lets later triangles behind it be rejected).
   void update_bounds(int bx, int by, std::size_t block) {
-    const int y_end = std::min(by + raster::kBlockSize, job.y1);
+    const int w = std::min(raster::kBlockSize, job.x1 - bx), h = std::min(raster::kBlockSize, job.y1 - by);
+    const float lo = simd::reduce_min(written_min), hi = simd::reduce_max(written_max);
+    if (written == w * h) {
+      job.block_min[block] = lo;
+      job.block_max[block] = hi;
+    } else if (written >= kRecomputeAfter) {
+      recompute_bounds(bx, by, w, h, block);
+    } else {
+      job.block_min[block] = std::min(job.block_min[block], lo);
+      job.block_max[block] = std::max(job.block_max[block], hi);
+    }
+  }
+
+  // After this many writes to a block, re-reading its 64 depths for exact bounds pays
+  // off (big triangles: W3); after fewer (small triangles: W1), widening is cheaper.
+  static constexpr int kRecomputeAfter = 16;
+
+  void recompute_bounds(int bx, int by, int w, int h, std::size_t block) {
     vf lo = vf::broadcast(1.0f), hi = vf::broadcast(0.0f);
     float slo = 1.0f, shi = 0.0f;
-    for (int y = by; y < y_end; ++y) {
+    for (int y = by; y < by + h; ++y) {
       const float* row = job.depth + std::size_t(y) * job.stride;
       for (int x = bx; x < bx + raster::kBlockSize; x += W) {
-        if (x + W <= job.x1) {
+        if (x + W <= bx + w) {
           const vf d = vf::load(row + x);
           lo = simd::min(lo, d);
           hi = simd::max(hi, d);
         } else {
-          for (int i = x; i < job.x1; ++i) {
+          for (int i = x; i < bx + w; ++i) {
             slo = std::min(slo, row[i]);
             shi = std::max(shi, row[i]);
           }
@@ -118,30 +146,37 @@ struct TileKernel {
     job.block_max[block] = std::max(shi, simd::reduce_max(hi));
   }
 
-  // The block at (bx, by), restricted to rows [y0, y1) (the triangle's rows in the tile).
-  void block(const raster::RasterTriangle& t, int bx, int by, int y0, int y1, const vi lane_q_all[3]) {
+  // Per-triangle constants of the block walk, for one edge: Q at a block's first pixel
+  // plus `lo` / `hi` is the least / greatest Q over the block.
+  struct EdgeWalk {
+    std::int64_t lo, hi;
+  };
+
+  // The block at (bx, by), restricted to rows [y0, y1) (the triangle's rows in the tile);
+  // qb[e] is each edge's Q at pixel (bx, by).
+  void block(const raster::RasterTriangle& t, int bx, int by, int y0, int y1, const std::int64_t qb[3],
+             const EdgeWalk walk[3], const vi lane_q_all[3]) {
     constexpr int B = raster::kBlockSize;
-    const std::size_t block_index = std::size_t(by / B) * job.block_stride + std::size_t(bx / B);
     // The crossing edges: their Q at pixel (bx, by), their steps and lane offsets.
     std::int32_t q[3], step_x[3], step_y[3];
     vi lane_q[3];
     int n = 0;
     for (int e = 0; e < 3; ++e) {
-      const std::int64_t qb = t.q0[e] + std::int64_t(t.qx[e]) * (bx - t.min_x) + std::int64_t(t.qy[e]) * (by - t.min_y);
-      const std::int64_t sx = std::int64_t(t.qx[e]) * (B - 1), sy = std::int64_t(t.qy[e]) * (B - 1);
-      const std::int64_t lo = qb + std::min<std::int64_t>(sx, 0) + std::min<std::int64_t>(sy, 0);
-      const std::int64_t hi = qb + std::max<std::int64_t>(sx, 0) + std::max<std::int64_t>(sy, 0);
-      if (hi < 0) return;     // the edge excludes the whole block
-      if (lo >= 0) continue;  // the edge includes the whole block
-      q[n] = static_cast<std::int32_t>(qb);  // |qb| <= hi - lo < 2^27
+      if (qb[e] + walk[e].hi < 0) return;     // the edge excludes the whole block
+      if (qb[e] + walk[e].lo >= 0) continue;  // the edge includes the whole block
+      q[n] = static_cast<std::int32_t>(qb[e]);  // |qb| <= hi - lo < 2^27
       step_x[n] = t.qx[e];
       step_y[n] = t.qy[e];
       lane_q[n] = lane_q_all[e];
       ++n;
     }
+    const std::size_t block_index = std::size_t(by / B) * job.block_stride + std::size_t(bx / B);
     if (!may_pass(t, bx, by, block_index)) return;
     const int y_begin = std::max(by, y0), y_end = std::min(by + B, y1);
     bool wrote = false;
+    written = 0;
+    written_min = vf::broadcast(1.0f);
+    written_max = vf::broadcast(0.0f);
     for (int i = 0; i < n; ++i) q[i] += step_y[i] * (y_begin - by);
     for (int y = y_begin; y < y_end; ++y) {
       const float fy = float(y - t.min_y);
@@ -156,17 +191,47 @@ struct TileKernel {
     if (wrote) update_bounds(bx, by, block_index);
   }
 
+  // ceil(a / b) and floor(a / b) for b > 0.
+  static std::int64_t ceil_div(std::int64_t a, std::int64_t b) { return a >= 0 ? (a + b - 1) / b : -((-a) / b); }
+  static std::int64_t floor_div(std::int64_t a, std::int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+
   void triangle(const raster::RasterTriangle& t) {
     constexpr int B = raster::kBlockSize;
     const int x0 = std::max(t.min_x, job.x0), x1 = std::min(t.max_x + 1, job.x1);
     const int y0 = std::max(t.min_y, job.y0), y1 = std::min(t.max_y + 1, job.y1);
     if (x0 >= x1 || y0 >= y1) return;
     vi lane_q_all[3];
-    for (int e = 0; e < 3; ++e) lane_q_all[e] = vi::lanes() * vi::broadcast(t.qx[e]);
+    EdgeWalk walk[3];
+    std::int64_t q_row[3], step_bx[3], step_by[3];
     // Blocks are aligned to the tile (tile origins are multiples of the block size).
     const int bx0 = job.x0 + (x0 - job.x0) / B * B, by0 = job.y0 + (y0 - job.y0) / B * B;
-    for (int by = by0; by < y1; by += B)
-      for (int bx = bx0; bx < x1; bx += B) block(t, bx, by, y0, y1, lane_q_all);
+    const int nbx = (x1 - bx0 + B - 1) / B;
+    for (int e = 0; e < 3; ++e) {
+      lane_q_all[e] = vi::lanes() * vi::broadcast(t.qx[e]);
+      const std::int64_t sx = std::int64_t(t.qx[e]) * (B - 1), sy = std::int64_t(t.qy[e]) * (B - 1);
+      walk[e] = {std::min<std::int64_t>(sx, 0) + std::min<std::int64_t>(sy, 0),
+                 std::max<std::int64_t>(sx, 0) + std::max<std::int64_t>(sy, 0)};
+      step_bx[e] = std::int64_t(t.qx[e]) * B;
+      step_by[e] = std::int64_t(t.qy[e]) * B;
+      q_row[e] = t.q0[e] + std::int64_t(t.qx[e]) * (bx0 - t.min_x) + std::int64_t(t.qy[e]) * (by0 - t.min_y);
+    }
+    for (int by = by0; by < y1; by += B) {
+      // Blocks k in [k0, k1] of this row are the only ones no edge rejects: solve
+      // q_row + k step_bx + hi >= 0 for k, per edge.
+      // (Divisions cost more than classifying a block or two: small rows skip this.)
+      std::int64_t k0 = 0, k1 = nbx - 1;
+      for (int e = 0; e < 3 && k0 <= k1 && nbx > 2; ++e) {
+        const std::int64_t c = q_row[e] + walk[e].hi;
+        if (step_bx[e] > 0) k0 = std::max(k0, ceil_div(-c, step_bx[e]));
+        else if (step_bx[e] < 0) k1 = std::min(k1, floor_div(c, -step_bx[e]));
+        else if (c < 0) k1 = -1;
+      }
+      for (std::int64_t k = k0; k <= k1; ++k) {
+        const std::int64_t qb[3] = {q_row[0] + k * step_bx[0], q_row[1] + k * step_bx[1], q_row[2] + k * step_bx[2]};
+        block(t, bx0 + int(k) * B, by, y0, y1, qb, walk, lane_q_all);
+      }
+      for (int e = 0; e < 3; ++e) q_row[e] += step_by[e];
+    }
   }
 };
 

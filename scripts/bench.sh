@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Every benchmark and peer comparison, in one run: builds as scripts/test.sh does (same
+# tree, Release), then writes Google Benchmark JSON to build/bench/ and prints the peers'
+# side-by-side ratios (NumPy for the vertex stage, Mesa llvmpipe for the rasterizer; the
+# Embree backend runs inside bench_bvh itself).
+#   bash scripts/bench.sh            all suites (about 10 minutes on 2 cores)
+#   bash scripts/bench.sh raster     one suite: transform, raster, bvh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install-deps.sh
+source scripts/python-env.sh
+"$PY" -m pip install -q --disable-pip-version-check --no-build-isolation \
+  -C build-dir=build/test -C cmake.define.GFXCORE_BUILD_TESTS=ON -C cmake.define.GFXCORE_BUILD_BENCHMARKS=ON .
+out=build/bench
+mkdir -p "$out"
+bin=build/test/benchmarks
+suites=("${@:-transform raster bvh}")
+for suite in ${suites[*]}; do
+  echo "bench: $suite"
+  "$bin/bench_$suite" --benchmark_out="$out/bench_$suite.json" --benchmark_out_format=json
+  case "$suite" in
+    transform) "$PY" benchmarks/peers/transform_numpy.py ;;
+    raster) "$PY" benchmarks/peers/raster_llvmpipe.py bench --bench-binary "$bin/bench_raster" ;;
+  esac
+done
+echo "bench: JSON in $out/"
