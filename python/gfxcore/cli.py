@@ -39,10 +39,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from . import _demo
 
     width, height = args.size
-    stats = _demo.run(args.output, width, height, args.samples)
-    print(f"wrote {args.output} ({width}x{height}): {int(stats['points'])} surface points of Spot "
-          f"projected in {stats['seconds'] * 1e3:.2f} ms ({stats['points_per_second'] / 1e6:.1f} M points/s, "
-          f"ISA {_core.active_isa()}); {100 * stats['coverage']:.1f}% of pixels covered")
+    stats = _demo.run(args.output, width, height, args.threads)
+    print(f"wrote {args.output} ({width}x{height}): Spot, {int(stats['triangles'])} triangles rasterized "
+          f"in {stats['seconds'] * 1e3:.2f} ms ({stats['triangles_per_second'] / 1e6:.1f} M triangles/s, "
+          f"{int(stats['fragments'])} fragments, ISA {_core.active_isa()}); {100 * stats['coverage']:.1f}% of pixels covered")
     return 0
 
 
@@ -50,13 +50,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="gfxcore", description="gfxcore command line")
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("info", help="print the build: version, ISA, backends, dependency versions")
-    demo = sub.add_parser("demo", help="point-sampled depth render of the bundled Spot mesh (PGM)")
+    demo = sub.add_parser("demo", help="rasterize the bundled Spot mesh, n.l preview (PGM)")
     demo.add_argument("-o", "--output", type=Path, default=Path("gfxcore-demo.pgm"))
     demo.add_argument("--size", type=_size, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)")
-    demo.add_argument("--samples", type=int, default=1_000_000, help="surface points (default 1000000)")
+    demo.add_argument("--threads", type=int, default=0, help="rasterizer threads (default 0: every core)")
     args = parser.parse_args(argv)
-    if args.command == "demo" and args.samples <= 0:
-        parser.error("--samples must be > 0")
+    if args.command == "demo" and args.threads < 0:
+        parser.error("--threads must be >= 0")
     return {"info": cmd_info, "demo": cmd_demo}[args.command](args)
 
 

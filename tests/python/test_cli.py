@@ -25,20 +25,20 @@ def test_info():
     assert "ISA: active" in out and "backends: native" in out
 
 
-def test_demo_writes_a_depth_image(tmp_path):
+def test_demo_writes_a_shaded_image(tmp_path):
     path = tmp_path / "demo.pgm"
-    out = run("demo", "-o", str(path), "--size", "160x120", "--samples", "200000").stdout
-    assert str(path) in out and "points/s" in out
+    out = run("demo", "-o", str(path), "--size", "160x120").stdout
+    assert str(path) in out and "triangles/s" in out
     img = read_pgm(path)
     assert img.shape == (120, 160)
     covered = img > 0
-    # Spot fills a blob in the middle, not the border, with a spread of depths.
+    # Spot fills a blob in the middle, not the border, with a spread of shades.
     assert 0.05 < covered.mean() < 0.6
     assert not covered[0].any() and not covered[-1].any()
     assert len(np.unique(img[covered])) > 30
 
 
-@pytest.mark.parametrize("args", [["demo", "--size", "0x10"], ["demo", "--size", "wide"], ["demo", "--samples", "0"], []])
+@pytest.mark.parametrize("args", [["demo", "--size", "0x10"], ["demo", "--size", "wide"], ["demo", "--threads", "-1"], []])
 def test_bad_arguments_exit_with_usage(args):
     r = run(*args, check=False)
     assert r.returncode == 2
