@@ -4,6 +4,7 @@
 #include <gfxcore/raster.h>
 
 #include "build_config.h"
+#include "core/thread_pool.h"
 #include "math/screen_transform.h"
 #include "raster/setup.h"
 #include "raster/tile.h"
@@ -45,7 +46,7 @@ struct Chunk {
 struct Rasterizer::Impl {
   int width, height, threads;
   int tiles_x, tiles_y;
-  tbb::task_arena arena;
+  detail::ThreadPool arena;
   std::vector<float> depth;
   std::vector<std::int32_t> triangle_id, draw_id;
   std::vector<float> barycentrics;

@@ -8,6 +8,8 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include "core/thread_pool.h"
+
 #include <tbb/task_arena.h>
 
 #include <cmath>
@@ -155,7 +157,7 @@ void Affine::apply_vector(const float v[3], float out[3]) const {
 class SceneImpl {
  public:
   explicit SceneImpl(const SceneOptions& o)
-      : options(o), arena(o.threads == 0 ? tbb::task_arena::automatic : o.threads) {
+      : options(o), arena(o.threads) {
     backend = o.backend == Backend::embree ? detail::make_embree_backend(o) : detail::make_native_backend(o);
   }
 
@@ -240,7 +242,7 @@ class SceneImpl {
   }
 
   SceneOptions options;
-  tbb::task_arena arena;
+  mutable detail::ThreadPool arena;  // pinned workers (core/thread_pool.h)
   detail::SceneData data;
   std::unique_ptr<detail::SceneBackend> backend;
   bool committed = false;
@@ -395,7 +397,7 @@ void Scene::intersect(const RayBatch& rays, Hits& hits) const {
       }
     }
   };
-  const_cast<tbb::task_arena&>(s.arena).execute(
+  s.arena.execute(
       [&] { tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4 * kChunk), body); });
 }
 
@@ -417,7 +419,7 @@ void Scene::occluded(const RayBatch& rays, StridedView<bool> out) const {
       for (std::size_t i = 0; i < m; ++i) out[begin + i] = valid[i] ? hit[k++] : false;
     }
   };
-  const_cast<tbb::task_arena&>(s.arena).execute(
+  s.arena.execute(
       [&] { tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays.size(), 4 * kChunk), body); });
 }
 
@@ -433,7 +435,7 @@ SceneStats Scene::stats() const {
 }
 
 Backend Scene::backend() const { return m_impl->options.backend; }
-int Scene::threads() const { return const_cast<tbb::task_arena&>(m_impl->arena).max_concurrency(); }
+int Scene::threads() const { return m_impl->arena.threads(); }
 bool Scene::committed() const { return m_impl->committed && !m_impl->dirty; }
 
 }  // namespace gfxcore
