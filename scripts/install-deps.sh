@@ -11,7 +11,7 @@ packages=(
   libembree-dev libglm-dev libopenimageio-dev libtinygltf-dev
   libbenchmark-dev libgtest-dev libtbb-dev
   # Mesa llvmpipe, the peer the rasterizer is compared with (headless EGL)
-  libegl1 libegl-mesa0 libgl1-mesa-dri
+  libegl1 libgl1 libegl-mesa0 libgl1-mesa-dri
   # objdump, for the test that keeps AVX code inside the AVX2 kernels
   binutils
 )
