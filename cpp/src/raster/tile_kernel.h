@@ -195,11 +195,56 @@ struct TileKernel {
   static std::int64_t ceil_div(std::int64_t a, std::int64_t b) { return a >= 0 ? (a + b - 1) / b : -((-a) / b); }
   static std::int64_t floor_div(std::int64_t a, std::int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
 
+  // Small triangles: at most W x 8 pixels in this tile. One span per row, starting at the
+  // first column (not block-aligned), all three edges tested per pixel, no block walk.
+  // Hierarchical depth is not consulted, but kept valid: the bounds of every block the
+  // triangle touched are widened by the depths it wrote. Returns false (and does nothing)
+  // when an edge's values could leave 32 bits, which sends the triangle to the block walk.
+  bool small(const raster::RasterTriangle& t, int x0, int y0, int x1, int y1) {
+    std::int32_t q[3];
+    vi lane_q[3];
+    for (int e = 0; e < 3; ++e) {
+      const std::int64_t qv = t.q0[e] + std::int64_t(t.qx[e]) * (x0 - t.min_x) + std::int64_t(t.qy[e]) * (y0 - t.min_y);
+      // Over the W x 8 pixels from (x0, y0), Q moves by at most W |qx| + 8 |qy|.
+      const std::int64_t reach = std::abs(qv) + std::int64_t(W) * std::abs(std::int64_t(t.qx[e])) +
+                                 8 * std::abs(std::int64_t(t.qy[e]));
+      if (reach >= (std::int64_t(1) << 30)) return false;
+      q[e] = static_cast<std::int32_t>(qv);
+      lane_q[e] = vi::lanes() * vi::broadcast(t.qx[e]);
+    }
+    written = 0;
+    written_min = vf::broadcast(1.0f);
+    written_max = vf::broadcast(0.0f);
+    const vm lanes = simd::lanes_below<W>(x0, std::min(x1, job.x1));
+    for (int y = y0; y < y1; ++y) {
+      const float fy = float(y - t.min_y);
+      const RowTerms row{t.z.cy * fy + t.z.c, t.e1.cy * fy + t.e1.c, t.e2.cy * fy + t.e2.c, t.s.cy * fy + t.s.c};
+      for (int x = x0; x < x1; x += W) {
+        std::int32_t qs[3];
+        for (int e = 0; e < 3; ++e) qs[e] = q[e] + t.qx[e] * (x - x0);
+        const vm valid = x == x0 ? lanes : simd::lanes_below<W>(x, std::min(x1, job.x1));
+        span(t, x, y, 3, qs, lane_q, row, valid, x + W <= job.x1);
+      }
+      for (int e = 0; e < 3; ++e) q[e] += t.qy[e];
+    }
+    if (written == 0) return true;
+    const float lo = simd::reduce_min(written_min), hi = simd::reduce_max(written_max);
+    constexpr int B = raster::kBlockSize;
+    for (int by = y0 / B; by <= (y1 - 1) / B; ++by)
+      for (int bx = x0 / B; bx <= (x1 - 1) / B; ++bx) {
+        const std::size_t b = std::size_t(by) * job.block_stride + std::size_t(bx);
+        job.block_min[b] = std::min(job.block_min[b], lo);
+        job.block_max[b] = std::max(job.block_max[b], hi);
+      }
+    return true;
+  }
+
   void triangle(const raster::RasterTriangle& t) {
     constexpr int B = raster::kBlockSize;
     const int x0 = std::max(t.min_x, job.x0), x1 = std::min(t.max_x + 1, job.x1);
     const int y0 = std::max(t.min_y, job.y0), y1 = std::min(t.max_y + 1, job.y1);
     if (x0 >= x1 || y0 >= y1) return;
+    if (x1 - x0 <= W && y1 - y0 <= 8 && W > 1 && small(t, x0, y0, x1, y1)) return;
     vi lane_q_all[3];
     EdgeWalk walk[3];
     std::int64_t q_row[3], step_bx[3], step_by[3];
