@@ -58,6 +58,7 @@ struct Rasterizer::Impl {
   std::mutex mutex;
   // Scratch kept between draws.
   std::vector<Xydw> verts;
+  std::vector<raster::VertexSnap> snaps;
   std::vector<Chunk> chunks;
 
   Impl(int w, int h, int t)
@@ -167,15 +168,19 @@ void Rasterizer::Impl::vertex_stage(const DrawCall& c) {
   const std::size_t stride = homogeneous ? c.clip_positions.stride_bytes() : c.positions.stride_bytes();
   const detail::ScreenTransform st = detail::make_screen_transform(c.mvp ? *c.mvp : Mat4::identity(), width, height);
   verts.resize(n);
+  snaps.resize(n);
   const Isa isa = active_isa();
   constexpr std::size_t kGrain = 1 << 14;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain), [&](const tbb::blocked_range<std::size_t>& r) {
     const void* from = static_cast<const std::byte*>(src) + r.begin() * stride;
 #if GFXCORE_HAVE_AVX2
-    if (isa == Isa::avx2) return avx2::transform_vertices(st, from, stride, r.size(), homogeneous, verts.data() + r.begin());
+    if (isa == Isa::avx2)
+      return avx2::transform_vertices(st, from, stride, r.size(), homogeneous, verts.data() + r.begin(),
+                                      snaps.data() + r.begin());
 #endif
     (void)isa;
-    scalar::transform_vertices(st, from, stride, r.size(), homogeneous, verts.data() + r.begin());
+    scalar::transform_vertices(st, from, stride, r.size(), homogeneous, verts.data() + r.begin(),
+                               snaps.data() + r.begin());
   });
 }
 
@@ -201,10 +206,10 @@ void Rasterizer::Impl::setup(const DrawCall& c) {
       const std::size_t b1 = std::min(end, b0 + kBatch);
       ch.pieces.clear();
       if (c.triangles.packed()) {
-        raster::setup_triangles(verts.data(), c.triangles.data(), b0, b1, params, ch.pieces, ch.counts);
+        raster::setup_triangles(verts.data(), snaps.data(), c.triangles.data(), b0, b1, params, ch.pieces, ch.counts);
       } else {
         for (std::size_t t = b0; t < b1; ++t) local[t - b0] = c.triangles[t];
-        raster::setup_triangles(verts.data(), local, 0, b1 - b0, params, ch.pieces, ch.counts);
+        raster::setup_triangles(verts.data(), snaps.data(), local, 0, b1 - b0, params, ch.pieces, ch.counts);
         for (RasterTriangle& t : ch.pieces) t.triangle_id += static_cast<std::int32_t>(b0);
       }
       for (const RasterTriangle& t : ch.pieces)

@@ -11,7 +11,6 @@ namespace {
 
 constexpr int kUnit = 1 << kSubpixelBits;  // fixed-point units per pixel
 constexpr int kHalf = kUnit / 2;           // pixel center offset
-constexpr float kGuard = static_cast<float>(kGuardBandPixels);
 
 // Planes in homogeneous screen coordinates (X, Y, D, W); a point is inside when
 // a X + b Y + c D + d W >= 0. Bit k of an outcode is set when plane k excludes a vertex.
@@ -23,17 +22,6 @@ constexpr ClipPlane kPlanes[6] = {
     {0, 1, 0, kGuardBandPixels},                     // top:    y_s >= -G
     {0, -1, 0, kGuardBandPixels},                    // bottom: y_s <= G
 };
-
-unsigned outcode(const Xydw& v) {
-  unsigned c = 0;
-  if (!(v.D >= 0.0f)) c |= 1u;
-  if (!(v.D <= v.W)) c |= 2u;
-  if (!(v.X >= -kGuard * v.W)) c |= 4u;
-  if (!(v.X <= kGuard * v.W)) c |= 8u;
-  if (!(v.Y >= -kGuard * v.W)) c |= 16u;
-  if (!(v.Y <= kGuard * v.W)) c |= 32u;
-  return c;
-}
 
 // Affine functions of the screen position (px, py), over the whole screen, for one
 // original triangle, all from the adjugate of M = [X; Y; W] (rows) of its three vertices,
@@ -80,32 +68,51 @@ std::int32_t snap_d(double pixels) { return static_cast<std::int32_t>(std::nearb
 std::int32_t first_center_at_or_after(std::int32_t v) { return -((kHalf - v) >> kSubpixelBits); }
 std::int32_t last_center_at_or_before(std::int32_t v) { return (v - kHalf) >> kSubpixelBits; }
 
-// Appends the snapped triangle (x[i], y[i]) unless it is culled, empty, or off screen.
-bool emit(const std::int32_t x_in[3], const std::int32_t y_in[3], const ScreenPlanes& plane,
-          std::int32_t id, const SetupParams& p, std::vector<RasterTriangle>& out) {
-  std::int32_t x[3] = {x_in[0], x_in[1], x_in[2]}, y[3] = {y_in[0], y_in[1], y_in[2]};
-  const std::int64_t area = std::int64_t(x[1] - x[0]) * (y[2] - y[0]) - std::int64_t(y[1] - y[0]) * (x[2] - x[0]);
+// A snapped triangle that survived culling: oriented (positive area) and with its covered
+// pixel range in the viewport.
+struct Snapped {
+  std::int32_t x[3], y[3];
+  std::int32_t min_x, min_y, max_x, max_y;
+};
+
+// Orients and bounds the snapped triangle (x[i], y[i]); false when it is culled (facing,
+// zero area) or covers no pixel center of the viewport. Integer work only.
+bool prepare(const std::int32_t x_in[3], const std::int32_t y_in[3], const SetupParams& p, Snapped& s) {
+  for (int i = 0; i < 3; ++i) {
+    s.x[i] = x_in[i];
+    s.y[i] = y_in[i];
+  }
+  const std::int64_t area =
+      std::int64_t(s.x[1] - s.x[0]) * (s.y[2] - s.y[0]) - std::int64_t(s.y[1] - s.y[0]) * (s.x[2] - s.x[0]);
   if (area == 0) return false;
   // Counter-clockwise in NDC (y up) is clockwise on screen (y down): negative area.
   const bool front = area < 0;
   if ((p.cull == CullMode::back && !front) || (p.cull == CullMode::front && front)) return false;
   if (area < 0) {
-    std::swap(x[1], x[2]);
-    std::swap(y[1], y[2]);
+    std::swap(s.x[1], s.x[2]);
+    std::swap(s.y[1], s.y[2]);
   }
+  s.min_x = std::max(first_center_at_or_after(std::min({s.x[0], s.x[1], s.x[2]})), 0);
+  s.min_y = std::max(first_center_at_or_after(std::min({s.y[0], s.y[1], s.y[2]})), 0);
+  s.max_x = std::min(last_center_at_or_before(std::max({s.x[0], s.x[1], s.x[2]})), p.width - 1);
+  s.max_y = std::min(last_center_at_or_before(std::max({s.y[0], s.y[1], s.y[2]})), p.height - 1);
+  return s.min_x <= s.max_x && s.min_y <= s.max_y;
+}
+
+// Appends the prepared triangle with its edge equations and planes.
+bool finish(const Snapped& s, const ScreenPlanes& plane, std::int32_t id, std::vector<RasterTriangle>& out) {
   RasterTriangle t;
-  t.min_x = std::max(first_center_at_or_after(std::min({x[0], x[1], x[2]})), 0);
-  t.min_y = std::max(first_center_at_or_after(std::min({y[0], y[1], y[2]})), 0);
-  t.max_x = std::min(last_center_at_or_before(std::max({x[0], x[1], x[2]})), p.width - 1);
-  t.max_y = std::min(last_center_at_or_before(std::max({y[0], y[1], y[2]})), p.height - 1);
-  if (t.min_x > t.max_x || t.min_y > t.max_y) return false;
+  t.min_x = s.min_x;
+  t.min_y = s.min_y;
+  t.max_x = s.max_x;
+  t.max_y = s.max_y;
   const std::int64_t cx = std::int64_t(t.min_x) * kUnit + kHalf, cy = std::int64_t(t.min_y) * kUnit + kHalf;
   for (int e = 0; e < 3; ++e) {
     // Edge e runs from vertex e + 1 to vertex e + 2 (it is opposite vertex e).
     const int a = (e + 1) % 3, b = (e + 2) % 3;
-    const std::int64_t dx = x[b] - x[a], dy = y[b] - y[a];
+    const std::int64_t dx = s.x[b] - s.x[a], dy = s.y[b] - s.y[a];
     const int top_left = (dy < 0 || (dy == 0 && dx > 0)) ? 1 : 0;
-    const std::int64_t f = dx * (cy - y[a]) - dy * (cx - x[a]) - 1 + top_left;
+    const std::int64_t f = dx * (cy - s.y[a]) - dy * (cx - s.x[a]) - 1 + top_left;
     t.q0[e] = f >> kSubpixelBits;  // arithmetic shift: floor division by 256
     t.qx[e] = static_cast<std::int32_t>(-dy);
     t.qy[e] = static_cast<std::int32_t>(dx);
@@ -115,7 +122,7 @@ bool emit(const std::int32_t x_in[3], const std::int32_t y_in[3], const ScreenPl
   const double sc = plane.c[0] + plane.c[1] + plane.c[2];
   // Scale by 1 / s at the piece's centroid: inside the visible triangle, where
   // s = det(M) / w is finite and non-zero (at a bounding-box corner it might not be).
-  const double gx = (x[0] + x[1] + x[2]) / (3.0 * kUnit), gy = (y[0] + y[1] + y[2]) / (3.0 * kUnit);
+  const double gx = (s.x[0] + s.x[1] + s.x[2]) / (3.0 * kUnit), gy = (s.y[0] + s.y[1] + s.y[2]) / (3.0 * kUnit);
   const double s_mid = sa * gx + sb * gy + sc;
   if (!(s_mid != 0.0) || !std::isfinite(s_mid)) return false;
   const double k = 1.0 / s_mid;
@@ -125,6 +132,12 @@ bool emit(const std::int32_t x_in[3], const std::int32_t y_in[3], const ScreenPl
   t.triangle_id = id;
   out.push_back(t);
   return true;
+}
+
+bool emit(const std::int32_t x[3], const std::int32_t y[3], const ScreenPlanes& plane, std::int32_t id,
+          const SetupParams& p, std::vector<RasterTriangle>& out) {
+  Snapped s;
+  return prepare(x, y, p, s) && finish(s, plane, id, out);
 }
 
 // Clips against the planes in `code`, then draws the polygon as a fan.
@@ -165,29 +178,31 @@ bool clip_and_emit(const Xydw v[3], unsigned code, const ScreenPlanes& plane, st
 
 std::int32_t snap(float pixels) { return static_cast<std::int32_t>(std::nearbyint(pixels * float(kUnit))); }
 
-void setup_triangles(const Xydw* verts, const Triangle* tris, std::size_t begin, std::size_t end,
-                     const SetupParams& params, std::vector<RasterTriangle>& out, SetupCounts& counts) {
+void setup_triangles(const Xydw* verts, const VertexSnap* snaps, const Triangle* tris, std::size_t begin,
+                     std::size_t end, const SetupParams& params, std::vector<RasterTriangle>& out,
+                     SetupCounts& counts) {
   for (std::size_t t = begin; t < end; ++t) {
-    const Xydw v[3] = {verts[tris[t].v[0]], verts[tris[t].v[1]], verts[tris[t].v[2]]};
-    const unsigned c0 = outcode(v[0]), c1 = outcode(v[1]), c2 = outcode(v[2]);
-    ScreenPlanes plane;
-    if ((c0 & c1 & c2) != 0 || !screen_planes(v[0], v[1], v[2], plane)) {
+    const std::uint32_t i0 = tris[t].v[0], i1 = tris[t].v[1], i2 = tris[t].v[2];
+    const VertexSnap& s0 = snaps[i0];
+    const VertexSnap& s1 = snaps[i1];
+    const VertexSnap& s2 = snaps[i2];
+    const std::uint32_t all = s0.code & s1.code & s2.code & ~kBehindEye, any = s0.code | s1.code | s2.code;
+    if (all != 0 || any == kBehindEye) {  // outside one plane, or the degenerate w = 0 point
       ++counts.culled;
       continue;
     }
     const auto id = static_cast<std::int32_t>(t);
-    bool drawn;
-    if ((c0 | c1 | c2) == 0) {
-      if (!(v[0].W > 0.0f && v[1].W > 0.0f && v[2].W > 0.0f)) {
-        ++counts.culled;
-        continue;
-      }
-      const std::int32_t x[3] = {snap(v[0].X / v[0].W), snap(v[1].X / v[1].W), snap(v[2].X / v[2].W)};
-      const std::int32_t y[3] = {snap(v[0].Y / v[0].W), snap(v[1].Y / v[1].W), snap(v[2].Y / v[2].W)};
-      drawn = emit(x, y, plane, id, params, out);
+    const Xydw v[3] = {verts[i0], verts[i1], verts[i2]};
+    ScreenPlanes plane;
+    bool drawn = false;
+    if (any == 0) {
+      // Unclipped: cull with the snapped integers first; the planes only for survivors.
+      const std::int32_t x[3] = {s0.x, s1.x, s2.x}, y[3] = {s0.y, s1.y, s2.y};
+      Snapped sn;
+      drawn = prepare(x, y, params, sn) && screen_planes(v[0], v[1], v[2], plane) && finish(sn, plane, id, out);
     } else {
       ++counts.clipped;
-      drawn = clip_and_emit(v, c0 | c1 | c2, plane, id, params, out);
+      drawn = screen_planes(v[0], v[1], v[2], plane) && clip_and_emit(v, any & ~kBehindEye, plane, id, params, out);
     }
     if (!drawn) ++counts.culled;
   }

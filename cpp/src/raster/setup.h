@@ -30,6 +30,18 @@ struct Xydw {
   float X, Y, D, W;
 };
 
+// Per-vertex setup, done once per vertex by the vertex stage: the outcode (bit k set when
+// clip plane k of kOutcodePlanes excludes the vertex; kBehindEye when no plane excludes it
+// but w <= 0, which only the degenerate w = 0 point can be) and, for a vertex with
+// outcode 0, its snapped screen position (1/256 px; 0 otherwise).
+struct VertexSnap {
+  std::int32_t x, y;
+  std::uint32_t code;
+  std::uint32_t unused;
+};
+inline constexpr std::uint32_t kOutNear = 1, kOutFar = 2, kOutLeft = 4, kOutRight = 8, kOutTop = 16,
+                               kOutBottom = 32, kBehindEye = 64;
+
 // Screen tiles: the unit of binning and of parallel work. Blocks of kBlockSize^2 pixels
 // are the unit of trivial accept / reject inside a tile; a block row is one 8-lane vector.
 inline constexpr int kTileSize = 64;
@@ -70,8 +82,9 @@ struct SetupCounts {
 
 // Sets up triangles [begin, end) of `tris` (vertex indices into `verts`), appending the
 // pieces to `out` in triangle order.
-void setup_triangles(const Xydw* verts, const Triangle* tris, std::size_t begin, std::size_t end,
-                     const SetupParams& params, std::vector<RasterTriangle>& out, SetupCounts& counts);
+void setup_triangles(const Xydw* verts, const VertexSnap* snaps, const Triangle* tris, std::size_t begin,
+                     std::size_t end, const SetupParams& params, std::vector<RasterTriangle>& out,
+                     SetupCounts& counts);
 
 // Snapping: pixels to 1/256 px, round to nearest, ties to even.
 std::int32_t snap(float pixels);

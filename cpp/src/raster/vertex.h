@@ -7,10 +7,10 @@
 namespace gfxcore {
 namespace scalar {
 void transform_vertices(const detail::ScreenTransform& st, const void* in, std::size_t stride, std::size_t n,
-                        bool homogeneous, raster::Xydw* out);
+                        bool homogeneous, raster::Xydw* out, raster::VertexSnap* snaps);
 }
 namespace avx2 {
 void transform_vertices(const detail::ScreenTransform& st, const void* in, std::size_t stride, std::size_t n,
-                        bool homogeneous, raster::Xydw* out);
+                        bool homogeneous, raster::Xydw* out, raster::VertexSnap* snaps);
 }
 }  // namespace gfxcore

@@ -14,7 +14,7 @@ namespace gfxcore::GFXCORE_ISA {
 
 template <int W, bool Homogeneous>
 inline void transform_lanes(const detail::ScreenTransform& st, const std::byte* in, std::size_t stride,
-                            std::byte* out) {
+                            std::byte* out, std::byte* snap_out) {
   using vf = simd::vfloat<W>;
   vf x, y, z, w = vf::broadcast(1.0f);
   if constexpr (Homogeneous) simd::load4(in, stride, x, y, z, w);
@@ -29,18 +29,42 @@ inline void transform_lanes(const detail::ScreenTransform& st, const std::byte* 
     r[i] = simd::madd(m0, x, simd::madd(m1, y, simd::madd(m2, z, last)));
   }
   simd::store4(out, r[0], r[1], r[2], r[3]);
+  // Outcode against near, far and the guard band (setup.h), then the snapped position.
+  using vi = simd::vint<W>;
+  const vf X = r[0], Y = r[1], D = r[2], Wc = r[3];
+  const vf g = vf::broadcast(float(kGuardBandPixels)) * Wc;  // exact: a power of two
+  const vf zero = vf::broadcast(0.0f);
+  vi code = simd::bit_unless(D >= zero, std::int32_t(raster::kOutNear)) |
+            simd::bit_unless(D <= Wc, std::int32_t(raster::kOutFar)) |
+            simd::bit_unless(X >= zero - g, std::int32_t(raster::kOutLeft)) |
+            simd::bit_unless(X <= g, std::int32_t(raster::kOutRight)) |
+            simd::bit_unless(Y >= zero - g, std::int32_t(raster::kOutTop)) |
+            simd::bit_unless(Y <= g, std::int32_t(raster::kOutBottom));
+  code = code | simd::select(simd::is_zero(code), simd::bit_unless(Wc > zero, std::int32_t(raster::kBehindEye)),
+                             vi::broadcast(0));
+  const auto inside = simd::is_zero(code);
+  const vf unit = vf::broadcast(float(1 << kSubpixelBits));
+  const vf safe_w = simd::select(inside, Wc, vf::broadcast(1.0f));
+  const vi sx = simd::select(inside, simd::round_to_int(X / safe_w * unit), vi::broadcast(0));
+  const vi sy = simd::select(inside, simd::round_to_int(Y / safe_w * unit), vi::broadcast(0));
+  simd::store4(snap_out, simd::as_float(sx), simd::as_float(sy), simd::as_float(code), simd::as_float(vi::broadcast(0)));
 }
 
 template <int W, bool Homogeneous>
 inline void transform_vertices(const detail::ScreenTransform& st, const void* in, std::size_t stride,
-                               std::size_t n, raster::Xydw* out) {
+                               std::size_t n, raster::Xydw* out, raster::VertexSnap* snaps) {
   const auto* src = static_cast<const std::byte*>(in);
   auto* dst = reinterpret_cast<std::byte*>(out);
+  auto* sdst = reinterpret_cast<std::byte*>(snaps);
   std::size_t i = 0;
   const std::size_t max_stride = static_cast<std::size_t>(std::numeric_limits<int>::max()) / 8;
   if (W > 1 && stride <= max_stride)
-    for (; i + W <= n; i += W) transform_lanes<W, Homogeneous>(st, src + i * stride, stride, dst + i * sizeof(raster::Xydw));
-  for (; i < n; ++i) transform_lanes<1, Homogeneous>(st, src + i * stride, stride, dst + i * sizeof(raster::Xydw));
+    for (; i + W <= n; i += W)
+      transform_lanes<W, Homogeneous>(st, src + i * stride, stride, dst + i * sizeof(raster::Xydw),
+                                      sdst + i * sizeof(raster::VertexSnap));
+  for (; i < n; ++i)
+    transform_lanes<1, Homogeneous>(st, src + i * stride, stride, dst + i * sizeof(raster::Xydw),
+                                    sdst + i * sizeof(raster::VertexSnap));
 }
 
 }  // namespace gfxcore::GFXCORE_ISA

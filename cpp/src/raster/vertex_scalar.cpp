@@ -4,9 +4,9 @@
 namespace gfxcore::scalar {
 
 void transform_vertices(const detail::ScreenTransform& st, const void* in, std::size_t stride, std::size_t n,
-                        bool homogeneous, raster::Xydw* out) {
-  if (homogeneous) transform_vertices<1, true>(st, in, stride, n, out);
-  else transform_vertices<1, false>(st, in, stride, n, out);
+                        bool homogeneous, raster::Xydw* out, raster::VertexSnap* snaps) {
+  if (homogeneous) transform_vertices<1, true>(st, in, stride, n, out, snaps);
+  else transform_vertices<1, false>(st, in, stride, n, out, snaps);
 }
 
 }  // namespace gfxcore::scalar

@@ -56,8 +56,9 @@ struct vint<1> {
   friend vint operator*(vint a, vint b) { return {a.v * b.v}; }
   friend vint operator|(vint a, vint b) { return {a.v | b.v}; }
 };
-// Lanes whose value is >= 0.
+// Lanes whose value is >= 0, and lanes whose value is 0.
 inline vmask<1> nonnegative(vint<1> a) { return {a.v >= 0}; }
+inline vmask<1> is_zero(vint<1> a) { return {a.v == 0}; }
 // Lanes i with first + i < limit.
 template <int W>
 vmask<W> lanes_below(std::int32_t first, std::int32_t limit);
@@ -78,8 +79,19 @@ struct vfloat<1> {
   friend vfloat operator/(vfloat a, vfloat b) { return {a.v / b.v}; }
   friend vmask<1> operator>(vfloat a, vfloat b) { return {a.v > b.v}; }
   friend vmask<1> operator<(vfloat a, vfloat b) { return {a.v < b.v}; }
+  friend vmask<1> operator>=(vfloat a, vfloat b) { return {a.v >= b.v}; }
+  friend vmask<1> operator<=(vfloat a, vfloat b) { return {a.v <= b.v}; }
   static vfloat lanes() { return {0.0f}; }
 };
+
+// Nearest integer, ties to even (the default rounding mode); outside the int32 range
+// (and for NaN) the result is INT32_MIN in every width, as cvtps2dq gives.
+inline vint<1> round_to_int(vfloat<1> a) {
+  if (!(std::fabs(a.v) < 2147483520.0f)) return {std::numeric_limits<std::int32_t>::min()};
+  return {static_cast<std::int32_t>(std::nearbyint(a.v))};
+}
+// `bit` in the lanes where m is false, else 0.
+inline vint<1> bit_unless(vmask<1> m, std::int32_t bit) { return {m.v ? 0 : bit}; }
 inline vfloat<1> min(vfloat<1> a, vfloat<1> b) { return {b.v < a.v ? b.v : a.v}; }
 inline vfloat<1> max(vfloat<1> a, vfloat<1> b) { return {b.v > a.v ? b.v : a.v}; }
 inline float reduce_min(vfloat<1> a) { return a.v; }
@@ -97,6 +109,13 @@ inline void store(float* p, vfloat<1> a, vmask<1> valid) {
 inline void store(std::int32_t* p, vint<1> a, vmask<1> valid) {
   if (valid.v) *p = a.v;
 }
+// Reinterprets integer lanes as float lanes (bit for bit), to store them with store4.
+inline vfloat<1> as_float(vint<1> a) {
+  float f;
+  std::memcpy(&f, &a.v, sizeof f);
+  return {f};
+}
+
 // Pairs (a_i, b_i) at p[2 i], p[2 i + 1] for the lanes in `m` (`full`: all W lanes
 // are inside the buffer).
 inline void store_pairs(float* p, vfloat<1> a, vfloat<1> b, vmask<1> m, bool /*full*/) {
@@ -162,6 +181,9 @@ struct vint<8> {
   friend vint operator*(vint a, vint b) { return {_mm256_mullo_epi32(a.v, b.v)}; }
   friend vint operator|(vint a, vint b) { return {_mm256_or_si256(a.v, b.v)}; }
 };
+inline vmask<8> is_zero(vint<8> a) {
+  return {_mm256_castsi256_ps(_mm256_cmpeq_epi32(a.v, _mm256_setzero_si256()))};
+}
 inline vmask<8> nonnegative(vint<8> a) {
   // Sign bit clear <=> a >= 0; the mask wants the sign bit set, so invert all bits.
   return {_mm256_castsi256_ps(_mm256_xor_si256(a.v, _mm256_set1_epi32(-1)))};
@@ -189,8 +211,15 @@ struct vfloat<8> {
   // Ordered compare: false where either side is NaN, as for scalar '>'.
   friend vmask<8> operator>(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GT_OQ)}; }
   friend vmask<8> operator<(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LT_OQ)}; }
+  friend vmask<8> operator>=(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GE_OQ)}; }
+  friend vmask<8> operator<=(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LE_OQ)}; }
   static vfloat lanes() { return {_mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7)}; }
 };
+
+inline vint<8> round_to_int(vfloat<8> a) { return {_mm256_cvtps_epi32(a.v)}; }
+inline vint<8> bit_unless(vmask<8> m, std::int32_t bit) {
+  return {_mm256_andnot_si256(_mm256_castps_si256(m.v), _mm256_set1_epi32(bit))};
+}
 // Same NaN handling as the scalar versions: min(a, b) = b < a ? b : a (vminps returns its
 // second operand when either is NaN, hence the swapped arguments).
 inline vfloat<8> min(vfloat<8> a, vfloat<8> b) { return {_mm256_min_ps(b.v, a.v)}; }
@@ -282,6 +311,8 @@ inline void store3(std::byte* p, std::size_t stride, vfloat<8> x, vfloat<8> y, v
     std::memcpy(p + static_cast<std::size_t>(i) * stride, f, sizeof f);
   }
 }
+
+inline vfloat<8> as_float(vint<8> a) { return {_mm256_castsi256_ps(a.v)}; }
 
 inline void store_pairs(float* p, vfloat<8> a, vfloat<8> b, vmask<8> m, bool full) {
   // Interleave: lo = a0 b0 a1 b1 | a4 b4 a5 b5, hi = a2 b2 a3 b3 | a6 b6 a7 b7.
