@@ -84,22 +84,42 @@ struct TileKernel {
     return true;
   }
 
-  // Whether the triangle may pass the depth test somewhere in the block at (bx, by).
-  bool may_pass(const raster::RasterTriangle& t, int bx, int by, std::size_t block) const {
+  // Whether the triangle may pass the depth test somewhere in the w x h pixels from
+  // (x, y), whose stored depths lie in [stored_min, stored_max].
+  bool may_pass(const raster::RasterTriangle& t, int x, int y, int w, int h, float stored_min,
+                float stored_max) const {
     if (job.test == DepthTest::off) return true;
-    constexpr double B1 = raster::kBlockSize - 1;
-    const double fx = bx - t.min_x, fy = by - t.min_y;
+    const double fx = x - t.min_x, fy = y - t.min_y, ex = w - 1, ey = h - 1;
     const double z = double(t.z.c) + double(t.z.cy) * fy + double(t.z.cx) * fx;
-    const double sx = double(t.z.cx) * B1, sy = double(t.z.cy) * B1;
+    const double sx = double(t.z.cx) * ex, sy = double(t.z.cy) * ey;
     // Per-pixel depths are three float operations on terms no larger than these.
-    const double margin = 1e-6 * (std::abs(double(t.z.c)) + std::abs(double(t.z.cy)) * (std::abs(fy) + B1) +
-                                  std::abs(double(t.z.cx)) * (std::abs(fx) + B1)) + 1e-30;
-    if (job.test == DepthTest::less) {
-      const double lo = z + std::min(sx, 0.0) + std::min(sy, 0.0) - margin;
-      return lo < double(job.block_max[block]);
-    }
-    const double hi = z + std::max(sx, 0.0) + std::max(sy, 0.0) + margin;
-    return hi > double(job.block_min[block]);
+    const double margin = 1e-6 * (std::abs(double(t.z.c)) + std::abs(double(t.z.cy)) * (std::abs(fy) + ey) +
+                                  std::abs(double(t.z.cx)) * (std::abs(fx) + ex)) + 1e-30;
+    if (job.test == DepthTest::less) return z + std::min(sx, 0.0) + std::min(sy, 0.0) - margin < double(stored_max);
+    return z + std::max(sx, 0.0) + std::max(sy, 0.0) + margin > double(stored_min);
+  }
+
+  bool may_pass(const raster::RasterTriangle& t, int bx, int by, std::size_t block) const {
+    return may_pass(t, bx, by, raster::kBlockSize, raster::kBlockSize, job.block_min[block], job.block_max[block]);
+  }
+
+  // The tile's depth bounds: the extremes of its blocks' bounds, recomputed when a
+  // triangle has written since they were last computed.
+  float tile_min = 0.0f, tile_max = 1.0f;
+  bool tile_bounds_stale = true;
+
+  void refresh_tile_bounds() {
+    constexpr int B = raster::kBlockSize;
+    float lo = 1.0f, hi = 0.0f;
+    for (int by = job.y0 / B; by <= (job.y1 - 1) / B; ++by)
+      for (int bx = job.x0 / B; bx <= (job.x1 - 1) / B; ++bx) {
+        const std::size_t b = std::size_t(by) * job.block_stride + std::size_t(bx);
+        lo = std::min(lo, job.block_min[b]);
+        hi = std::max(hi, job.block_max[b]);
+      }
+    tile_min = lo;
+    tile_max = hi;
+    tile_bounds_stale = false;
   }
 
   // Updates a block's depth bounds after `written` fragments were written to it. Widening
@@ -244,7 +264,14 @@ struct TileKernel {
     const int x0 = std::max(t.min_x, job.x0), x1 = std::min(t.max_x + 1, job.x1);
     const int y0 = std::max(t.min_y, job.y0), y1 = std::min(t.max_y + 1, job.y1);
     if (x0 >= x1 || y0 >= y1) return;
-    if (x1 - x0 <= W && y1 - y0 <= 8 && W > 1 && small(t, x0, y0, x1, y1)) return;
+    const std::uint64_t before = fragments;
+    if (x1 - x0 <= W && y1 - y0 <= 8 && W > 1 && small(t, x0, y0, x1, y1)) {
+      tile_bounds_stale |= fragments != before;
+      return;
+    }
+    // Hierarchical depth at the tile level: the whole rectangle at once.
+    if (tile_bounds_stale) refresh_tile_bounds();
+    if (!may_pass(t, x0, y0, x1 - x0, y1 - y0, tile_min, tile_max)) return;
     vi lane_q_all[3];
     EdgeWalk walk[3];
     std::int64_t q_row[3], step_bx[3], step_by[3];
@@ -277,6 +304,7 @@ struct TileKernel {
       }
       for (int e = 0; e < 3; ++e) q_row[e] += step_by[e];
     }
+    tile_bounds_stale |= fragments != before;
   }
 };
 
