@@ -13,6 +13,7 @@ nanobind_add_module(_core NB_STATIC
   math.cpp
   raster.cpp
   scene.cpp
+  shading.cpp
   testing.cpp)
 target_link_libraries(_core PRIVATE gfxcore)
 target_compile_options(_core PRIVATE -Wall -Wextra)

@@ -10,6 +10,7 @@ void bind_core(nb::module_& m);
 void bind_math(nb::module_& m);
 void bind_raster(nb::module_& m);
 void bind_scene(nb::module_& m);
+void bind_shading(nb::module_& m);
 void bind_testing(nb::module_& m);
 }  // namespace gfxcore::py
 
@@ -20,5 +21,6 @@ NB_MODULE(_core, m) {
   gfxcore::py::bind_math(m);
   gfxcore::py::bind_raster(m);
   gfxcore::py::bind_scene(m);
+  gfxcore::py::bind_shading(m);
   gfxcore::py::bind_testing(m);
 }

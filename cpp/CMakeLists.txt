@@ -9,6 +9,7 @@ add_library(gfxcore SHARED
   src/raster/clip.cpp
   src/raster/rasterizer.cpp
   src/raster/setup.cpp
+  src/shading/brdf.cpp
   src/bvh/bvh.cpp
   src/bvh/build_binned.cpp
   src/bvh/build_sweep.cpp
@@ -16,7 +17,7 @@ add_library(gfxcore SHARED
   src/scene/scene.cpp
   src/scene/native_backend.cpp)
 add_library(gfxcore::gfxcore ALIAS gfxcore)
-gfxcore_add_isa_kernels(gfxcore src/math/project src/raster/tile src/raster/vertex)
+gfxcore_add_isa_kernels(gfxcore src/math/project src/raster/tile src/raster/vertex src/shading/brdf)
 if(GFXCORE_WITH_EMBREE)
   target_sources(gfxcore PRIVATE src/embree/embree_device.cpp src/embree/embree_backend.cpp)
   target_link_libraries(gfxcore PRIVATE embree)

@@ -27,6 +27,7 @@ from ._core import (
     rotate,
     scale,
     set_max_isa,
+    shading,
     supported_isa,
     translate,
 )
@@ -49,6 +50,7 @@ __all__ = [
     "rotate",
     "scale",
     "set_max_isa",
+    "shading",
     "supported_isa",
     "translate",
 ]

@@ -8,6 +8,7 @@ endfunction()
 gfxcore_add_test(test_math)
 gfxcore_add_test(test_cpu)
 gfxcore_add_test(test_raster)
+gfxcore_add_test(test_shading)
 gfxcore_add_test(test_bvh)
 
 # The C++ package as a user meets it: install this tree into a staging prefix, then

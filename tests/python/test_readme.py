@@ -33,3 +33,11 @@ def test_readme_rasterizer_example():
     assert r.triangle_id[0, 0] == 0
     b1, b2 = (round(float(v), 4) for v in r.barycentrics[0, 0])
     assert (b1, b2) == (0.25, 0.3333)
+
+
+def test_readme_shading_example():
+    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), re.S)
+    block = next(b for b in blocks if "gc.shading" in b)
+    scope: dict = {}
+    exec(compile(block, str(README), "exec"), scope)
+    assert f"{scope['f_r'][0]:.4g}" == "0.08594"

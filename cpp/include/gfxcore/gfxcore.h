@@ -8,5 +8,6 @@
 #include <gfxcore/math.h>
 #include <gfxcore/raster.h>
 #include <gfxcore/scene.h>
+#include <gfxcore/shading.h>
 #include <gfxcore/version.h>
 #include <gfxcore/view.h>

@@ -94,6 +94,7 @@ inline vint<1> round_to_int(vfloat<1> a) {
 inline vint<1> bit_unless(vmask<1> m, std::int32_t bit) { return {m.v ? 0 : bit}; }
 inline vfloat<1> min(vfloat<1> a, vfloat<1> b) { return {b.v < a.v ? b.v : a.v}; }
 inline vfloat<1> max(vfloat<1> a, vfloat<1> b) { return {b.v > a.v ? b.v : a.v}; }
+inline vfloat<1> sqrt(vfloat<1> a) { return {std::sqrt(a.v)}; }
 inline float reduce_min(vfloat<1> a) { return a.v; }
 inline float reduce_max(vfloat<1> a) { return a.v; }
 
@@ -141,6 +142,16 @@ inline void load3(const std::byte* p, std::size_t /*stride*/, vfloat<1>& x, vflo
 inline void store3(std::byte* p, std::size_t /*stride*/, vfloat<1> x, vfloat<1> y, vfloat<1> z) {
   const float f[3] = {x.v, y.v, z.v};
   std::memcpy(p, f, sizeof f);
+}
+
+// One float per element, `stride` bytes apart (stride 0 repeats the first).
+template <int W>
+vfloat<W> load1(const std::byte* p, std::size_t stride);
+template <>
+inline vfloat<1> load1<1>(const std::byte* p, std::size_t /*stride*/) {
+  float f;
+  std::memcpy(&f, p, sizeof f);
+  return {f};
 }
 
 inline void load4(const std::byte* p, std::size_t /*stride*/, vfloat<1>& x, vfloat<1>& y, vfloat<1>& z,
@@ -224,6 +235,7 @@ inline vint<8> bit_unless(vmask<8> m, std::int32_t bit) {
 // second operand when either is NaN, hence the swapped arguments).
 inline vfloat<8> min(vfloat<8> a, vfloat<8> b) { return {_mm256_min_ps(b.v, a.v)}; }
 inline vfloat<8> max(vfloat<8> a, vfloat<8> b) { return {_mm256_max_ps(b.v, a.v)}; }
+inline vfloat<8> sqrt(vfloat<8> a) { return {_mm256_sqrt_ps(a.v)}; }
 inline float reduce_min(vfloat<8> a) {
   __m128 m = _mm_min_ps(_mm256_castps256_ps128(a.v), _mm256_extractf128_ps(a.v, 1));
   m = _mm_min_ps(m, _mm_movehl_ps(m, m));
@@ -327,6 +339,16 @@ inline void store_pairs(float* p, vfloat<8> a, vfloat<8> b, vmask<8> m, bool ful
     _mm256_maskstore_ps(p, _mm256_castps_si256(m0), v0);
     _mm256_maskstore_ps(p + 8, _mm256_castps_si256(m1), v1);
   }
+}
+
+template <>
+inline vfloat<8> load1<8>(const std::byte* p, std::size_t stride) {
+  const float* f = reinterpret_cast<const float*>(p);
+  if (stride == sizeof(float)) return {_mm256_loadu_ps(f)};
+  if (stride == 0) return {_mm256_set1_ps(*f)};
+  const __m256i offsets = _mm256_mullo_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+                                             _mm256_set1_epi32(static_cast<int>(stride)));
+  return {_mm256_i32gather_ps(f, offsets, 1)};
 }
 
 // Eight 4-float elements `stride` bytes apart, transposed to x, y, z, w lanes.
