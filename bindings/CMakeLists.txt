@@ -14,6 +14,7 @@ nanobind_add_module(_core NB_STATIC
   raster.cpp
   scene.cpp
   shading.cpp
+  texture.cpp
   testing.cpp)
 target_link_libraries(_core PRIVATE gfxcore)
 target_compile_options(_core PRIVATE -Wall -Wextra)

@@ -11,6 +11,7 @@ void bind_math(nb::module_& m);
 void bind_raster(nb::module_& m);
 void bind_scene(nb::module_& m);
 void bind_shading(nb::module_& m);
+void bind_texture(nb::module_& m);
 void bind_testing(nb::module_& m);
 }  // namespace gfxcore::py
 
@@ -22,5 +23,6 @@ NB_MODULE(_core, m) {
   gfxcore::py::bind_raster(m);
   gfxcore::py::bind_scene(m);
   gfxcore::py::bind_shading(m);
+  gfxcore::py::bind_texture(m);
   gfxcore::py::bind_testing(m);
 }

@@ -10,6 +10,7 @@ add_library(gfxcore SHARED
   src/raster/rasterizer.cpp
   src/raster/setup.cpp
   src/shading/brdf.cpp
+  src/texture/texture.cpp
   src/bvh/bvh.cpp
   src/bvh/build_binned.cpp
   src/bvh/build_sweep.cpp

@@ -9,5 +9,6 @@
 #include <gfxcore/raster.h>
 #include <gfxcore/scene.h>
 #include <gfxcore/shading.h>
+#include <gfxcore/texture.h>
 #include <gfxcore/version.h>
 #include <gfxcore/view.h>

@@ -1,0 +1,255 @@
+// Textures: construction, the mip pyramid and filtered sampling (gfxcore/texture.h).
+#include <gfxcore/shading.h>
+#include <gfxcore/texture.h>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace gfxcore {
+namespace {
+
+constexpr int kMaxSize = 1 << 15;
+
+int wrap_index(int i, int n, Wrap w) {
+  switch (w) {
+    case Wrap::clamp: return std::min(std::max(i, 0), n - 1);
+    case Wrap::mirror: {
+      const int p = 2 * n, m = ((i % p) + p) % p;
+      return m < n ? m : p - 1 - m;
+    }
+    case Wrap::repeat: break;
+  }
+  return ((i % n) + n) % n;
+}
+
+// Source texels and weights of destination texel i when halving a size-n axis.
+int taps(int i, int n, int out_n, std::array<int, 3>& idx, std::array<float, 3>& wt) {
+  if (n == 1) {
+    idx[0] = 0;
+    wt[0] = 1.0f;
+    return 1;
+  }
+  if (i == out_n - 1 && n % 2 == 1) {  // the last of an odd axis takes three
+    idx = {2 * i, 2 * i + 1, 2 * i + 2};
+    wt = {1.0f / 3, 1.0f / 3, 1.0f / 3};
+    return 3;
+  }
+  idx[0] = 2 * i;
+  idx[1] = 2 * i + 1;
+  wt[0] = wt[1] = 0.5f;
+  return 2;
+}
+
+float length(float x, float y) { return std::sqrt(x * x + y * y); }
+
+// floor(x) as an int; coordinates beyond +-2^30 texels (meaningless in float anyway) are
+// clamped there, so the conversion is always defined.
+int floor_index(float x) { return int(std::floor(std::min(std::max(x, -1073741824.0f), 1073741824.0f))); }
+
+}  // namespace
+
+Texture::Texture(const float* texels, int width, int height, int channels, Wrap wrap, bool mipmaps) {
+  if (width < 1 || height < 1 || width > kMaxSize || height > kMaxSize)
+    throw std::invalid_argument("Texture: width and height must be in 1.." + std::to_string(kMaxSize) + ", got " +
+                                std::to_string(width) + "x" + std::to_string(height));
+  if (channels < 1 || channels > 4)
+    throw std::invalid_argument("Texture: channels must be 1 to 4, got " + std::to_string(channels));
+  if (texels == nullptr) throw std::invalid_argument("Texture: texels is null");
+  m_channels = channels;
+  m_wrap = wrap;
+  const std::size_t n = std::size_t(width) * height * channels;
+  m_texels = std::make_shared<std::vector<float>>(texels, texels + n);
+  for (float t : *m_texels)
+    if (!std::isfinite(t)) throw std::invalid_argument("Texture: texels must be finite");
+  m_levels = {{width, height, 0}};
+  build(mipmaps);
+}
+
+Texture Texture::from_u8(const std::uint8_t* texels, int width, int height, int channels, bool srgb, Wrap wrap,
+                         bool mipmaps) {
+  if (texels == nullptr) throw std::invalid_argument("Texture: texels is null");
+  if (width < 1 || height < 1 || width > kMaxSize || height > kMaxSize || channels < 1 || channels > 4)
+    throw std::invalid_argument("Texture: bad size " + std::to_string(width) + "x" + std::to_string(height) + "x" +
+                                std::to_string(channels));
+  float lut[2][256];
+  for (int i = 0; i < 256; ++i) {
+    lut[0][i] = float(i) / 255.0f;
+    lut[1][i] = srgb ? shading::srgb_decode(float(i) / 255.0f) : lut[0][i];
+  }
+  const std::size_t n = std::size_t(width) * height * channels;
+  std::vector<float> linear(n);
+  for (std::size_t i = 0; i < n; ++i) linear[i] = lut[(i % std::size_t(channels)) == 3 ? 0 : 1][texels[i]];
+  return Texture(linear.data(), width, height, channels, wrap, mipmaps);
+}
+
+void Texture::build(bool mipmaps) {
+  if (!mipmaps) return;
+  // Sizes first, so the storage is allocated once.
+  std::size_t total = m_texels->size();
+  for (int w = m_levels[0].width, h = m_levels[0].height; w > 1 || h > 1;) {
+    w = std::max(1, w / 2);
+    h = std::max(1, h / 2);
+    m_levels.push_back({w, h, total});
+    total += std::size_t(w) * h * m_channels;
+  }
+  m_texels->resize(total);
+  float* data = m_texels->data();
+  const int c = m_channels;
+  for (std::size_t k = 1; k < m_levels.size(); ++k) {
+    const Level& src = m_levels[k - 1];
+    const Level& dst = m_levels[k];
+    for (int j = 0; j < dst.height; ++j) {
+      std::array<int, 3> yi, xi;
+      std::array<float, 3> yw, xw;
+      const int ny = taps(j, src.height, dst.height, yi, yw);
+      for (int i = 0; i < dst.width; ++i) {
+        const int nx = taps(i, src.width, dst.width, xi, xw);
+        float acc[4] = {0, 0, 0, 0};
+        for (int b = 0; b < ny; ++b)
+          for (int a = 0; a < nx; ++a) {
+            const float* t = data + src.offset + (std::size_t(yi[b]) * src.width + xi[a]) * c;
+            for (int ch = 0; ch < c; ++ch) acc[ch] += yw[b] * xw[a] * t[ch];
+          }
+        float* o = data + dst.offset + (std::size_t(j) * dst.width + i) * c;
+        for (int ch = 0; ch < c; ++ch) o[ch] = acc[ch];
+      }
+    }
+  }
+}
+
+int Texture::width() const { return m_levels[0].width; }
+int Texture::height() const { return m_levels[0].height; }
+int Texture::channels() const { return m_channels; }
+Wrap Texture::wrap() const { return m_wrap; }
+int Texture::levels() const { return int(m_levels.size()); }
+
+int Texture::level_width(int level) const {
+  if (level < 0 || level >= levels()) throw std::out_of_range("Texture: no level " + std::to_string(level));
+  return m_levels[std::size_t(level)].width;
+}
+int Texture::level_height(int level) const {
+  if (level < 0 || level >= levels()) throw std::out_of_range("Texture: no level " + std::to_string(level));
+  return m_levels[std::size_t(level)].height;
+}
+const float* Texture::level_data(int level) const {
+  if (level < 0 || level >= levels()) throw std::out_of_range("Texture: no level " + std::to_string(level));
+  return m_texels->data() + m_levels[std::size_t(level)].offset;
+}
+
+float Texture::mip_level(Vec2f dx, Vec2f dy) const {
+  const float w = float(width()), h = float(height());
+  const float rho = std::max(length(w * dx.x, h * dx.y), length(w * dy.x, h * dy.y));
+  return std::log2(rho);
+}
+
+namespace {
+
+struct Sampler {
+  const Texture& tex;
+  int channels;
+
+  void nearest(int level, float u, float v, float* out) const {
+    const int w = tex.level_width(level), h = tex.level_height(level);
+    const int i = wrap_index(floor_index(u * float(w)), w, tex.wrap());
+    const int j = wrap_index(floor_index(v * float(h)), h, tex.wrap());
+    const float* t = tex.level_data(level) + (std::size_t(j) * w + i) * channels;
+    for (int c = 0; c < channels; ++c) out[c] = t[c];
+  }
+
+  void bilinear(int level, float u, float v, float* out) const {
+    const int w = tex.level_width(level), h = tex.level_height(level);
+    const float x = u * float(w) - 0.5f, y = v * float(h) - 0.5f;
+    const int x0 = floor_index(x), y0 = floor_index(y);
+    const float ax = x - std::floor(x), ay = y - std::floor(y);
+    const int i0 = wrap_index(x0, w, tex.wrap()), i1 = wrap_index(x0 + 1, w, tex.wrap());
+    const int j0 = wrap_index(y0, h, tex.wrap()), j1 = wrap_index(y0 + 1, h, tex.wrap());
+    const float* base = tex.level_data(level);
+    const float* t00 = base + (std::size_t(j0) * w + i0) * channels;
+    const float* t10 = base + (std::size_t(j0) * w + i1) * channels;
+    const float* t01 = base + (std::size_t(j1) * w + i0) * channels;
+    const float* t11 = base + (std::size_t(j1) * w + i1) * channels;
+    for (int c = 0; c < channels; ++c) {
+      const float top = t00[c] + ax * (t10[c] - t00[c]), bottom = t01[c] + ax * (t11[c] - t01[c]);
+      out[c] = top + ay * (bottom - top);
+    }
+  }
+
+  void trilinear(float u, float v, float lambda, float* out) const {
+    const int last = tex.levels() - 1;
+    if (!(lambda > 0.0f) || last == 0) return bilinear(0, u, v, out);
+    if (lambda >= float(last)) return bilinear(last, u, v, out);
+    const int l0 = int(std::floor(lambda));
+    const float t = lambda - float(l0);
+    float a[4], b[4];
+    bilinear(l0, u, v, a);
+    bilinear(l0 + 1, u, v, b);
+    for (int c = 0; c < channels; ++c) out[c] = a[c] + t * (b[c] - a[c]);
+  }
+
+  void anisotropic(float u, float v, Vec2f dx, Vec2f dy, int max_aniso, float* out) const {
+    const float w = float(tex.width()), h = float(tex.height());
+    const float lx = length(w * dx.x, h * dx.y), ly = length(w * dy.x, h * dy.y);
+    const float major = std::max(lx, ly), minor = std::min(lx, ly);
+    const Vec2f axis = lx >= ly ? dx : dy;
+    int n = minor > 0.0f ? int(std::ceil(major / minor)) : max_aniso;
+    n = std::max(1, std::min(n, max_aniso));
+    const float lambda = std::log2(major / float(n));
+    float acc[4] = {0, 0, 0, 0}, s[4];
+    for (int k = 0; k < n; ++k) {
+      const float o = (float(k) + 0.5f) / float(n) - 0.5f;
+      trilinear(u + o * axis.x, v + o * axis.y, lambda, s);
+      for (int c = 0; c < channels; ++c) acc[c] += s[c];
+    }
+    for (int c = 0; c < channels; ++c) out[c] = acc[c] / float(n);
+  }
+};
+
+template <class T>
+void check_view(std::size_t count, StridedView<T> view, const char* name, bool required) {
+  if (view.empty() && !required) return;
+  if (view.size() != count && view.size() != 1)
+    throw std::invalid_argument(std::string("Texture::sample: ") + name + " has " + std::to_string(view.size()) +
+                                " elements; expected " + std::to_string(count) + " or 1");
+}
+
+}  // namespace
+
+void Texture::sample(std::size_t count, StridedView<const Vec2f> uv, StridedView<const Vec2f> duv_dx,
+                     StridedView<const Vec2f> duv_dy, Filter filter, int max_anisotropy, float* out) const {
+  if (count == 0) return;
+  if (out == nullptr) throw std::invalid_argument("Texture::sample: out is null");
+  check_view(count, uv, "uv", true);
+  const bool needs_derivatives = filter == Filter::trilinear || filter == Filter::anisotropic;
+  check_view(count, duv_dx, "duv_dx", needs_derivatives);
+  check_view(count, duv_dy, "duv_dy", needs_derivatives);
+  if (needs_derivatives && (duv_dx.empty() || duv_dy.empty()))
+    throw std::invalid_argument("Texture::sample: trilinear and anisotropic filtering need duv_dx and duv_dy");
+  if (max_anisotropy < 1 || max_anisotropy > 16)
+    throw std::invalid_argument("Texture::sample: max_anisotropy must be in 1..16, got " + std::to_string(max_anisotropy));
+  const Sampler s{*this, m_channels};
+  auto at = [](const StridedView<const Vec2f>& v, std::size_t i) { return v.size() == 1 ? v[0] : v[i]; };
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i) {
+      const Vec2f p = at(uv, i);
+      float* o = out + i * std::size_t(m_channels);
+      if (!std::isfinite(p.x) || !std::isfinite(p.y)) {
+        for (int c = 0; c < m_channels; ++c) o[c] = std::nanf("");
+        continue;
+      }
+      switch (filter) {
+        case Filter::nearest: s.nearest(0, p.x, p.y, o); break;
+        case Filter::bilinear: s.bilinear(0, p.x, p.y, o); break;
+        case Filter::trilinear: s.trilinear(p.x, p.y, mip_level(at(duv_dx, i), at(duv_dy, i)), o); break;
+        case Filter::anisotropic: s.anisotropic(p.x, p.y, at(duv_dx, i), at(duv_dy, i), max_anisotropy, o); break;
+      }
+    }
+  });
+}
+
+}  // namespace gfxcore
