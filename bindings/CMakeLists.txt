@@ -31,3 +31,19 @@ if(SKBUILD)
   install(TARGETS _core LIBRARY DESTINATION gfxcore)
   install(FILES ${CMAKE_CURRENT_BINARY_DIR}/_core.pyi DESTINATION gfxcore)
 endif()
+
+# gfxcore._io: image files (OpenImageIO), a module of its own so that `import gfxcore`
+# does not load OpenImageIO; gfxcore.read_image / write_image import it on first use.
+nanobind_add_module(_io NB_STATIC io.cpp arrays.cpp)
+target_link_libraries(_io PRIVATE gfxcore_io)
+target_compile_options(_io PRIVATE -Wall -Wextra)
+nanobind_add_stub(gfxcore_io_stub
+  MODULE _io
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/_io.pyi
+  PYTHON_PATH $<TARGET_FILE_DIR:_io>
+  DEPENDS _io)
+if(SKBUILD)
+  set_target_properties(_io PROPERTIES INSTALL_RPATH "$ORIGIN")
+  install(TARGETS _io LIBRARY DESTINATION gfxcore)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/_io.pyi DESTINATION gfxcore)
+endif()

@@ -9,6 +9,7 @@ Screen space has its origin at the top-left corner with y pointing down.
 from __future__ import annotations
 
 import os as _os
+import typing as _typing
 
 from ._core import (
     Hits,
@@ -49,13 +50,31 @@ __all__ = [
     "orthographic",
     "perspective",
     "project",
+    "read_image",
     "rotate",
     "scale",
     "set_max_isa",
     "shading",
     "supported_isa",
     "translate",
+    "write_image",
 ]
+
+
+def read_image(path: str) -> _typing.Any:
+    """Reads an image file through OpenImageIO: (H, W, C) uint8 for 8-bit files (values as
+    stored, e.g. sRGB-encoded), float32 otherwise. Raises OSError naming the file."""
+    from ._io import read_image as _read
+
+    return _read(_os.fspath(path))
+
+
+def write_image(path: str, array: _typing.Any) -> None:
+    """Writes an (H, W, C) or (H, W) uint8 or float32 array; the format follows the file
+    extension (float32 is clamped and rounded for PNG/JPEG, kept for EXR/HDR)."""
+    from ._io import write_image as _write
+
+    _write(_os.fspath(path), array)
 
 
 def cmake_dir() -> str:

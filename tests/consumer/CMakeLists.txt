@@ -5,4 +5,4 @@ project(gfxcore_consumer LANGUAGES CXX)
 find_package(gfxcore 0.1 REQUIRED)
 
 add_executable(consumer main.cpp)
-target_link_libraries(consumer PRIVATE gfxcore::gfxcore)
+target_link_libraries(consumer PRIVATE gfxcore::gfxcore gfxcore::io)

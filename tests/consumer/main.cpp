@@ -1,10 +1,15 @@
-// Links libgfxcore through find_package(gfxcore) and runs the seed's Problem 1.
+// Links libgfxcore and libgfxcore_io through find_package(gfxcore): runs the seed's
+// Problem 1, then writes and reads back a PNG.
 #include <gfxcore/gfxcore.h>
+#include <gfxcore/io.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <string>
+#include <vector>
 
-int main() {
+int main(int argc, char** argv) {
   using namespace gfxcore;
   const Mat4 mvp = perspective(60, 1.5, 1, 50) * look_at({0, 0, 5}, {0, 0, 0}, {0, 1, 0}) *
                    translate(1, 0, 0) * rotate(90, {0, 0, 1});
@@ -15,5 +20,12 @@ int main() {
               isa_name(active_isa()), s.x, s.y, s.depth);
   const bool ok = std::fabs(s.x - 1126.3f) < 0.05f && std::fabs(s.y - 446.5f) < 0.05f &&
                   std::fabs(s.depth - 0.8163f) < 5e-5f;
-  return ok ? 0 : 1;
+  const std::string png = std::string(argc > 1 ? argv[1] : ".") + "/consumer.png";
+  std::vector<std::uint8_t> pixels(4 * 3 * 3);
+  for (std::size_t i = 0; i < pixels.size(); ++i) pixels[i] = static_cast<std::uint8_t>(i * 7);
+  io::write_image(png, pixels.data(), 4, 3, 3, io::PixelType::u8);
+  const io::Image back = io::read_image(png);
+  const bool io_ok = back.width == 4 && back.height == 3 && back.channels == 3 && back.bytes == pixels;
+  std::printf("io: %s round trip %s\n", png.c_str(), io_ok ? "exact" : "FAILED");
+  return ok && io_ok ? 0 : 1;
 }

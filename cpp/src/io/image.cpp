@@ -1,0 +1,58 @@
+// Image files through OpenImageIO (gfxcore/io.h).
+#include <gfxcore/io.h>
+
+#include <OpenImageIO/imageio.h>
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+namespace gfxcore::io {
+namespace {
+
+[[noreturn]] void fail(const std::string& path, const std::string& what, const std::string& why) {
+  throw std::runtime_error(what + " '" + path + "': " + (why.empty() ? std::string("unknown error") : why));
+}
+
+}  // namespace
+
+Image read_image(const std::string& path) {
+  // Pixels as stored: no premultiplication by alpha (OpenImageIO's default for PNG).
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  auto in = OIIO::ImageInput::open(path, &config);
+  if (!in) fail(path, "cannot read", OIIO::geterror());
+  const OIIO::ImageSpec& spec = in->spec();
+  Image img;
+  img.width = spec.width;
+  img.height = spec.height;
+  img.channels = spec.nchannels;
+  if (img.width <= 0 || img.height <= 0 || img.channels <= 0) fail(path, "cannot read", "empty image");
+  const bool u8 = spec.format == OIIO::TypeDesc::UINT8;
+  img.type = u8 ? PixelType::u8 : PixelType::f32;
+  const OIIO::TypeDesc out = u8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT;
+  img.bytes.resize(std::size_t(img.width) * img.height * img.channels * (u8 ? 1 : 4));
+  if (!in->read_image(0, 0, 0, img.channels, out, img.bytes.data())) fail(path, "cannot read", in->geterror());
+  in->close();
+  return img;
+}
+
+void write_image(const std::string& path, const void* pixels, int width, int height, int channels, PixelType type) {
+  if (width <= 0 || height <= 0 || channels <= 0 || channels > 4 || pixels == nullptr)
+    throw std::invalid_argument("write_image: need width, height > 0 and 1 to 4 channels, got " + std::to_string(width) +
+                                "x" + std::to_string(height) + "x" + std::to_string(channels));
+  auto out = OIIO::ImageOutput::create(path);
+  if (!out) fail(path, "cannot write", OIIO::geterror());
+  const std::string format = out->format_name();
+  // Floats stay floats where the format holds them; 8-bit formats get 8 bits.
+  const bool float_file = format == "openexr" || format == "hdr" || format == "tiff";
+  const OIIO::TypeDesc stored = type == PixelType::u8 || !float_file ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT;
+  OIIO::ImageSpec spec(width, height, channels, stored);
+  spec.attribute("oiio:UnassociatedAlpha", 1);  // the pixels are not premultiplied
+  if (!out->open(path, spec)) fail(path, "cannot write", out->geterror());
+  const OIIO::TypeDesc given = type == PixelType::u8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT;
+  if (!out->write_image(given, pixels)) fail(path, "cannot write", out->geterror());
+  if (!out->close()) fail(path, "cannot write", out->geterror());
+}
+
+}  // namespace gfxcore::io
