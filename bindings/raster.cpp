@@ -4,6 +4,10 @@
 #include <nanobind/stl/string.h>
 
 #include <gfxcore/raster.h>
+#include <gfxcore/texture.h>
+
+#include <nanobind/stl/optional.h>
+#include <nanobind/stl/vector.h>
 
 #include <memory>
 #include <stdexcept>
@@ -94,6 +98,72 @@ nb::dict draw_py(Rasterizer& r, nb::handle positions, nb::handle indices, nb::ha
   return d;
 }
 
+Vector3f vec3(nb::handle obj, const char* name) {
+  const auto v = as_doubles<3>(obj, "shade", name);
+  return {float(v[0]), float(v[1]), float(v[2])};
+}
+
+std::vector<Light> parse_lights(nb::handle lights) {
+  std::vector<Light> out;
+  if (lights.is_none()) return out;
+  for (nb::handle item : lights) {
+    if (!nb::isinstance<nb::dict>(item))
+      throw std::invalid_argument("shade(): each light is a dict: {'type': 'point', 'position': ..., 'color': ...} or "
+                                  "{'type': 'directional', 'direction': ..., 'color': ...}");
+    nb::dict d = nb::borrow<nb::dict>(item);
+    Light L;
+    const std::string type = d.contains("type") ? nb::cast<std::string>(d["type"]) : "";
+    if (type == "point") {
+      L.type = Light::Type::point;
+      if (!d.contains("position")) throw std::invalid_argument("shade(): a point light needs 'position'");
+      L.vector = vec3(d["position"], "light position");
+    } else if (type == "directional") {
+      L.type = Light::Type::directional;
+      if (!d.contains("direction")) throw std::invalid_argument("shade(): a directional light needs 'direction'");
+      L.vector = vec3(d["direction"], "light direction");
+    } else {
+      throw std::invalid_argument("shade(): light type must be 'point' or 'directional', got '" + type + "'");
+    }
+    L.color = d.contains("color") ? vec3(d["color"], "light color") : Vector3f{1, 1, 1};
+    out.push_back(L);
+  }
+  return out;
+}
+
+void shade_py(Rasterizer& r, int normal, int position, nb::handle eye, nb::handle lights, std::optional<int> uv,
+              nb::handle base_color, float metalness, float roughness, const Texture* base_tex, const Texture* mr_tex,
+              const std::string& model, nb::handle ambient, nb::handle background, float exposure,
+              const std::string& tone_map, const std::string& transfer) {
+  ShadeParams p;
+  p.normal_channel = normal;
+  p.position_channel = position;
+  p.uv_channel = uv.value_or(-1);
+  const Vector3f e = vec3(eye, "eye");
+  p.eye = {e.x, e.y, e.z};
+  const std::vector<Light> ls = parse_lights(lights);
+  p.lights = ls.data();
+  p.light_count = ls.size();
+  p.material.base_color = vec3(base_color, "base_color");
+  p.material.metalness = metalness;
+  p.material.roughness = roughness;
+  p.material.base_color_texture = base_tex;
+  p.material.metal_rough_texture = mr_tex;
+  if (model == "metal_rough") p.material.model = Material::Model::metal_rough;
+  else if (model == "lambert") p.material.model = Material::Model::lambert;
+  else throw std::invalid_argument("shade(): model must be 'metal_rough' or 'lambert', got '" + model + "'");
+  p.ambient = vec3(ambient, "ambient");
+  p.background = vec3(background, "background");
+  p.exposure = exposure;
+  if (tone_map == "reinhard") p.tone_map = ToneMap::reinhard;
+  else if (tone_map == "none") p.tone_map = ToneMap::none;
+  else throw std::invalid_argument("shade(): tone_map must be 'reinhard' or 'none', got '" + tone_map + "'");
+  if (transfer == "srgb") p.transfer = Transfer::srgb;
+  else if (transfer == "gamma2.2") p.transfer = Transfer::gamma22;
+  else throw std::invalid_argument("shade(): transfer must be 'srgb' or 'gamma2.2', got '" + transfer + "'");
+  nb::gil_scoped_release release;
+  r.shade(p);
+}
+
 template <class T>
 nb::ndarray<nb::numpy, const T> view(const T* data, std::size_t h, std::size_t w, std::size_t c = 0) {
   if (c == 0) return nb::ndarray<nb::numpy, const T>(data, {h, w});
@@ -125,6 +195,37 @@ void bind_raster(nb::module_& m) {
            "cull: 'back' (counter-clockwise in NDC is front), 'front' or 'none'. depth_test: 'less', "
            "'greater' (reversed-Z) or 'off'. All arrays are read in place; the GIL is released. Returns "
            "counts: triangles, culled, clipped, fragments.")
+      .def("shade", &shade_py, nb::kw_only(), nb::arg("normal"), nb::arg("position"), nb::arg("eye"),
+           nb::arg("lights") = nb::none(), nb::arg("uv") = nb::none(), nb::arg("base_color") = nb::make_tuple(0.8, 0.8, 0.8),
+           nb::arg("metalness") = 0.0f, nb::arg("roughness") = 0.5f, nb::arg("base_color_texture") = nb::none(),
+           nb::arg("metal_rough_texture") = nb::none(), nb::arg("model") = "metal_rough",
+           nb::arg("ambient") = nb::make_tuple(0.0, 0.0, 0.0), nb::arg("background") = nb::make_tuple(0.0, 0.0, 0.0),
+           nb::arg("exposure") = 0.0f, nb::arg("tone_map") = "reinhard", nb::arg("transfer") = "srgb",
+           nb::sig("def shade(self, *, normal: int, position: int, eye: numpy.typing.ArrayLike, lights: list[dict[str, typing.Any]] | None = None, uv: int | None = None, base_color: numpy.typing.ArrayLike = (0.8, 0.8, 0.8), metalness: float = 0.0, roughness: float = 0.5, base_color_texture: Texture | None = None, metal_rough_texture: Texture | None = None, model: str = 'metal_rough', ambient: numpy.typing.ArrayLike = (0.0, 0.0, 0.0), background: numpy.typing.ArrayLike = (0.0, 0.0, 0.0), exposure: float = 0.0, tone_map: str = 'reinhard', transfer: str = 'srgb') -> None"),
+           "Shades every pixel once from the visibility buffer into `hdr` (linear, (H, W, 3) float32) and "
+           "`color` ((H, W, 4) uint8, tone-mapped and encoded; alpha 255 where covered). normal, position, "
+           "uv: the first attribute channel of the interpolated normal (3), world position (3) and texture "
+           "coordinates (2) given to draw(). eye: the camera position in that space. lights: dicts "
+           "{'type': 'point', 'position': p, 'color': rgb} or {'type': 'directional', 'direction': d, "
+           "'color': rgb} (radiance, no distance falloff, as the seed's shader). The material: base_color "
+           "(linear RGB) times base_color_texture, metalness and roughness times metal_rough_texture's B and "
+           "G channels (glTF); model 'metal_rough' (Cook-Torrance GGX with the energy-conserving diffuse) or "
+           "'lambert'. ambient: radiance times the base color. tone_map 'reinhard' or 'none'; transfer "
+           "'srgb' or 'gamma2.2' (the seed's shader).")
+      .def_prop_ro(
+          "hdr",
+          [](const Rasterizer& r) -> std::optional<nb::ndarray<nb::numpy, const float>> {
+            if (!r.hdr()) return std::nullopt;
+            return view(r.hdr(), r.height(), r.width(), 3);
+          },
+          nb::rv_policy::reference_internal, "(H, W, 3) float32 linear color of the last shade(), or None.")
+      .def_prop_ro(
+          "color",
+          [](const Rasterizer& r) -> std::optional<nb::ndarray<nb::numpy, const std::uint8_t>> {
+            if (!r.color()) return std::nullopt;
+            return view(r.color(), r.height(), r.width(), 4);
+          },
+          nb::rv_policy::reference_internal, "(H, W, 4) uint8 encoded color of the last shade(), or None.")
       .def_prop_ro("width", &Rasterizer::width)
       .def_prop_ro("height", &Rasterizer::height)
       .def_prop_ro("threads", &Rasterizer::threads)

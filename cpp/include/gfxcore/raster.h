@@ -42,6 +42,8 @@
 
 namespace gfxcore {
 
+class Texture;
+
 // Fixed-point precision of snapped screen positions: 1/256 pixel.
 inline constexpr int kSubpixelBits = 8;
 // Screen positions (pixels) beyond this magnitude are clipped away before snapping. With
@@ -88,6 +90,45 @@ struct DrawStats {
   std::uint64_t fragments = 0;         // fragments that passed the depth test
 };
 
+// Lights, in the space of the interpolated positions and normals (usually world space).
+// Radiance arrives unattenuated (no distance falloff), as in the seed's shader.
+struct Light {
+  enum class Type { point, directional };
+  Type type = Type::directional;
+  Vector3f vector{0, 0, -1};  // position (point) or direction the light travels (directional)
+  Vector3f color{1, 1, 1};    // linear RGB radiance
+};
+
+// One material for a shade() call. Textures are sampled trilinearly at the interpolated
+// uv with derivatives from 2 x 2 pixel quads; their values multiply the constants.
+struct Material {
+  enum class Model { lambert, metal_rough };
+  Model model = Model::metal_rough;
+  Vector3f base_color{0.8f, 0.8f, 0.8f};         // linear RGB
+  float metalness = 0.0f, roughness = 0.5f;
+  const Texture* base_color_texture = nullptr;    // RGB(A), linear after sRGB decoding
+  const Texture* metal_rough_texture = nullptr;   // glTF layout: G roughness, B metalness
+};
+
+enum class ToneMap { none, reinhard };
+enum class Transfer { srgb, gamma22 };
+
+// The shading pass over the visibility buffer: which attribute channels hold what, the
+// camera, lights and output encoding. normal_channel and position_channel are required
+// (3 channels each); uv_channel (2 channels) only with textures.
+struct ShadeParams {
+  int normal_channel = -1, position_channel = -1, uv_channel = -1;
+  Point3f eye{0, 0, 0};
+  Material material;
+  const Light* lights = nullptr;
+  std::size_t light_count = 0;
+  Vector3f ambient{0, 0, 0};      // ambient radiance, times the base color
+  Vector3f background{0, 0, 0};   // linear RGB where nothing was drawn (alpha 0 there)
+  float exposure = 0.0f;          // EV: hdr is scaled by 2^exposure before tone mapping
+  ToneMap tone_map = ToneMap::reinhard;
+  Transfer transfer = Transfer::srgb;
+};
+
 // A framebuffer with a visibility buffer: depth, draw id and triangle id per pixel, and
 // the perspective-correct barycentrics and attributes resolved from them. Buffers are
 // row-major (height, width[, channels]), contiguous, owned by the rasterizer; pointers
@@ -123,6 +164,15 @@ class GFXCORE_API Rasterizer {
   const float* barycentrics() const;    // (H, W, 2)
   // (H, W, attribute_channels()); shared so that a view can keep an old buffer alive.
   std::shared_ptr<const float[]> attributes() const;
+
+  // Shades every pixel once from the visibility buffer (per covered pixel: the seed's
+  // metal-rough shader, (diffuse + specular) * radiance * n.l summed over the lights, plus
+  // ambient * base color; or Lambert), into hdr (linear, after exposure) and color
+  // (tone-mapped, encoded, alpha 255 where covered). Throws std::invalid_argument when a
+  // channel is missing or out of range.
+  void shade(const ShadeParams& params);
+  const float* hdr() const;            // (H, W, 3), null before the first shade()
+  const std::uint8_t* color() const;   // (H, W, 4), null before the first shade()
 
   struct Impl;
 

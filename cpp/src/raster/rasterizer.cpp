@@ -9,6 +9,7 @@
 #include "raster/setup.h"
 #include "raster/tile.h"
 #include "raster/vertex.h"
+#include "shading/shade.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -54,6 +55,8 @@ struct Rasterizer::Impl {
   std::vector<float> block_min, block_max;  // hierarchical depth, per 8 x 8 block
   std::shared_ptr<float[]> attributes;
   std::size_t attribute_channels = 0;
+  std::vector<float> hdr;            // (H, W, 3) after the first shade()
+  std::vector<std::uint8_t> color;   // (H, W, 4) after the first shade()
   int draws = 0;
   std::mutex mutex;
   // Scratch kept between draws.
@@ -98,6 +101,33 @@ const std::int32_t* Rasterizer::draw_id() const { return m_impl->draw_id.data();
 const std::int32_t* Rasterizer::triangle_id() const { return m_impl->triangle_id.data(); }
 const float* Rasterizer::barycentrics() const { return m_impl->barycentrics.data(); }
 std::shared_ptr<const float[]> Rasterizer::attributes() const { return m_impl->attributes; }
+const float* Rasterizer::hdr() const { return m_impl->hdr.empty() ? nullptr : m_impl->hdr.data(); }
+const std::uint8_t* Rasterizer::color() const { return m_impl->color.empty() ? nullptr : m_impl->color.data(); }
+
+void Rasterizer::shade(const ShadeParams& p) {
+  Impl& s = *m_impl;
+  std::lock_guard<std::mutex> lock(s.mutex);
+  const long k = long(s.attribute_channels);
+  auto need = [&](int first, int count, const char* what) {
+    if (first < 0 || first + count > k)
+      throw std::invalid_argument(std::string("shade: ") + what + " needs attribute channels [" + std::to_string(first) +
+                                  ", " + std::to_string(first + count) + ") but the draws since clear() had " +
+                                  std::to_string(k));
+  };
+  need(p.normal_channel, 3, "normal_channel");
+  need(p.position_channel, 3, "position_channel");
+  if (p.material.base_color_texture || p.material.metal_rough_texture) need(p.uv_channel, 2, "uv_channel (textures)");
+  if (p.light_count > 0 && p.lights == nullptr) throw std::invalid_argument("shade: light_count > 0 but no lights");
+  const std::size_t n = s.depth.size();
+  s.hdr.resize(3 * n);
+  s.color.resize(4 * n);
+  const shading::detail::ShadeJob job{s.width, s.height, s.draw_id.data(), s.attributes.get(), s.attribute_channels,
+                                      &p, s.hdr.data(), s.color.data()};
+  s.arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, s.height, 8),
+                      [&](const tbb::blocked_range<int>& r) { shading::detail::shade_rows(job, r.begin(), r.end()); });
+  });
+}
 
 void Rasterizer::clear(float depth) {
   Impl& s = *m_impl;

@@ -1,0 +1,123 @@
+"""Rasterizer.shade: the seed's Cook-Torrance shader against a NumPy per-pixel evaluation,
+textures through interpolated uv, background and alpha, bad input."""
+
+import sys
+from pathlib import Path
+
+import gfxcore as gc
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+from test_raster import icosphere  # noqa: E402
+
+
+def glsl_reference(n, p, eye, light_pos, light_color, albedo, metal, rough):
+    """The seed's GLSL fragment shader, per pixel, in float64 NumPy."""
+    N = n / np.linalg.norm(n, axis=1, keepdims=True)
+    V = eye - p
+    V /= np.linalg.norm(V, axis=1, keepdims=True)
+    L = light_pos - p
+    L /= np.linalg.norm(L, axis=1, keepdims=True)
+    H = L + V
+    H /= np.linalg.norm(H, axis=1, keepdims=True)
+    dot = lambda a, b: (a * b).sum(1)
+    NdV = np.maximum(dot(N, V), 1e-4)
+    NdL = np.maximum(dot(N, L), 0.0)
+    NdH = np.maximum(dot(N, H), 0.0)
+    VdH = np.maximum(dot(V, H), 0.0)
+    F0 = 0.04 + metal * (albedo - 0.04)
+    a = rough * rough
+    a2 = a * a
+    d = NdH * NdH * (a2 - 1) + 1
+    D = a2 / (np.pi * d * d)
+    k = (rough + 1) ** 2 / 8
+    G = (NdV / (NdV * (1 - k) + k)) * (NdL / (NdL * (1 - k) + k))
+    F = F0 + (1 - F0) * ((1 - VdH) ** 5)[:, None]
+    spec = (D * G)[:, None] * F / np.maximum(4 * NdV * NdL, 1e-4)[:, None]
+    kd = (1 - F) * (1 - metal)
+    diffuse = kd * albedo / np.pi
+    color = (diffuse + spec) * light_color * NdL[:, None]
+    color = color / (color + 1)              # Reinhard
+    return color ** (1 / 2.2)                # gamma to "sRGB", as the seed's shader
+
+
+@pytest.mark.parametrize("metal, rough", [(0.0, 0.5), (1.0, 0.3), (0.4, 0.9)])
+def test_cook_torrance_sphere_matches_the_seed_shader(metal, rough):
+    v, f = icosphere(4)
+    eye = np.array([0.3, 0.4, 3.0])
+    mvp = gc.perspective(40, 4 / 3, 0.5, 10) @ gc.look_at(eye, [0, 0, 0], [0, 1, 0])
+    r = gc.Rasterizer(160, 120)
+    r.draw(v, f, mvp=mvp, attributes=np.concatenate([v, v], 1))  # normal = position on the unit sphere
+    light_pos, light_color = np.array([2.0, 3.0, 2.5]), np.array([4.0, 3.5, 3.0])
+    albedo = np.array([0.9, 0.5, 0.2])
+    r.shade(normal=0, position=3, eye=eye, lights=[{"type": "point", "position": light_pos, "color": light_color}],
+            base_color=albedo, metalness=metal, roughness=rough, transfer="gamma2.2")
+    covered = r.triangle_id >= 0
+    attr = r.attributes[covered].astype(np.float64)
+    want = glsl_reference(attr[:, :3], attr[:, 3:], eye, light_pos, light_color, albedo, metal, rough)
+    got = r.color[covered][:, :3].astype(np.float64) / 255
+    assert covered.sum() > 3000
+    assert np.abs(got - want).max() <= 1 / 255 + 1e-9
+    assert (r.color[covered][:, 3] == 255).all()
+    # hdr is the linear color before tone mapping: Reinhard and gamma of it give the color.
+    hdr = r.hdr[covered].astype(np.float64)
+    np.testing.assert_allclose((hdr / (hdr + 1)) ** (1 / 2.2), want, atol=1e-4)
+
+
+def test_textured_quad_uses_interpolated_uv():
+    # A screen-filling quad, uv from 0 to 1, an 8 x 8 checker (magnified: level 0, bilinear).
+    pos = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    uv = np.array([[0, 1], [1, 1], [1, 0], [0, 0]], np.float32)  # v down the image
+    normal = np.tile([0, 0, 1], (4, 1)).astype(np.float32)
+    idx = np.array([[0, 1, 2], [0, 2, 3]], np.int32)
+    checker = ((np.indices((8, 8)).sum(0) % 2) * 255).astype(np.uint8)[:, :, None].repeat(3, 2)
+    tex = gc.Texture(checker, srgb=False)
+    r = gc.Rasterizer(64, 64)
+    r.draw(pos, idx, mvp=gc.orthographic(-1, 1, -1, 1, -1, 1), attributes=np.concatenate([normal, pos, uv], 1), cull="none")
+    r.shade(normal=0, position=3, uv=6, eye=(0, 0, 5), base_color=(1, 1, 1), base_color_texture=tex,
+            ambient=(1, 1, 1), tone_map="none", transfer="srgb")
+    # Away from the checker edges, the color is the texel's value (ambient only).
+    want = tex.sample(np.ascontiguousarray(r.attributes[..., 6:8].reshape(-1, 2)), filter="bilinear").reshape(64, 64, 3)
+    np.testing.assert_allclose(r.hdr, want, atol=1e-5)
+    # color is hdr, sRGB-encoded and rounded (no tone mapping here).
+    np.testing.assert_array_equal(r.color[..., :3], np.round(gc.shading.srgb_encode(r.hdr) * 255).astype(np.uint8))
+
+
+def test_background_alpha_and_views():
+    r = gc.Rasterizer(16, 16)
+    assert r.color is None and r.hdr is None
+    v, f = icosphere(1)
+    r.draw(v * 0.3, f, mvp=np.eye(4), attributes=np.concatenate([v, v * 0.3], 1))
+    r.shade(normal=0, position=3, eye=(0, 0, 5), lights=[{"type": "directional", "direction": (0, 0, -1)}],
+            background=(0.25, 0.5, 1.0), tone_map="none")
+    empty = r.triangle_id < 0
+    assert empty.any() and (~empty).any()
+    assert (r.color[empty][:, 3] == 0).all() and (r.color[~empty][:, 3] == 255).all()
+    np.testing.assert_allclose(r.hdr[empty], np.tile([0.25, 0.5, 1.0], (empty.sum(), 1)))
+    assert not r.color.flags.writeable and r.color.shape == (16, 16, 4) and r.hdr.dtype == np.float32
+
+
+def test_lambert_model():
+    pos = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    attr = np.concatenate([np.tile([0, 0, 1], (4, 1)), pos], 1).astype(np.float32)
+    r = gc.Rasterizer(8, 8)
+    r.draw(pos, np.array([[0, 1, 2], [0, 2, 3]], np.int32), mvp=gc.orthographic(-1, 1, -1, 1, -1, 1), attributes=attr)
+    d = np.array([0.0, -0.6, -0.8])
+    r.shade(normal=0, position=3, eye=(0, 0, 5), model="lambert", base_color=(0.5, 0.5, 0.5), tone_map="none",
+            lights=[{"type": "directional", "direction": d, "color": (2, 2, 2)}])
+    np.testing.assert_allclose(r.hdr, 0.5 / np.pi * 2 * 0.8, rtol=1e-5)
+
+
+def test_bad_input():
+    r = gc.Rasterizer(8, 8)
+    pos = np.array([[0, 0, 0, 1], [1, 0, 0, 1], [0, 1, 0, 1]], np.float32)
+    r.draw(pos, np.array([[0, 1, 2]], np.int32), attributes=np.zeros((3, 6), np.float32))
+    with pytest.raises(ValueError, match="position_channel"):
+        r.shade(normal=0, position=4, eye=(0, 0, 1))
+    with pytest.raises(ValueError, match="uv_channel"):
+        r.shade(normal=0, position=3, eye=(0, 0, 1), base_color_texture=gc.Texture(np.zeros((2, 2, 3), np.uint8)))
+    with pytest.raises(ValueError, match="light type"):
+        r.shade(normal=0, position=3, eye=(0, 0, 1), lights=[{"type": "spot"}])
+    with pytest.raises(ValueError, match="tone_map"):
+        r.shade(normal=0, position=3, eye=(0, 0, 1), tone_map="aces")
