@@ -7,6 +7,6 @@ source scripts/python-env.sh
 echo "main: building and installing gfxcore (pip install .)"
 "$PY" -m pip install -q --disable-pip-version-check --no-build-isolation -C build-dir=build/main .
 gfxcore info
-out="$PWD/gfxcore-demo.pgm"
+out="$PWD/gfxcore-demo.png"
 gfxcore demo -o "$out"
 echo "main: the image is $out"

@@ -41,8 +41,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
     width, height = args.size
     stats = _demo.run(args.output, width, height, args.threads)
     print(f"wrote {args.output} ({width}x{height}): Spot, {int(stats['triangles'])} triangles rasterized "
-          f"in {stats['seconds'] * 1e3:.2f} ms ({stats['triangles_per_second'] / 1e6:.1f} M triangles/s, "
-          f"{int(stats['fragments'])} fragments, ISA {_core.active_isa()}); {100 * stats['coverage']:.1f}% of pixels covered")
+          f"in {stats['draw_seconds'] * 1e3:.2f} ms ({stats['triangles_per_second'] / 1e6:.1f} M triangles/s, "
+          f"{int(stats['fragments'])} fragments, ISA {_core.active_isa()}), shaded in {stats['shade_seconds'] * 1e3:.2f} ms; "
+          f"{100 * stats['coverage']:.1f}% of pixels covered")
     return 0
 
 
@@ -50,8 +51,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="gfxcore", description="gfxcore command line")
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("info", help="print the build: version, ISA, backends, dependency versions")
-    demo = sub.add_parser("demo", help="rasterize the bundled Spot mesh, n.l preview (PGM)")
-    demo.add_argument("-o", "--output", type=Path, default=Path("gfxcore-demo.pgm"))
+    demo = sub.add_parser("demo", help="rasterize and shade the bundled, textured Spot mesh (an image file)")
+    demo.add_argument("-o", "--output", type=Path, default=Path("gfxcore-demo.png"))
     demo.add_argument("--size", type=_size, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)")
     demo.add_argument("--threads", type=int, default=0, help="rasterizer threads (default 0: every core)")
     args = parser.parse_args(argv)

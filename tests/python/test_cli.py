@@ -11,14 +11,6 @@ def run(*args, check=True):
     return subprocess.run([sys.executable, "-m", "gfxcore", *args], capture_output=True, text=True, check=check)
 
 
-def read_pgm(path):
-    data = path.read_bytes()
-    header, pixels = data.split(b"\n", 1)
-    magic, w, h, maxval = header.split()
-    assert magic == b"P5" and maxval == b"255"
-    return np.frombuffer(pixels, np.uint8).reshape(int(h), int(w))
-
-
 def test_info():
     out = run("info").stdout
     assert out.startswith("gfxcore ")
@@ -26,12 +18,15 @@ def test_info():
 
 
 def test_demo_writes_a_shaded_image(tmp_path):
-    path = tmp_path / "demo.pgm"
+    import gfxcore as gc
+
+    path = tmp_path / "demo.png"
     out = run("demo", "-o", str(path), "--size", "160x120").stdout
     assert str(path) in out and "triangles/s" in out
-    img = read_pgm(path)
-    assert img.shape == (120, 160)
-    covered = img > 0
+    rgb = gc.read_image(path)
+    assert rgb.shape == (120, 160, 3)
+    img = rgb.max(-1)
+    covered = img > 60  # the background is dark (linear 0.02: sRGB value 37)
     # Spot fills a blob in the middle, not the border, with a spread of shades.
     assert 0.05 < covered.mean() < 0.6
     assert not covered[0].any() and not covered[-1].any()

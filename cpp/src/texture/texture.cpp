@@ -234,7 +234,7 @@ void Texture::sample(std::size_t count, StridedView<const Vec2f> uv, StridedView
     throw std::invalid_argument("Texture::sample: max_anisotropy must be in 1..16, got " + std::to_string(max_anisotropy));
   const Sampler s{*this, m_channels};
   auto at = [](const StridedView<const Vec2f>& v, std::size_t i) { return v.size() == 1 ? v[0] : v[i]; };
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+  auto run = [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t i = r.begin(); i < r.end(); ++i) {
       const Vec2f p = at(uv, i);
       float* o = out + i * std::size_t(m_channels);
@@ -249,7 +249,11 @@ void Texture::sample(std::size_t count, StridedView<const Vec2f> uv, StridedView
         case Filter::anisotropic: s.anisotropic(p.x, p.y, at(duv_dx, i), at(duv_dy, i), max_anisotropy, o); break;
       }
     }
-  });
+  };
+  // Small batches (the shading pass samples one point at a time) run on the caller's thread.
+  constexpr std::size_t kGrain = 4096;
+  if (count <= kGrain) return run(tbb::blocked_range<std::size_t>(0, count));
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, kGrain), run);
 }
 
 }  // namespace gfxcore
