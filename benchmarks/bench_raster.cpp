@@ -56,11 +56,63 @@ void BM_raster(benchmark::State& state, std::string name, Isa isa) {
   state.SetLabel(isa_name(isa));
 }
 
+// W2 shaded: W2 with normals and positions as attributes, then the shading pass with one
+// light: Lambert (W2_lambert, issue 3's "W2-shaded") or the seed's Cook-Torrance with a
+// point light (W2_ggx). Each iteration is clear + draw + shade.
+void BM_shaded(benchmark::State& state, Material::Model model, Isa isa) {
+  if (supported_isa() < isa) {
+    state.SkipWithError("ISA not supported on this CPU");
+    return;
+  }
+  set_max_isa(isa);
+  const workloads::Workload& w = get("W2_sphere");
+  std::vector<float> attributes;
+  attributes.reserve(w.positions.size() * 6);
+  for (const ClipPoint& p : w.positions) attributes.insert(attributes.end(), {p.x, p.y, p.z, p.x, p.y, p.z});
+  Rasterizer r(workloads::kWidth, workloads::kHeight, static_cast<int>(state.range(0)));
+  DrawCall c;
+  c.clip_positions = {w.positions.data(), w.positions.size()};
+  c.triangles = {w.triangles.data(), w.triangles.size()};
+  c.mvp = &w.mvp;
+  c.cull = w.cull;
+  c.attributes = attributes.data();
+  c.attribute_count = c.attribute_stride = 6;
+  const Light light = model == Material::Model::lambert ? Light{Light::Type::directional, {-0.4f, -0.5f, -0.77f}, {1.0f, 1.0f, 1.0f}}
+                                                         : Light{Light::Type::point, {2.0f, 3.0f, 3.0f}, {3.0f, 3.0f, 3.0f}};
+  ShadeParams p;
+  p.normal_channel = 0;
+  p.position_channel = 3;
+  p.eye = {0, 0, 1.44f};
+  p.material.model = model;
+  p.material.base_color = {0.8f, 0.6f, 0.4f};
+  p.material.roughness = 0.5f;
+  p.lights = &light;
+  p.light_count = 1;
+  p.transfer = Transfer::gamma22;
+  for (auto _ : state) {
+    r.clear();
+    r.draw(c);
+    r.shade(p);
+  }
+  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(w.triangles.size()));
+  state.counters["pixels_per_second"] =
+      benchmark::Counter(double(workloads::kWidth) * workloads::kHeight * double(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["threads"] = double(state.range(0));
+  state.SetLabel(isa_name(isa));
+}
+
 void register_all() {
   for (const char* name : {"W1_small", "W2_sphere", "W3_large", "W4_near"})
     for (Isa isa : {Isa::scalar, Isa::avx2}) {
       const std::string id = std::string("BM_raster/") + name + "/" + isa_name(isa);
       benchmark::RegisterBenchmark(id.c_str(), BM_raster, std::string(name), isa)
+          ->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);
+    }
+  for (Isa isa : {Isa::scalar, Isa::avx2})
+    for (auto model : {Material::Model::lambert, Material::Model::metal_rough}) {
+      const std::string id = std::string("BM_raster/") + (model == Material::Model::lambert ? "W2_lambert" : "W2_ggx") +
+                             "/" + isa_name(isa);
+      benchmark::RegisterBenchmark(id.c_str(), BM_shaded, model, isa)
           ->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);
     }
 }

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace gfxcore::shading::detail {
 namespace {
@@ -56,27 +57,61 @@ Vec2f quad_delta(const ShadeJob& j, int x, int y, int dx, int dy, int uvc) {
   return {0.0f, 0.0f};
 }
 
-std::uint8_t to_u8(float v) { return static_cast<std::uint8_t>(std::lround(std::fmin(std::fmax(v, 0.0f), 1.0f) * 255.0f)); }
+// 8-bit encoding without a pow per value: code k is the number of thresholds t_j <= v,
+// where t_j is the linear value whose encoded value is (j + 0.5) / 255 (decoded midpoints),
+// which is rounding the encoded value to the nearest code. A table over 4096 buckets of
+// [0, 1] gives the code at each bucket's start; a short scan (rarely more than one step,
+// a few near 0 for gamma 2.2) finishes it.
+struct Encoder {
+  static constexpr int kBuckets = 4096;
+  float threshold[256];
+  std::uint8_t start[kBuckets];
+  bool reinhard;
 
-float encode(const ShadeParams& p, float v) {
-  v = std::fmax(v, 0.0f);
-  if (p.tone_map == ToneMap::reinhard) v = reinhard(v);
-  return p.transfer == Transfer::srgb ? srgb_encode(v) : gamma_encode(v, 2.2f);
-}
+  explicit Encoder(const ShadeParams& p) : reinhard(p.tone_map == ToneMap::reinhard) {
+    for (int j = 0; j < 255; ++j) {
+      const double e = (j + 0.5) / 255.0;
+      threshold[j] = float(p.transfer == Transfer::srgb ? srgb_decode(float(e)) : std::pow(e, 2.2));
+    }
+    threshold[255] = std::numeric_limits<float>::infinity();
+    int code = 0;
+    for (int b = 0; b < kBuckets; ++b) {
+      const float lo = float(b) / kBuckets;
+      while (code < 255 && threshold[code] <= lo) ++code;
+      start[b] = static_cast<std::uint8_t>(code);
+    }
+  }
+  std::uint8_t operator()(float v) const {
+    v = std::fmax(v, 0.0f);
+    if (reinhard) v = v / (1.0f + v);
+    if (!(v < 1.0f)) return 255;
+    int code = start[int(v * kBuckets)];
+    while (threshold[code] <= v) ++code;
+    return static_cast<std::uint8_t>(code);
+  }
+};
 
 }  // namespace
 
 void shade_rows(const ShadeJob& j, int y0, int y1) {
   const ShadeParams& p = *j.params;
+  const Encoder encode(p);
+  const float bg_hdr[3] = {p.background.x * std::exp2(p.exposure), p.background.y * std::exp2(p.exposure),
+                           p.background.z * std::exp2(p.exposure)};
+  const std::uint8_t bg_color[4] = {encode(bg_hdr[0]), encode(bg_hdr[1]), encode(bg_hdr[2]), 0};
   const Material& m = p.material;
   const float scale = std::exp2(p.exposure);
   const V3 eye{p.eye.x, p.eye.y, p.eye.z};
   for (int y = y0; y < y1; ++y)
     for (int x = 0; x < j.width; ++x) {
       const std::size_t i = std::size_t(y) * j.width + x;
-      float rgb[3] = {p.background.x, p.background.y, p.background.z};
-      const bool covered = j.draw_id[i] >= 0;
-      if (covered) {
+      if (j.draw_id[i] < 0) {
+        for (int k = 0; k < 3; ++k) j.hdr[3 * i + k] = bg_hdr[k];
+        for (int k = 0; k < 4; ++k) j.color[4 * i + k] = bg_color[k];
+        continue;
+      }
+      float rgb[3];
+      {
         const float* a = j.attributes + i * j.channels;
         const V3 n = normalize({a[p.normal_channel], a[p.normal_channel + 1], a[p.normal_channel + 2]});
         const V3 pos{a[p.position_channel], a[p.position_channel + 1], a[p.position_channel + 2]};
@@ -132,9 +167,9 @@ void shade_rows(const ShadeJob& j, int y0, int y1) {
       std::uint8_t* col = j.color + 4 * i;
       for (int k = 0; k < 3; ++k) {
         hdr[k] = rgb[k] * scale;
-        col[k] = to_u8(encode(p, hdr[k]));
+        col[k] = encode(hdr[k]);
       }
-      col[3] = covered ? 255 : 0;
+      col[3] = 255;
     }
 }
 
