@@ -35,6 +35,83 @@ void main() { id = gl_PrimitiveID + 1; }
 """
 
 
+# Timing: a constant color into RGBA8 (gl_PrimitiveID into an integer buffer, used for the
+# coverage check, takes llvmpipe off its fast path and would flatter gfxcore's ratios).
+PLAIN_FRAGMENT = """
+#version 330
+out vec4 frag;
+void main() { frag = vec4(1.0); }
+"""
+
+# W2 shaded: the same vertex transform, plus the normal and position (object space =
+# world space for the icosphere) to the fragment shader, which writes RGBA8.
+SHADED_VERTEX = """
+#version 330
+uniform mat4 mvp;
+uniform float mirror;
+in vec4 position;
+out vec3 v_normal;
+out vec3 v_pos;
+void main() {
+    vec4 c = mvp * position;
+    gl_Position = vec4(c.x, mirror * c.y, c.z, c.w);
+    v_normal = position.xyz;
+    v_pos = position.xyz;
+}
+"""
+LAMBERT_FRAGMENT = """
+#version 330
+in vec3 v_normal;
+in vec3 v_pos;
+out vec4 frag;
+uniform vec3 light_dir;
+uniform vec3 base;
+void main() {
+    vec3 n = normalize(v_normal);
+    float ndl = max(dot(n, -normalize(light_dir)), 0.0);
+    vec3 c = base / 3.14159265 * ndl;
+    c = c / (c + vec3(1.0));
+    frag = vec4(pow(c, vec3(1.0 / 2.2)), 1.0);
+}
+"""
+# The seed's Cook-Torrance fragment shader (one point light), as in the seed text.
+GGX_FRAGMENT = """
+#version 330
+in vec3 v_normal;
+in vec3 v_pos;
+out vec4 frag;
+uniform vec3 uCamPos;
+uniform vec3 uLightPos;
+uniform vec3 uLightColor;
+uniform vec3 uAlbedo;
+uniform float uMetalness;
+uniform float uRoughness;
+const float PI = 3.14159265359;
+float D_GGX(float NdH, float rough) { float a = rough * rough; float a2 = a * a; float d = NdH * NdH * (a2 - 1.0) + 1.0; return a2 / (PI * d * d); }
+float G_SchlickGGX(float NdX, float rough) { float k = (rough + 1.0) * (rough + 1.0) / 8.0; return NdX / (NdX * (1.0 - k) + k); }
+vec3 fresnelSchlick(float c, vec3 F0) { return F0 + (1.0 - F0) * pow(1.0 - c, 5.0); }
+void main() {
+    vec3 N = normalize(v_normal);
+    vec3 V = normalize(uCamPos - v_pos);
+    vec3 L = normalize(uLightPos - v_pos);
+    vec3 H = normalize(V + L);
+    float NdV = max(dot(N, V), 1e-4);
+    float NdL = max(dot(N, L), 0.0);
+    float NdH = max(dot(N, H), 0.0);
+    float VdH = max(dot(V, H), 0.0);
+    vec3 F0 = mix(vec3(0.04), uAlbedo, uMetalness);
+    float D = D_GGX(NdH, uRoughness);
+    float G = G_SchlickGGX(NdV, uRoughness) * G_SchlickGGX(NdL, uRoughness);
+    vec3 F = fresnelSchlick(VdH, F0);
+    vec3 specular = (D * G) * F / max(4.0 * NdV * NdL, 1e-4);
+    vec3 kd = (vec3(1.0) - F) * (1.0 - uMetalness);
+    vec3 color = (kd * uAlbedo / PI + specular) * uLightColor * NdL;
+    color = color / (color + vec3(1.0));
+    frag = vec4(pow(color, vec3(1.0 / 2.2)), 1.0);
+}
+"""
+
+
 def available() -> bool:
     try:
         import moderngl
@@ -73,6 +150,22 @@ class Llvmpipe:
         self.fbo = self.ctx.detect_framebuffer(self._fb)
         self.prog = self.ctx.program(vertex_shader=VERTEX, fragment_shader=FRAGMENT)
         self.vao = None
+
+    def shaded_program(self, kind: str):
+        """A program drawing W2 shaded: 'lambert' or 'ggx' (the seed's shader)."""
+        from OpenGL import GL
+
+        if not hasattr(self, "_color"):
+            self._color = self.ctx.renderbuffer((self.width, self.height), components=4)
+            self._cfb = GL.glGenFramebuffers(1)
+            GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self._cfb)
+            GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, GL.GL_COLOR_ATTACHMENT0, GL.GL_RENDERBUFFER, self._color.glo)
+            GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, GL.GL_DEPTH_ATTACHMENT, GL.GL_RENDERBUFFER, self._depth)
+            self.color_fbo = self.ctx.detect_framebuffer(self._cfb)
+        if kind == "plain":
+            return self.ctx.program(vertex_shader=VERTEX, fragment_shader=PLAIN_FRAGMENT)
+        frag = LAMBERT_FRAGMENT if kind == "lambert" else GGX_FRAGMENT
+        return self.ctx.program(vertex_shader=SHADED_VERTEX, fragment_shader=frag)
 
     @property
     def renderer(self) -> str:

@@ -9,7 +9,8 @@
                                                      gfxcore / llvmpipe time ratios
 
 Timing: best of 5 after 2 warm-ups, each a clear plus the whole draw; llvmpipe's ends with
-glFinish. llvmpipe runs in a subprocess per thread count (LP_NUM_THREADS is read when its
+glFinish and writes a constant color into RGBA8 with a D32F depth buffer (W2_lambert and
+W2_ggx: its fragment shader does the shading; gfxcore: draw plus Rasterizer.shade). llvmpipe runs in a subprocess per thread count (LP_NUM_THREADS is read when its
 screen is created); gfxcore runs with threads=N in this process.
 """
 
@@ -30,6 +31,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import llvmpipe  # noqa: E402
 
 WORKLOADS = ["W1_small", "W2_sphere", "W3_large", "W4_near"]
+SHADED = ["W2_lambert", "W2_ggx"]  # W2 plus a shading pass (same light and material on both)
+LAMBERT = {"direction": (-0.4, -0.5, -0.77), "base": (0.8, 0.6, 0.4)}
+GGX = {"eye": (0.0, 0.0, 1.44), "light": (2.0, 3.0, 3.0), "color": (3.0, 3.0, 3.0), "albedo": (0.8, 0.6, 0.4),
+       "metalness": 0.0, "roughness": 0.5}
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -130,17 +135,46 @@ def time_llvmpipe(binary: Path, threads: int) -> dict:
 
 
 def _llvmpipe_worker(binary: Path, threads: int) -> None:
+    import moderngl
+
     work = load_workloads(binary)
     peer = llvmpipe.Llvmpipe(1920, 1080, threads=threads)
     times = {}
-    for name, (pos, tris, mvp, cull) in work.items():
-        peer.load(pos, tris, mvp, mirror=True)
+    programs = {"plain": peer.shaded_program("plain"), "W2_lambert": peer.shaded_program("lambert"),
+                "W2_ggx": peer.shaded_program("ggx")}
+    for p in programs.values():
+        p["mirror"].value = -1.0
+    lam, ggx = programs["W2_lambert"], programs["W2_ggx"]
+    lam["light_dir"].value, lam["base"].value = LAMBERT["direction"], LAMBERT["base"]
+    ggx["uCamPos"].value, ggx["uLightPos"].value = GGX["eye"], GGX["light"]
+    ggx["uLightColor"].value, ggx["uAlbedo"].value = GGX["color"], GGX["albedo"]
+    ggx["uMetalness"].value, ggx["uRoughness"].value = GGX["metalness"], GGX["roughness"]
+    jobs = [(name, "plain", name) for name in WORKLOADS] + [(name, name, "W2_sphere") for name in SHADED]
+    for name, program, data in jobs:
+        pos, tris, mvp, cull = work[data]
+        prog = programs[program]
+        prog["mvp"].write(np.ascontiguousarray(np.asarray(mvp, np.float64).T, np.float32).tobytes())
+        vbo = peer.ctx.buffer(np.ascontiguousarray(pos, np.float32).tobytes())
+        ibo = peer.ctx.buffer(np.ascontiguousarray(tris, np.uint32).tobytes())
+        vao = peer.ctx.vertex_array(prog, [(vbo, "4f", "position")], ibo, index_element_size=4)
 
         def run():
-            peer.draw(cull=cull, depth_test=True)
+            peer.color_fbo.use()
+            peer.ctx.viewport = (0, 0, peer.width, peer.height)
+            peer.ctx.clear(0, 0, 0, 0, depth=1.0)
+            flags = moderngl.DEPTH_TEST
+            if cull != "none":
+                flags |= moderngl.CULL_FACE
+                peer.ctx.front_face, peer.ctx.cull_face = "cw", cull  # the y mirror flips winding
+            peer.ctx.enable_only(flags)
+            peer.ctx.depth_func = "<"
+            vao.render(moderngl.TRIANGLES)
             peer.finish()
 
         times[name] = best_of(run)
+        vao.release()
+        vbo.release()
+        ibo.release()
     print(json.dumps({"renderer": peer.renderer, "times": times}))
 
 
@@ -157,6 +191,23 @@ def time_gfxcore(work: dict, threads: int) -> dict:
             r.draw(pos, idx, mvp=mvp, cull=cull, depth_test="less")
 
         times[name] = best_of(run)
+    pos, tris, mvp, cull = work["W2_sphere"]
+    idx = tris.astype(np.int32)
+    attributes = np.ascontiguousarray(np.concatenate([pos[:, :3], pos[:, :3]], 1))
+    for name in SHADED:
+        if name == "W2_lambert":
+            kw = dict(model="lambert", base_color=LAMBERT["base"],
+                      lights=[{"type": "directional", "direction": LAMBERT["direction"]}])
+        else:
+            kw = dict(model="metal_rough", base_color=GGX["albedo"], metalness=GGX["metalness"],
+                      roughness=GGX["roughness"], lights=[{"type": "point", "position": GGX["light"], "color": GGX["color"]}])
+
+        def run_shaded():
+            r.clear()
+            r.draw(pos, idx, mvp=mvp, attributes=attributes, cull=cull)
+            r.shade(normal=0, position=3, eye=GGX["eye"], transfer="gamma2.2", **kw)
+
+        times[name] = best_of(run_shaded)
     return times
 
 
@@ -191,7 +242,7 @@ def main() -> int:
     for t in args.threads:
         ours = time_gfxcore(work, t)
         theirs = time_llvmpipe(args.bench_binary, t)
-        for name in WORKLOADS:
+        for name in WORKLOADS + SHADED:
             rows.append({"workload": name, "threads": t, "gfxcore_ms": 1e3 * ours[name],
                          "llvmpipe_ms": 1e3 * theirs["times"][name],
                          "speedup": theirs["times"][name] / ours[name], "renderer": theirs["renderer"]})

@@ -121,8 +121,9 @@ void Rasterizer::shade(const ShadeParams& p) {
   const std::size_t n = s.depth.size();
   s.hdr.resize(3 * n);
   s.color.resize(4 * n);
+  const shading::detail::Encoder encoder(p);
   const shading::detail::ShadeJob job{s.width, s.height, s.draw_id.data(), s.attributes.get(), s.attribute_channels,
-                                      &p, s.hdr.data(), s.color.data()};
+                                      &p, s.hdr.data(), s.color.data(), &encoder};
   s.arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<int>(0, s.height, 8),
                       [&](const tbb::blocked_range<int>& r) { shading::detail::shade_rows(job, r.begin(), r.end()); });

@@ -57,45 +57,35 @@ Vec2f quad_delta(const ShadeJob& j, int x, int y, int dx, int dy, int uvc) {
   return {0.0f, 0.0f};
 }
 
+}  // namespace
+
 // 8-bit encoding without a pow per value: code k is the number of thresholds t_j <= v,
 // where t_j is the linear value whose encoded value is (j + 0.5) / 255 (decoded midpoints),
-// which is rounding the encoded value to the nearest code. A table over 4096 buckets of
-// [0, 1] gives the code at each bucket's start; a short scan (rarely more than one step,
-// a few near 0 for gamma 2.2) finishes it.
-struct Encoder {
-  static constexpr int kBuckets = 4096;
-  float threshold[256];
-  std::uint8_t start[kBuckets];
-  bool reinhard;
+// which is rounding the encoded value to the nearest code. A table over 65536 buckets of
+// [0, 1] gives the code at each bucket's start; the closest thresholds are 4.9e-5 apart
+// (gamma 2.2 near 0) and a bucket is 1.5e-5 wide, so at most one threshold falls inside a
+// bucket and a single branchless comparison finishes the rounding.
+Encoder::Encoder(const ShadeParams& p) : reinhard(p.tone_map == ToneMap::reinhard), start(kBuckets) {
+  for (int j = 0; j < 255; ++j) {
+    const double e = (j + 0.5) / 255.0;
+    threshold[j] = float(p.transfer == Transfer::srgb ? srgb_decode(float(e)) : std::pow(e, 2.2));
+  }
+  threshold[255] = std::numeric_limits<float>::infinity();
+  int code = 0;
+  for (int b = 0; b < kBuckets; ++b) {
+    const float lo = float(b) / kBuckets;
+    while (code < 255 && threshold[code] <= lo) ++code;
+    start[std::size_t(b)] = static_cast<std::uint8_t>(code);
+  }
+}
 
-  explicit Encoder(const ShadeParams& p) : reinhard(p.tone_map == ToneMap::reinhard) {
-    for (int j = 0; j < 255; ++j) {
-      const double e = (j + 0.5) / 255.0;
-      threshold[j] = float(p.transfer == Transfer::srgb ? srgb_decode(float(e)) : std::pow(e, 2.2));
-    }
-    threshold[255] = std::numeric_limits<float>::infinity();
-    int code = 0;
-    for (int b = 0; b < kBuckets; ++b) {
-      const float lo = float(b) / kBuckets;
-      while (code < 255 && threshold[code] <= lo) ++code;
-      start[b] = static_cast<std::uint8_t>(code);
-    }
-  }
-  std::uint8_t operator()(float v) const {
-    v = std::fmax(v, 0.0f);
-    if (reinhard) v = v / (1.0f + v);
-    if (!(v < 1.0f)) return 255;
-    int code = start[int(v * kBuckets)];
-    while (threshold[code] <= v) ++code;
-    return static_cast<std::uint8_t>(code);
-  }
-};
+namespace {
 
 }  // namespace
 
 void shade_rows(const ShadeJob& j, int y0, int y1) {
   const ShadeParams& p = *j.params;
-  const Encoder encode(p);
+  const Encoder& encode = *j.encoder;
   const float bg_hdr[3] = {p.background.x * std::exp2(p.exposure), p.background.y * std::exp2(p.exposure),
                            p.background.z * std::exp2(p.exposure)};
   const std::uint8_t bg_color[4] = {encode(bg_hdr[0]), encode(bg_hdr[1]), encode(bg_hdr[2]), 0};
