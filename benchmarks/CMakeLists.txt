@@ -5,6 +5,9 @@ target_link_libraries(bench_transform PRIVATE gfxcore::gfxcore benchmark::benchm
 add_executable(bench_raster bench_raster.cpp)
 target_link_libraries(bench_raster PRIVATE gfxcore::gfxcore benchmark::benchmark)
 
+add_executable(bench_shading bench_shading.cpp)
+target_link_libraries(bench_shading PRIVATE gfxcore::gfxcore benchmark::benchmark TBB::tbb)
+
 add_executable(bench_bvh bench_bvh.cpp)
 target_include_directories(bench_bvh PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)  # icosphere.h
 target_link_libraries(bench_bvh PRIVATE gfxcore::gfxcore benchmark::benchmark)

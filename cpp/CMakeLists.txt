@@ -40,7 +40,9 @@ target_include_directories(gfxcore
     ${CMAKE_CURRENT_SOURCE_DIR}/src
     ${CMAKE_CURRENT_BINARY_DIR}/private)
 target_compile_features(gfxcore PUBLIC cxx_std_17)
-target_compile_options(gfxcore PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+target_compile_options(gfxcore PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+  # Calls between the library's own exported functions may be inlined (no interposition).
+  -fno-semantic-interposition)
 target_link_libraries(gfxcore PRIVATE TBB::tbb glm::glm Threads::Threads)
 
 if(SKBUILD)

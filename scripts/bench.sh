@@ -4,7 +4,7 @@
 # side-by-side ratios (NumPy for the vertex stage, Mesa llvmpipe for the rasterizer; the
 # Embree backend runs inside bench_bvh itself).
 #   bash scripts/bench.sh            all suites (about 10 minutes on 2 cores)
-#   bash scripts/bench.sh raster     one suite: transform, raster, bvh
+#   bash scripts/bench.sh raster     one suite: transform, raster, shading, bvh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
@@ -14,7 +14,7 @@ source scripts/python-env.sh
 out=build/bench
 mkdir -p "$out"
 bin=build/test/benchmarks
-suites=("${@:-transform raster bvh}")
+suites=("${@:-transform raster shading bvh}")
 for suite in ${suites[*]}; do
   echo "bench: $suite"
   "$bin/bench_$suite" --benchmark_out="$out/bench_$suite.json" --benchmark_out_format=json

@@ -71,9 +71,11 @@ class GFXCORE_API Texture {
   struct Level {
     int width, height;
     std::size_t offset;  // in floats, into m_texels
+    const float* data;   // = m_texels->data() + offset, set when the pyramid is complete
   };
   Texture() = default;
   void build(bool mipmaps);
+  friend struct TextureSampler;
   int m_channels = 0;
   Wrap m_wrap = Wrap::repeat;
   std::vector<Level> m_levels;

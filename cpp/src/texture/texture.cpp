@@ -17,6 +17,7 @@ namespace {
 constexpr int kMaxSize = 1 << 15;
 
 int wrap_index(int i, int n, Wrap w) {
+  if (static_cast<unsigned>(i) < static_cast<unsigned>(n)) return i;  // inside: every mode agrees
   switch (w) {
     case Wrap::clamp: return std::min(std::max(i, 0), n - 1);
     case Wrap::mirror: {
@@ -49,8 +50,13 @@ int taps(int i, int n, int out_n, std::array<int, 3>& idx, std::array<float, 3>&
 float length(float x, float y) { return std::sqrt(x * x + y * y); }
 
 // floor(x) as an int; coordinates beyond +-2^30 texels (meaningless in float anyway) are
-// clamped there, so the conversion is always defined.
-int floor_index(float x) { return int(std::floor(std::min(std::max(x, -1073741824.0f), 1073741824.0f))); }
+// clamped there, so the conversion is always defined. (Without SSE4.1, std::floor is a
+// library call; truncation and a correction are not.)
+int floor_index(float x) {
+  x = std::min(std::max(x, -1073741824.0f), 1073741824.0f);
+  const int t = static_cast<int>(x);  // truncates toward zero
+  return t - (x < static_cast<float>(t) ? 1 : 0);
+}
 
 }  // namespace
 
@@ -67,8 +73,9 @@ Texture::Texture(const float* texels, int width, int height, int channels, Wrap 
   m_texels = std::make_shared<std::vector<float>>(texels, texels + n);
   for (float t : *m_texels)
     if (!std::isfinite(t)) throw std::invalid_argument("Texture: texels must be finite");
-  m_levels = {{width, height, 0}};
+  m_levels = {{width, height, 0, nullptr}};
   build(mipmaps);
+  for (Level& l : m_levels) l.data = m_texels->data() + l.offset;
 }
 
 Texture Texture::from_u8(const std::uint8_t* texels, int width, int height, int channels, bool srgb, Wrap wrap,
@@ -95,7 +102,7 @@ void Texture::build(bool mipmaps) {
   for (int w = m_levels[0].width, h = m_levels[0].height; w > 1 || h > 1;) {
     w = std::max(1, w / 2);
     h = std::max(1, h / 2);
-    m_levels.push_back({w, h, total});
+    m_levels.push_back({w, h, total, nullptr});
     total += std::size_t(w) * h * m_channels;
   }
   m_texels->resize(total);
@@ -139,7 +146,7 @@ int Texture::level_height(int level) const {
 }
 const float* Texture::level_data(int level) const {
   if (level < 0 || level >= levels()) throw std::out_of_range("Texture: no level " + std::to_string(level));
-  return m_texels->data() + m_levels[std::size_t(level)].offset;
+  return m_levels[std::size_t(level)].data;
 }
 
 float Texture::mip_level(Vec2f dx, Vec2f dy) const {
@@ -148,28 +155,38 @@ float Texture::mip_level(Vec2f dx, Vec2f dy) const {
   return std::log2(rho);
 }
 
-namespace {
-
-struct Sampler {
-  const Texture& tex;
+// Sampling over the texture's levels (constructing one costs a few loads).
+struct TextureSampler {
+  const Texture::Level* level;
   int channels;
+  Wrap wrap;
+  int count;
+  float width0, height0;
 
-  void nearest(int level, float u, float v, float* out) const {
-    const int w = tex.level_width(level), h = tex.level_height(level);
-    const int i = wrap_index(floor_index(u * float(w)), w, tex.wrap());
-    const int j = wrap_index(floor_index(v * float(h)), h, tex.wrap());
-    const float* t = tex.level_data(level) + (std::size_t(j) * w + i) * channels;
+  explicit TextureSampler(const Texture& t)
+      : level(t.m_levels.data()), channels(t.m_channels), wrap(t.m_wrap), count(int(t.m_levels.size())),
+        width0(float(t.m_levels[0].width)), height0(float(t.m_levels[0].height)) {}
+
+  float mip_level(Vec2f dx, Vec2f dy) const {
+    return std::log2(std::max(length(width0 * dx.x, height0 * dx.y), length(width0 * dy.x, height0 * dy.y)));
+  }
+
+  void nearest(int k, float u, float v, float* out) const {
+    const int w = level[k].width, h = level[k].height;
+    const int i = wrap_index(floor_index(u * float(w)), w, wrap);
+    const int j = wrap_index(floor_index(v * float(h)), h, wrap);
+    const float* t = level[k].data + (std::size_t(j) * w + i) * channels;
     for (int c = 0; c < channels; ++c) out[c] = t[c];
   }
 
-  void bilinear(int level, float u, float v, float* out) const {
-    const int w = tex.level_width(level), h = tex.level_height(level);
+  void bilinear(int k, float u, float v, float* out) const {
+    const int w = level[k].width, h = level[k].height;
     const float x = u * float(w) - 0.5f, y = v * float(h) - 0.5f;
     const int x0 = floor_index(x), y0 = floor_index(y);
-    const float ax = x - std::floor(x), ay = y - std::floor(y);
-    const int i0 = wrap_index(x0, w, tex.wrap()), i1 = wrap_index(x0 + 1, w, tex.wrap());
-    const int j0 = wrap_index(y0, h, tex.wrap()), j1 = wrap_index(y0 + 1, h, tex.wrap());
-    const float* base = tex.level_data(level);
+    const float ax = x - static_cast<float>(x0), ay = y - static_cast<float>(y0);
+    const int i0 = wrap_index(x0, w, wrap), i1 = wrap_index(x0 + 1, w, wrap);
+    const int j0 = wrap_index(y0, h, wrap), j1 = wrap_index(y0 + 1, h, wrap);
+    const float* base = level[k].data;
     const float* t00 = base + (std::size_t(j0) * w + i0) * channels;
     const float* t10 = base + (std::size_t(j0) * w + i1) * channels;
     const float* t01 = base + (std::size_t(j1) * w + i0) * channels;
@@ -181,7 +198,7 @@ struct Sampler {
   }
 
   void trilinear(float u, float v, float lambda, float* out) const {
-    const int last = tex.levels() - 1;
+    const int last = count - 1;
     if (!(lambda > 0.0f) || last == 0) return bilinear(0, u, v, out);
     if (lambda >= float(last)) return bilinear(last, u, v, out);
     const int l0 = int(std::floor(lambda));
@@ -193,8 +210,7 @@ struct Sampler {
   }
 
   void anisotropic(float u, float v, Vec2f dx, Vec2f dy, int max_aniso, float* out) const {
-    const float w = float(tex.width()), h = float(tex.height());
-    const float lx = length(w * dx.x, h * dx.y), ly = length(w * dy.x, h * dy.y);
+    const float lx = length(width0 * dx.x, height0 * dx.y), ly = length(width0 * dy.x, height0 * dy.y);
     const float major = std::max(lx, ly), minor = std::min(lx, ly);
     const Vec2f axis = lx >= ly ? dx : dy;
     int n = minor > 0.0f ? int(std::ceil(major / minor)) : max_aniso;
@@ -209,6 +225,8 @@ struct Sampler {
     for (int c = 0; c < channels; ++c) out[c] = acc[c] / float(n);
   }
 };
+
+namespace {
 
 template <class T>
 void check_view(std::size_t count, StridedView<T> view, const char* name, bool required) {
@@ -232,7 +250,7 @@ void Texture::sample(std::size_t count, StridedView<const Vec2f> uv, StridedView
     throw std::invalid_argument("Texture::sample: trilinear and anisotropic filtering need duv_dx and duv_dy");
   if (max_anisotropy < 1 || max_anisotropy > 16)
     throw std::invalid_argument("Texture::sample: max_anisotropy must be in 1..16, got " + std::to_string(max_anisotropy));
-  const Sampler s{*this, m_channels};
+  const TextureSampler s(*this);
   auto at = [](const StridedView<const Vec2f>& v, std::size_t i) { return v.size() == 1 ? v[0] : v[i]; };
   auto run = [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t i = r.begin(); i < r.end(); ++i) {
@@ -245,7 +263,7 @@ void Texture::sample(std::size_t count, StridedView<const Vec2f> uv, StridedView
       switch (filter) {
         case Filter::nearest: s.nearest(0, p.x, p.y, o); break;
         case Filter::bilinear: s.bilinear(0, p.x, p.y, o); break;
-        case Filter::trilinear: s.trilinear(p.x, p.y, mip_level(at(duv_dx, i), at(duv_dy, i)), o); break;
+        case Filter::trilinear: s.trilinear(p.x, p.y, s.mip_level(at(duv_dx, i), at(duv_dy, i)), o); break;
         case Filter::anisotropic: s.anisotropic(p.x, p.y, at(duv_dx, i), at(duv_dy, i), max_anisotropy, o); break;
       }
     }

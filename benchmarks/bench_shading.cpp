@@ -1,0 +1,92 @@
+// Shading and textures: texture samples/s per filter, and shaded pixels/s of a full-screen
+// 1920x1080 Cook-Torrance pass with one base-color texture, with 1 and 2 threads.
+#include <gfxcore/raster.h>
+#include <gfxcore/shading.h>
+#include <gfxcore/texture.h>
+
+#include <benchmark/benchmark.h>
+#include <tbb/task_arena.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+namespace {
+
+using namespace gfxcore;
+
+// A 1024 x 1024 RGB texture with detail at every scale (value noise of a few octaves).
+const Texture& texture() {
+  static const Texture tex = [] {
+    const int n = 1024;
+    std::vector<float> t(std::size_t(n) * n * 3);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u(0, 1);
+    for (float& v : t) v = u(rng);
+    return Texture(t.data(), n, n, 3, Wrap::repeat, true);
+  }();
+  return tex;
+}
+
+// Coherent lookups, as a rasterizer makes them: a 1024 x 1024 grid of uv over the texture
+// seen at a slant (1 texel per sample across, 4 along).
+struct Lookups {
+  std::vector<Vec2f> uv;
+  Vec2f dx{1.0f / 1024, 0.0f}, dy{0.0f, 4.0f / 1024};
+  Lookups() {
+    for (int j = 0; j < 1024; ++j)
+      for (int i = 0; i < 1024; ++i) uv.push_back({(i + 0.5f) / 1024, 4 * (j + 0.5f) / 1024});
+  }
+};
+
+void BM_sample(benchmark::State& state, Filter filter) {
+  static const Lookups l;
+  const Texture& tex = texture();
+  tbb::task_arena arena(int(state.range(0)));
+  std::vector<float> out(l.uv.size() * 3);
+  for (auto _ : state) {
+    arena.execute([&] {
+      tex.sample(l.uv.size(), {l.uv.data(), l.uv.size()}, {&l.dx, 1}, {&l.dy, 1}, filter, 16, out.data());
+    });
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(l.uv.size()));
+}
+BENCHMARK_CAPTURE(BM_sample, nearest, Filter::nearest)->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_sample, bilinear, Filter::bilinear)->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_sample, trilinear, Filter::trilinear)->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_sample, anisotropic, Filter::anisotropic)->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// The shading pass alone, over a screen-filling quad drawn once.
+void BM_shade_fullscreen(benchmark::State& state) {
+  const int w = 1920, h = 1080;
+  Rasterizer r(w, h, int(state.range(0)));
+  const ClipPoint pos[4] = {{-1, -1, 0, 1}, {1, -1, 0, 1}, {1, 1, 0, 1}, {-1, 1, 0, 1}};
+  // normal, world position, uv (4 repeats across the screen)
+  const float attr[4][8] = {{0, 0, 1, -1, -1, 0, 0, 4}, {0, 0, 1, 1, -1, 0, 4, 4}, {0, 0, 1, 1, 1, 0, 4, 0}, {0, 0, 1, -1, 1, 0, 0, 0}};
+  const Triangle tris[2] = {{{0, 1, 2}}, {{0, 2, 3}}};
+  DrawCall c;
+  c.clip_positions = {pos, 4};
+  c.triangles = {tris, 2};
+  c.cull = CullMode::none;
+  c.attributes = &attr[0][0];
+  c.attribute_count = c.attribute_stride = 8;
+  r.draw(c);
+  const Light light{Light::Type::point, {0.5f, 0.8f, 1.5f}, {3, 3, 3}};
+  ShadeParams p;
+  p.normal_channel = 0;
+  p.position_channel = 3;
+  p.uv_channel = 6;
+  p.eye = {0, 0, 2};
+  p.material.base_color_texture = &texture();
+  p.material.base_color = {1, 1, 1};
+  p.lights = &light;
+  p.light_count = 1;
+  for (auto _ : state) r.shade(p);
+  state.SetItemsProcessed(int64_t(state.iterations()) * w * h);
+}
+BENCHMARK(BM_shade_fullscreen)->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
