@@ -19,9 +19,7 @@ add_library(gfxcore SHARED
   src/scene/scene.cpp
   src/scene/native_backend.cpp)
 add_library(gfxcore::gfxcore ALIAS gfxcore)
-gfxcore_add_isa_kernels(gfxcore src/math/project src/raster/tile src/raster/vertex src/shading/brdf)
-# The shading pass is scalar code that instantiates the BRDF kernel at width 1.
-set_source_files_properties(src/shading/shade.cpp PROPERTIES COMPILE_DEFINITIONS "GFXCORE_ISA=scalar")
+gfxcore_add_isa_kernels(gfxcore src/math/project src/raster/tile src/raster/vertex src/shading/brdf src/shading/shade)
 if(GFXCORE_WITH_EMBREE)
   target_sources(gfxcore PRIVATE src/embree/embree_device.cpp src/embree/embree_backend.cpp)
   target_link_libraries(gfxcore PRIVATE embree)

@@ -43,7 +43,7 @@ def glsl_reference(n, p, eye, light_pos, light_color, albedo, metal, rough):
 
 
 @pytest.mark.parametrize("metal, rough", [(0.0, 0.5), (1.0, 0.3), (0.4, 0.9)])
-def test_cook_torrance_sphere_matches_the_seed_shader(metal, rough):
+def test_cook_torrance_sphere_matches_the_seed_shader(metal, rough, isa):
     v, f = icosphere(4)
     eye = np.array([0.3, 0.4, 3.0])
     mvp = gc.perspective(40, 4 / 3, 0.5, 10) @ gc.look_at(eye, [0, 0, 0], [0, 1, 0])
@@ -65,7 +65,7 @@ def test_cook_torrance_sphere_matches_the_seed_shader(metal, rough):
     np.testing.assert_allclose((hdr / (hdr + 1)) ** (1 / 2.2), want, atol=1e-4)
 
 
-def test_textured_quad_uses_interpolated_uv():
+def test_textured_quad_uses_interpolated_uv(isa):
     # A screen-filling quad, uv from 0 to 1, an 8 x 8 checker (magnified: level 0, bilinear).
     pos = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
     uv = np.array([[0, 1], [1, 1], [1, 0], [0, 0]], np.float32)  # v down the image
@@ -98,7 +98,7 @@ def test_background_alpha_and_views():
     assert not r.color.flags.writeable and r.color.shape == (16, 16, 4) and r.hdr.dtype == np.float32
 
 
-def test_lambert_model():
+def test_lambert_model(isa):
     pos = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
     attr = np.concatenate([np.tile([0, 0, 1], (4, 1)), pos], 1).astype(np.float32)
     r = gc.Rasterizer(8, 8)

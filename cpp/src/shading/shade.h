@@ -1,7 +1,9 @@
-// The shading pass (Rasterizer::shade), run over rows of the visibility buffer.
+// The shading pass (Rasterizer::shade): per-ISA span kernels (shade_<isa>.cpp, written once
+// in shade_kernel.h) and the scalar helpers they call (shade.cpp).
 #pragma once
 
 #include <gfxcore/raster.h>
+#include <gfxcore/texture.h>
 
 #include <cstddef>
 #include <cstdint>
@@ -10,19 +12,18 @@
 namespace gfxcore::shading::detail {
 
 // Linear value to 8-bit code: tone map, then the transfer function, rounded to nearest.
-struct Encoder {
-  static constexpr int kBuckets = 1 << 16;
+class Encoder {
+ public:
   explicit Encoder(const ShadeParams& p);
-  std::uint8_t operator()(float v) const {
-    v = v > 0.0f ? v : 0.0f;
-    if (reinhard) v = v / (1.0f + v);
-    if (!(v < 1.0f)) return 255;
-    const int code = start[std::size_t(v * float(kBuckets))];
-    return static_cast<std::uint8_t>(code + (threshold[code] <= v ? 1 : 0));
-  }
-  float threshold[256];
-  bool reinhard;
-  std::vector<std::uint8_t> start;
+  // color[4 i + c] for the n pixels of hdr (3 floats each), alpha 255.
+  void encode(const float* hdr, int n, std::uint8_t* color) const;
+  std::uint8_t operator()(float v) const;
+
+ private:
+  static constexpr int kBuckets = 1 << 16;
+  float m_threshold[256];
+  bool m_reinhard;
+  std::vector<std::uint8_t> m_start;
 };
 
 struct ShadeJob {
@@ -36,7 +37,20 @@ struct ShadeJob {
   const Encoder* encoder;
 };
 
-// Shades rows [y0, y1).
+// The material inputs of pixel (x, y) after its textures: base color and the roughness
+// and metalness factors (textures sampled trilinearly with 2 x 2 quad derivatives).
+void textured_material(const ShadeJob& j, int x, int y, float base[3], float& roughness, float& metalness);
+
+// Shades rows [y0, y1) with the active ISA's kernel.
 void shade_rows(const ShadeJob& job, int y0, int y1);
 
 }  // namespace gfxcore::shading::detail
+
+namespace gfxcore {
+namespace scalar {
+void shade_rows(const shading::detail::ShadeJob& job, int y0, int y1);
+}
+namespace avx2 {
+void shade_rows(const shading::detail::ShadeJob& job, int y0, int y1);
+}
+}  // namespace gfxcore

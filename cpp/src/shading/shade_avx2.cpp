@@ -1,0 +1,8 @@
+#include "shading/shade.h"
+#include "shading/shade_kernel.h"
+
+namespace gfxcore::avx2 {
+
+void shade_rows(const shading::detail::ShadeJob& job, int y0, int y1) { shade_rows<8>(job, y0, y1); }
+
+}  // namespace gfxcore::avx2
