@@ -7,6 +7,7 @@
 #include <benchmark/benchmark.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -56,6 +57,76 @@ BENCHMARK_CAPTURE(BM_sample, nearest, Filter::nearest)->Arg(1)->Arg(2)->ArgName(
 BENCHMARK_CAPTURE(BM_sample, bilinear, Filter::bilinear)->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_sample, trilinear, Filter::trilinear)->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_sample, anisotropic, Filter::anisotropic)->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// Texel layout: the library stores each level row-major (so that tex.levels are plain
+// (H, W, C) views). This measures the alternative the shading issue asks about: the same
+// pyramid in 4 x 4 texel tiles, sampled with the same trilinear arithmetic (repeat wrap),
+// against row-major addressing of the same copy, on the same lookups.
+struct LayoutPyramid {
+  struct Level {
+    int w, h, tiles_x;
+    std::vector<float> rows, tiles;
+  };
+  std::vector<Level> levels;
+  explicit LayoutPyramid(const Texture& t) {
+    for (int k = 0; k < t.levels(); ++k) {
+      Level l{t.level_width(k), t.level_height(k), (t.level_width(k) + 3) / 4, {}, {}};
+      const float* d = t.level_data(k);
+      l.rows.assign(d, d + std::size_t(l.w) * l.h * 3);
+      l.tiles.assign(std::size_t(l.tiles_x) * ((l.h + 3) / 4) * 16 * 3, 0.0f);
+      for (int j = 0; j < l.h; ++j)
+        for (int i = 0; i < l.w; ++i)
+          for (int c = 0; c < 3; ++c) l.tiles[tiled(l, i, j) + c] = d[(std::size_t(j) * l.w + i) * 3 + c];
+      levels.push_back(std::move(l));
+    }
+  }
+  static std::size_t tiled(const Level& l, int i, int j) {
+    return ((std::size_t(j >> 2) * l.tiles_x + (i >> 2)) * 16 + (j & 3) * 4 + (i & 3)) * 3;
+  }
+  template <bool Tiled>
+  void bilinear(int k, float u, float v, float* out) const {
+    const Level& l = levels[std::size_t(k)];
+    const float x = u * l.w - 0.5f, y = v * l.h - 0.5f;
+    const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
+    const float ax = x - x0, ay = y - y0;
+    auto wrap = [](int q, int n) { return ((q % n) + n) % n; };
+    const int i0 = wrap(x0, l.w), i1 = wrap(x0 + 1, l.w), j0 = wrap(y0, l.h), j1 = wrap(y0 + 1, l.h);
+    auto at = [&](int i, int j) {
+      return Tiled ? &l.tiles[tiled(l, i, j)] : &l.rows[(std::size_t(j) * l.w + i) * 3];
+    };
+    const float *a = at(i0, j0), *b = at(i1, j0), *c = at(i0, j1), *d = at(i1, j1);
+    for (int ch = 0; ch < 3; ++ch) {
+      const float top = a[ch] + ax * (b[ch] - a[ch]), bottom = c[ch] + ax * (d[ch] - c[ch]);
+      out[ch] = top + ay * (bottom - top);
+    }
+  }
+  template <bool Tiled>
+  void trilinear(float u, float v, float lambda, float* out) const {
+    const int l0 = std::min(int(lambda), int(levels.size()) - 2);
+    const float t = lambda - float(l0);
+    float a[3], b[3];
+    bilinear<Tiled>(l0, u, v, a);
+    bilinear<Tiled>(l0 + 1, u, v, b);
+    for (int c = 0; c < 3; ++c) out[c] = a[c] + t * (b[c] - a[c]);
+  }
+};
+
+void BM_layout(benchmark::State& state, bool tiled) {
+  static const Lookups l;
+  static const LayoutPyramid pyr(texture());
+  std::vector<float> out(l.uv.size() * 3);
+  const float lambda = 2.0f;  // the level of the lookups' footprint (4 texels along)
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < l.uv.size(); ++i) {
+      if (tiled) pyr.trilinear<true>(l.uv[i].x, l.uv[i].y, lambda, &out[3 * i]);
+      else pyr.trilinear<false>(l.uv[i].x, l.uv[i].y, lambda, &out[3 * i]);
+    }
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(l.uv.size()));
+}
+BENCHMARK_CAPTURE(BM_layout, row_major, false)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_layout, tiled_4x4, true)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 // The shading pass alone, over a screen-filling quad drawn once.
 void BM_shade_fullscreen(benchmark::State& state) {
