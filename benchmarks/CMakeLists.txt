@@ -3,6 +3,7 @@
 add_executable(bench_transform bench_transform.cpp)
 target_link_libraries(bench_transform PRIVATE gfxcore::gfxcore benchmark::benchmark)
 add_executable(bench_raster bench_raster.cpp)
+target_include_directories(bench_raster PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)  # icosphere.h
 target_link_libraries(bench_raster PRIVATE gfxcore::gfxcore benchmark::benchmark)
 
 add_executable(bench_shading bench_shading.cpp)

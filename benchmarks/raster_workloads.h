@@ -6,10 +6,11 @@
 #include <gfxcore/math.h>
 #include <gfxcore/raster.h>
 
+#include "icosphere.h"
+
 #include <array>
 #include <cmath>
 #include <cstdint>
-#include <map>
 #include <random>
 #include <string>
 #include <vector>
@@ -52,43 +53,14 @@ inline Workload w1_small(std::size_t count = 1000000) {
   return w;
 }
 
-// An icosphere: 20 * 4^level triangles on the unit sphere, counter-clockwise outside.
+// The icosphere of tests/cpp/icosphere.h (20 * 4^level triangles on the unit sphere,
+// counter-clockwise outside) as homogeneous positions.
 inline void icosphere(int level, std::vector<gfxcore::ClipPoint>& v, std::vector<gfxcore::Triangle>& f) {
-  const double t = (1 + std::sqrt(5.0)) / 2;
-  std::vector<std::array<double, 3>> p = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                                          {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  std::vector<std::array<std::uint32_t, 3>> tris = {
-      {0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-      {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8}, {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
-  auto norm = [](std::array<double, 3> a) {
-    const double l = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
-    return std::array<double, 3>{a[0] / l, a[1] / l, a[2] / l};
-  };
-  for (auto& q : p) q = norm(q);
-  for (int l = 0; l < level; ++l) {
-    std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> mid;
-    auto m = [&](std::uint32_t a, std::uint32_t b) {
-      const auto key = std::make_pair(std::min(a, b), std::max(a, b));
-      auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      p.push_back(norm({p[a][0] + p[b][0], p[a][1] + p[b][1], p[a][2] + p[b][2]}));
-      return mid[key] = static_cast<std::uint32_t>(p.size() - 1);
-    };
-    std::vector<std::array<std::uint32_t, 3>> next;
-    next.reserve(tris.size() * 4);
-    for (auto& tr : tris) {
-      const std::uint32_t ab = m(tr[0], tr[1]), bc = m(tr[1], tr[2]), ca = m(tr[2], tr[0]);
-      next.push_back({tr[0], ab, ca});
-      next.push_back({tr[1], bc, ab});
-      next.push_back({tr[2], ca, bc});
-      next.push_back({ab, bc, ca});
-    }
-    tris.swap(next);
-  }
+  const gfxcore::testing::IndexedMesh m = gfxcore::testing::make_icosphere(level);
   v.clear();
-  for (auto& q : p) v.push_back({float(q[0]), float(q[1]), float(q[2]), 1.0f});
+  for (const auto& p : m.vertices) v.push_back({p.x, p.y, p.z, 1.0f});
   f.clear();
-  for (auto& tr : tris) f.push_back({{tr[0], tr[1], tr[2]}});
+  for (const auto& t : m.triangles) f.push_back({{t[0], t[1], t[2]}});
 }
 
 // W2: the 1,310,720-triangle icosphere (level 8), eye (0, 0, 1.44), fovy 60, near 0.1,
