@@ -27,9 +27,6 @@ struct TileKernel {
   const raster::TileJob& job;
   std::uint64_t fragments = 0;
 
-  // Processes the pixels [x, x + W) of row y: `q` holds the row's Q for each crossing
-  // edge at pixel x (n of them), `zrow` the row's depth term.
-  // `full`: all W lanes are inside the framebuffer (plain loads and stores suffice).
   // Row terms (c + cy * fy) of the triangle's planes, for one row.
   struct RowTerms {
     float z, e1, e2, s;
@@ -39,6 +36,9 @@ struct TileKernel {
   vf written_min = vf::broadcast(1.0f), written_max = vf::broadcast(0.0f);
   int written = 0;
 
+  // Processes the pixels [x, x + W) of row y: `q` holds, for each of the n edges still to
+  // be tested, its Q at pixel x, and `lane_q` its offsets per lane; `inside_fb` masks the
+  // lanes inside the tile; `full`: all W lanes are (plain loads and stores suffice).
   // Returns whether any fragment was written.
   bool span(const raster::RasterTriangle& t, int x, int y, int n, const std::int32_t* q,
             const vi* lane_q, const RowTerms& row, vm inside_fb, bool full) {
