@@ -52,8 +52,9 @@ float length(float x, float y) { return std::sqrt(x * x + y * y); }
 // floor(x) as an int; coordinates beyond +-2^30 texels (meaningless in float anyway) are
 // clamped there, so the conversion is always defined. (Without SSE4.1, std::floor is a
 // library call; truncation and a correction are not.)
+float clamp_coordinate(float x) { return std::min(std::max(x, -1073741824.0f), 1073741824.0f); }
 int floor_index(float x) {
-  x = std::min(std::max(x, -1073741824.0f), 1073741824.0f);
+  x = clamp_coordinate(x);
   const int t = static_cast<int>(x);  // truncates toward zero
   return t - (x < static_cast<float>(t) ? 1 : 0);
 }
@@ -183,7 +184,8 @@ struct TextureSampler {
     const int w = level[k].width, h = level[k].height;
     const float x = u * float(w) - 0.5f, y = v * float(h) - 0.5f;
     const int x0 = floor_index(x), y0 = floor_index(y);
-    const float ax = x - static_cast<float>(x0), ay = y - static_cast<float>(y0);
+    // The weights from the clamped coordinates, so that they stay in [0, 1].
+    const float ax = clamp_coordinate(x) - static_cast<float>(x0), ay = clamp_coordinate(y) - static_cast<float>(y0);
     const int i0 = wrap_index(x0, w, wrap), i1 = wrap_index(x0 + 1, w, wrap);
     const int j0 = wrap_index(y0, h, wrap), j1 = wrap_index(y0 + 1, h, wrap);
     const float* base = level[k].data;
@@ -213,8 +215,9 @@ struct TextureSampler {
     const float lx = length(width0 * dx.x, height0 * dx.y), ly = length(width0 * dy.x, height0 * dy.y);
     const float major = std::max(lx, ly), minor = std::min(lx, ly);
     const Vec2f axis = lx >= ly ? dx : dy;
-    int n = minor > 0.0f ? int(std::ceil(major / minor)) : max_aniso;
-    n = std::max(1, std::min(n, max_aniso));
+    // The ratio may be infinite or NaN (degenerate derivatives): compare before converting.
+    const float ratio = minor > 0.0f ? major / minor : float(max_aniso);
+    const int n = ratio < float(max_aniso) ? std::max(1, int(std::ceil(ratio))) : max_aniso;
     const float lambda = std::log2(major / float(n));
     float acc[4] = {0, 0, 0, 0}, s[4];
     for (int k = 0; k < n; ++k) {
