@@ -111,6 +111,7 @@ nb::dict level_dict(const SceneStats::Level& l) {
   d["depth"] = l.bvh.depth;
   d["max_leaf_size"] = l.bvh.max_leaf_size;
   d["sah_cost"] = l.bvh.sah_cost;
+  d["wide_node_count"] = l.wide_node_count;
   return d;
 }
 

@@ -13,10 +13,11 @@ add_library(gfxcore SHARED
   src/bvh/build_binned.cpp
   src/bvh/build_sweep.cpp
   src/bvh/intersect.cpp
+  src/bvh/wide_bvh.cpp
   src/scene/scene.cpp
   src/scene/native_backend.cpp)
 add_library(gfxcore::gfxcore ALIAS gfxcore)
-gfxcore_add_isa_kernels(gfxcore src/math/project src/raster/tile src/raster/vertex)
+gfxcore_add_isa_kernels(gfxcore src/math/project src/raster/tile src/raster/vertex src/scene/trace)
 if(GFXCORE_WITH_EMBREE)
   target_sources(gfxcore PRIVATE src/embree/embree_device.cpp src/embree/embree_backend.cpp)
   target_link_libraries(gfxcore PRIVATE embree)

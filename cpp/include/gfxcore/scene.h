@@ -83,7 +83,9 @@ struct SceneStats {
   struct Level {
     std::int32_t geom_id = -1;   // -1 for the top level
     bool spheres = false;
-    BvhStats bvh;                // native backend only (zeros under Embree)
+    BvhStats bvh;                // native backend only (zeros under Embree): the binary
+                                 // SAH tree the traversal tree is collapsed from
+    std::size_t wide_node_count = 0;  // native: nodes of the 8-wide tree that is traced
   };
   Backend backend = Backend::native;
   std::size_t geometry_count = 0;

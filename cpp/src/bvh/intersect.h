@@ -1,5 +1,9 @@
 // Ray-primitive tests, inline, shared by the public intersect_triangle and the native
-// traversal. Rays are plain floats: o[3], d[3].
+// traversal kernels. Rays are plain floats: o[3], d[3]. In a per-ISA kernel file
+// (GFXCORE_ISA defined) everything here lives in namespace gfxcore::<isa>, so that no
+// copy of these inline functions compiled for AVX2 can be merged into baseline code;
+// elsewhere it is gfxcore::detail. Only compiler builtins are called (no std:: functions), for
+// the same reason.
 #pragma once
 
 #include <gfxcore/bvh.h>
@@ -7,9 +11,15 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <utility>
 
-namespace gfxcore::detail {
+#if defined(GFXCORE_ISA)
+#include "simd/isa_namespace.h"
+#define GFXCORE_INTERSECT_NAMESPACE gfxcore::GFXCORE_ISA
+#else
+#define GFXCORE_INTERSECT_NAMESPACE gfxcore::detail
+#endif
+
+namespace GFXCORE_INTERSECT_NAMESPACE {
 
 // The ray of Woop, Benthin and Wald (JCGT 2013), section 3: kz is the dimension
 // where |d| is largest, kx and ky the other two (swapped when d[kz] < 0 to keep the
@@ -23,11 +33,15 @@ struct WatertightRay {
 // Precondition: d is finite and non-zero.
 inline WatertightRay make_watertight_ray(const float o[3], const float d[3]) {
   WatertightRay r{{o[0], o[1], o[2]}, 0, 0, 0, 0, 0, 0};
-  const float ax = std::fabs(d[0]), ay = std::fabs(d[1]), az = std::fabs(d[2]);
+  const float ax = __builtin_fabsf(d[0]), ay = __builtin_fabsf(d[1]), az = __builtin_fabsf(d[2]);
   r.kz = ax > ay ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2);
   r.kx = r.kz + 1 == 3 ? 0 : r.kz + 1;
   r.ky = r.kx + 1 == 3 ? 0 : r.kx + 1;
-  if (d[r.kz] < 0.0f) std::swap(r.kx, r.ky);
+  if (d[r.kz] < 0.0f) {
+    const int k = r.kx;
+    r.kx = r.ky;
+    r.ky = k;
+  }
   r.sx = d[r.kx] / d[r.kz];
   r.sy = d[r.ky] / d[r.kz];
   r.sz = 1.0f / d[r.kz];
@@ -78,7 +92,7 @@ inline bool intersect_sphere(const float o[3], const float d[3], const float* s,
   const double c = mx * mx + my * my + mz * mz - double(s[3]) * s[3];
   const double disc = b * b - a * c;
   if (!(disc >= 0.0)) return false;
-  const double sq = std::sqrt(disc);
+  const double sq = __builtin_sqrt(disc);
   const float t0 = static_cast<float>((-b - sq) / a), t1 = static_cast<float>((-b + sq) / a);
   if (t0 >= tnear && t0 <= tfar) {
     t_out = t0;
@@ -106,7 +120,7 @@ inline BoxRay make_box_ray(const float o[3], const float d[3]) {
   for (int k = 0; k < 3; ++k) {
     r.o[k] = o[k];
     r.inv[k] = 1.0f / d[k];
-    r.near_is_hi[k] = std::signbit(r.inv[k]) ? 1 : 0;
+    r.near_is_hi[k] = __builtin_signbit(r.inv[k]) ? 1 : 0;
   }
   return r;
 }
@@ -128,4 +142,6 @@ inline bool intersect_box(const BoxRay& r, const Aabb& b, float tnear, float tfa
   return t0 <= t1;
 }
 
-}  // namespace gfxcore::detail
+}  // namespace GFXCORE_INTERSECT_NAMESPACE
+
+#undef GFXCORE_INTERSECT_NAMESPACE

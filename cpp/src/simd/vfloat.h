@@ -40,6 +40,8 @@ struct vmask<1> {
 };
 inline bool any(vmask<1> m) { return m.v; }
 inline int count(vmask<1> m) { return m.v ? 1 : 0; }
+// Bit i set for lane i.
+inline unsigned bits(vmask<1> m) { return m.v ? 1u : 0u; }
 
 template <int W>
 struct vint;
@@ -78,6 +80,7 @@ struct vfloat<1> {
   friend vfloat operator/(vfloat a, vfloat b) { return {a.v / b.v}; }
   friend vmask<1> operator>(vfloat a, vfloat b) { return {a.v > b.v}; }
   friend vmask<1> operator<(vfloat a, vfloat b) { return {a.v < b.v}; }
+  friend vmask<1> operator<=(vfloat a, vfloat b) { return {a.v <= b.v}; }
   static vfloat lanes() { return {0.0f}; }
 };
 inline vfloat<1> min(vfloat<1> a, vfloat<1> b) { return {b.v < a.v ? b.v : a.v}; }
@@ -151,6 +154,7 @@ struct vmask<8> {
 };
 inline bool any(vmask<8> m) { return _mm256_movemask_ps(m.v) != 0; }
 inline int count(vmask<8> m) { return __builtin_popcount(static_cast<unsigned>(_mm256_movemask_ps(m.v))); }
+inline unsigned bits(vmask<8> m) { return static_cast<unsigned>(_mm256_movemask_ps(m.v)); }
 
 template <>
 struct vint<8> {
@@ -189,6 +193,7 @@ struct vfloat<8> {
   // Ordered compare: false where either side is NaN, as for scalar '>'.
   friend vmask<8> operator>(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GT_OQ)}; }
   friend vmask<8> operator<(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LT_OQ)}; }
+  friend vmask<8> operator<=(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LE_OQ)}; }
   static vfloat lanes() { return {_mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7)}; }
 };
 // Same NaN handling as the scalar versions: min(a, b) = b < a ? b : a (vminps returns its

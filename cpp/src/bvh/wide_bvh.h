@@ -1,0 +1,53 @@
+// An 8-wide BVH collapsed from a binary Bvh, for box tests of all children of a node in
+// one AVX2 step (Wald, Benthin and Boulos, "Getting Rid of Packets", 2008; Embree's BVH8).
+// The binary tree stays the source of truth: the SAH build decides the tree, refit
+// updates the binary boxes and then copies them into the wide nodes, so build quality
+// and refit semantics are those of Bvh. Internal: never reached from a public header.
+#pragma once
+
+#include <gfxcore/bvh.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace gfxcore::detail {
+
+// Children per wide node: one AVX2 register of floats per box coordinate.
+inline constexpr int kWide = 8;
+
+// One node, structure of arrays: child slot i's box is (lo[0][i], lo[1][i], lo[2][i]) to
+// (hi[0][i], hi[1][i], hi[2][i]). A slot with count[i] > 0 is a leaf holding the
+// primitives prim_indices()[child[i] .. child[i] + count[i]) of the binary tree; with
+// count[i] == 0 it is the wide node child[i]. Slots [size, kWide) are empty (box empty,
+// lo = +inf > hi = -inf) and also masked out by `size`. Children have larger indices
+// than their parent; the root is node 0.
+struct alignas(32) WideNode {
+  float lo[3][kWide];
+  float hi[3][kWide];
+  std::uint32_t child[kWide];
+  std::uint32_t count[kWide];
+  std::uint32_t size;
+};
+
+class WideBvh {
+ public:
+  // Collapses `bvh` top-down: starting from a node's two children, the interior child
+  // with the largest surface area is replaced by its two children until kWide slots are
+  // filled or only leaves remain (Embree's BVH8 collapse). O(N).
+  void collapse(const Bvh& bvh);
+  // Copies the binary tree's boxes into the wide nodes after Bvh::refit (same tree). O(N).
+  void refit(const Bvh& bvh);
+
+  const WideNode* nodes() const { return m_nodes.data(); }
+  std::size_t node_count() const { return m_nodes.size(); }
+
+ private:
+  std::uint32_t emit(const std::vector<BvhNode>& binary, std::uint32_t index);
+  void set_slot(std::size_t node, int slot, const Aabb& b);
+
+  std::vector<WideNode> m_nodes;
+  std::vector<std::uint32_t> m_source;  // kWide per node: the binary node behind each slot
+};
+
+}  // namespace gfxcore::detail

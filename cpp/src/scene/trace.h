@@ -1,0 +1,42 @@
+// The native traversal kernels' interface (trace_<isa>.cpp, written once in
+// trace_kernel.h): what the native backend hands them, as plain pointers, so that the
+// kernels call no inline function compiled outside their ISA namespace.
+#pragma once
+
+#include "bvh/wide_bvh.h"
+#include "scene/scene_data.h"
+
+#include <cstddef>
+#include <cstdint>
+
+namespace gfxcore::detail {
+
+// One geometry's bottom level.
+struct TraceGeometry {
+  const WideNode* nodes;
+  const std::uint32_t* prims;  // the binary tree's leaf order: position -> primitive id
+  // Meshes: the three vertices of the triangle at each leaf position, 9 floats per
+  // position, copied from the mesh in leaf order (no index lookups while tracing).
+  const float* triangles;
+  const float* spheres;  // sphere sets: x, y, z, radius per primitive id; null for meshes
+};
+
+struct TraceScene {
+  const TraceGeometry* geoms;
+  const WideNode* top;
+  const std::uint32_t* top_prims;  // leaf position -> index into traced
+  const TracedInstance* traced;
+};
+
+}  // namespace gfxcore::detail
+
+namespace gfxcore {
+namespace scalar {
+void trace_intersect(const detail::TraceScene& s, const detail::Ray* rays, detail::Hit* hits, std::size_t n);
+void trace_occluded(const detail::TraceScene& s, const detail::Ray* rays, bool* out, std::size_t n);
+}  // namespace scalar
+namespace avx2 {
+void trace_intersect(const detail::TraceScene& s, const detail::Ray* rays, detail::Hit* hits, std::size_t n);
+void trace_occluded(const detail::TraceScene& s, const detail::Ray* rays, bool* out, std::size_t n);
+}  // namespace avx2
+}  // namespace gfxcore

@@ -1,0 +1,186 @@
+// The native two-level traversal, written once over the lane width W (W = 1 scalar,
+// W = 8 AVX2) and compiled by trace_scalar.cpp and trace_avx2.cpp. A ray is traced
+// alone through 8-wide nodes (bvh/wide_bvh.h): the 8 child boxes of a node are tested
+// kWide / W lanes at a time with Ize's robust slab test (bvh/intersect.h), the children
+// hit are visited nearest first (sorted by entry distance, on an explicit stack), and
+// entries farther than the closest hit found when they pop are skipped. The lane
+// operations round identically in every width, so both variants visit the same nodes
+// in the same order and return bit-identical hits.
+#pragma once
+
+#include "bvh/build.h"
+#include "bvh/intersect.h"
+#include "scene/trace.h"
+#include "simd/vfloat.h"
+
+#include <cstddef>
+#include <cstdint>
+
+namespace gfxcore::GFXCORE_ISA {
+
+using detail::kWide;
+using detail::WideNode;
+
+// A path from the root passes at most kMaxDepth binary nodes, hence at most as many
+// wide nodes; each wide node on it leaves at most kWide - 1 deferred siblings.
+inline constexpr int kWideStackSize = (kWide - 1) * detail::kMaxDepth + 1;
+
+// The slab test's per-ray constants, broadcast to W lanes.
+template <int W>
+struct WideBoxRay {
+  simd::vfloat<W> o[3], inv[3];
+  int near_is_hi[3];
+};
+
+template <int W>
+inline WideBoxRay<W> make_wide_box_ray(const float o[3], const float d[3]) {
+  const BoxRay r = make_box_ray(o, d);
+  WideBoxRay<W> w;
+  for (int k = 0; k < 3; ++k) {
+    w.o[k] = simd::vfloat<W>::broadcast(r.o[k]);
+    w.inv[k] = simd::vfloat<W>::broadcast(r.inv[k]);
+    w.near_is_hi[k] = r.near_is_hi[k];
+  }
+  return w;
+}
+
+// Ize's test (intersect_box) on all children of `n`: returns a bit per child hit
+// within [tnear, tfar] and each child's entry distance in dist.
+template <int W>
+inline unsigned intersect_children(const WideNode& n, const WideBoxRay<W>& r, float tnear, float tfar,
+                                   float* dist) {
+  using vf = simd::vfloat<W>;
+  const vf scale = vf::broadcast(kFarScale);
+  unsigned mask = 0;
+  for (int c = 0; c < kWide; c += W) {
+    vf t0 = vf::broadcast(tnear), t1 = vf::broadcast(tfar);
+    for (int k = 0; k < 3; ++k) {
+      const float* near_plane = r.near_is_hi[k] ? n.hi[k] : n.lo[k];
+      const float* far_plane = r.near_is_hi[k] ? n.lo[k] : n.hi[k];
+      const vf tn = (vf::load(near_plane + c) - r.o[k]) * r.inv[k];
+      const vf tf = (vf::load(far_plane + c) - r.o[k]) * r.inv[k] * scale;
+      t0 = max(t0, tn);  // tn > t0 ? tn : t0: a NaN never wins
+      t1 = min(t1, tf);
+    }
+    simd::store(dist + c, t0);
+    mask |= simd::bits(t0 <= t1) << c;
+  }
+  return mask & ((1u << n.size) - 1u);
+}
+
+struct StackEntry {
+  std::uint32_t child, count;  // as in WideNode: count > 0 is a leaf
+  float entry;
+};
+
+// Ordered traversal from the root of `nodes`. `leaf(first, count, tfar)` tests a leaf,
+// shrinks tfar on a hit and returns true to stop (any-hit queries).
+template <int W, class Leaf>
+bool traverse(const WideNode* nodes, const float o[3], const float d[3], float tnear, float& tfar, Leaf&& leaf) {
+  const WideBoxRay<W> r = make_wide_box_ray<W>(o, d);
+  StackEntry stack[kWideStackSize];
+  int top = 0;
+  stack[top++] = {0, 0, tnear};
+  while (top > 0) {
+    const StackEntry e = stack[--top];
+    if (e.entry > tfar) continue;
+    if (e.count != 0) {
+      if (leaf(e.child, e.count, tfar)) return true;
+      continue;
+    }
+    const WideNode& n = nodes[e.child];
+    alignas(32) float dist[kWide];
+    unsigned mask = intersect_children<W>(n, r, tnear, tfar, dist);
+    // Push the children hit farthest first, so the nearest pops next; among equal
+    // distances the lower slot pops first.
+    int order[kWide];
+    int hits = 0;
+    for (; mask != 0; mask &= mask - 1) {
+      const int i = __builtin_ctz(mask);
+      int j = hits++;
+      for (; j > 0 && dist[order[j - 1]] <= dist[i]; --j) order[j] = order[j - 1];
+      order[j] = i;
+    }
+    for (int j = 0; j < hits; ++j) stack[top++] = {n.child[order[j]], n.count[order[j]], dist[order[j]]};
+  }
+  return false;
+}
+
+// Among hits at the same t the first one found is kept, so that the result depends
+// only on the (deterministic) traversal order.
+inline bool closer(const detail::Hit& best, float t) { return best.geom_id < 0 || t < best.t; }
+
+// One geometry in object space; true when it was hit (meaningful for AnyHit).
+template <int W, bool AnyHit>
+bool trace_geometry(const detail::TraceGeometry& g, std::int32_t geom_id, std::int32_t inst_id, const float o[3],
+                    const float d[3], float tnear, float& tfar, detail::Hit& best) {
+  bool found = false;
+  if (g.triangles != nullptr) {
+    const WatertightRay wr = make_watertight_ray(o, d);
+    return traverse<W>(g.nodes, o, d, tnear, tfar, [&](std::uint32_t first, std::uint32_t count, float& tmax) {
+      for (std::uint32_t k = first; k < first + count; ++k) {
+        const float* tri = g.triangles + 9 * std::size_t(k);
+        float t, u, v;
+        if (!intersect_watertight(wr, tri, tri + 3, tri + 6, tnear, tmax, t, u, v) || !closer(best, t)) continue;
+        best = {t, u, v, std::int32_t(g.prims[k]), geom_id, inst_id};
+        tmax = t;
+        found = true;
+        if (AnyHit) return true;
+      }
+      return false;
+    }) || found;
+  }
+  return traverse<W>(g.nodes, o, d, tnear, tfar, [&](std::uint32_t first, std::uint32_t count, float& tmax) {
+    for (std::uint32_t k = first; k < first + count; ++k) {
+      const std::uint32_t p = g.prims[k];
+      float t;
+      if (!intersect_sphere(o, d, g.spheres + 4 * std::size_t(p), tnear, tmax, t) || !closer(best, t)) continue;
+      best = {t, 0, 0, std::int32_t(p), geom_id, inst_id};
+      tmax = t;
+      found = true;
+      if (AnyHit) return true;
+    }
+    return false;
+  }) || found;
+}
+
+// The top level over the traced instances; rays of transformed instances are carried
+// into object space with the float inverse.
+template <int W, bool AnyHit>
+bool trace_ray(const detail::TraceScene& s, const detail::Ray& ray, detail::Hit& best) {
+  float tfar = ray.tfar;
+  return traverse<W>(s.top, ray.o, ray.d, ray.tnear, tfar, [&](std::uint32_t first, std::uint32_t count, float& tmax) {
+    for (std::uint32_t k = first; k < first + count; ++k) {
+      const detail::TracedInstance& ti = s.traced[s.top_prims[k]];
+      float o[3], d[3];
+      const float *po = ray.o, *pd = ray.d;
+      if (!ti.identity) {
+        ti.to_object.apply_point(ray.o, o);
+        ti.to_object.apply_vector(ray.d, d);
+        if (d[0] == 0 && d[1] == 0 && d[2] == 0) continue;
+        po = o, pd = d;
+      }
+      if (trace_geometry<W, AnyHit>(s.geoms[ti.geom], std::int32_t(ti.geom), ti.inst_id, po, pd, ray.tnear, tmax,
+                                    best) &&
+          AnyHit)
+        return true;
+    }
+    return false;
+  }) || best.geom_id >= 0;
+}
+
+template <int W>
+void trace_intersect(const detail::TraceScene& s, const detail::Ray* rays, detail::Hit* hits, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) trace_ray<W, false>(s, rays[i], hits[i]);
+}
+
+template <int W>
+void trace_occluded(const detail::TraceScene& s, const detail::Ray* rays, bool* out, std::size_t n) {
+  constexpr float kInf = __builtin_inff();
+  for (std::size_t i = 0; i < n; ++i) {
+    detail::Hit h{kInf, 0, 0, -1, -1, -1};
+    out[i] = trace_ray<W, true>(s, rays[i], h);
+  }
+}
+
+}  // namespace gfxcore::GFXCORE_ISA

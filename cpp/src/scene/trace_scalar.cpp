@@ -1,0 +1,13 @@
+#include "scene/trace.h"
+#include "scene/trace_kernel.h"
+
+namespace gfxcore::scalar {
+
+void trace_intersect(const detail::TraceScene& s, const detail::Ray* rays, detail::Hit* hits, std::size_t n) {
+  trace_intersect<1>(s, rays, hits, n);
+}
+void trace_occluded(const detail::TraceScene& s, const detail::Ray* rays, bool* out, std::size_t n) {
+  trace_occluded<1>(s, rays, out, n);
+}
+
+}  // namespace gfxcore::scalar
