@@ -1,6 +1,7 @@
 // BVH builders, the watertight triangle test and scenes (both backends), against the
 // seed's worked numbers, brute-force oracles and each other.
 #include <gfxcore/bvh.h>
+#include <gfxcore/cpu.h>
 #include <gfxcore/scene.h>
 
 #include "icosphere.h"
@@ -8,7 +9,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <memory>
 #include <random>
 #include <stdexcept>
 #include <vector>
@@ -557,4 +560,110 @@ TEST(SceneEmbree, AgreesWithNativeOnMixedInstancedScene) {
   std::printf("native vs embree, mixed instanced scene: %zu of %zu rays disagree (%zu hits)\n", disagree, o.size(), hits);
   EXPECT_GT(hits, o.size() / 10);
   EXPECT_LE(double(disagree), 1e-4 * double(o.size()));
+}
+
+// ---- native traversal: the 8-wide BVH and its ISA variants ---------------------------
+
+class NativeIsa : public ::testing::TestWithParam<Isa> {
+ protected:
+  void SetUp() override {
+    if (supported_isa() < GetParam()) GTEST_SKIP() << "CPU without " << isa_name(GetParam());
+    set_max_isa(GetParam());
+  }
+  void TearDown() override { set_max_isa(Isa::avx2); }
+};
+
+// Closest hits (exact t and prim_id) and any-hit answers against a brute-force loop over
+// every triangle with the same watertight test, before and after a refit.
+void expect_brute_force(const Scene& scene, const Soup& soup, const std::vector<Point3f>& o,
+                        const std::vector<Vector3f>& d, float tfar) {
+  const float tnear = 0;
+  Hits hits;
+  scene.intersect(rows(o, d, tnear, tfar), hits);
+  std::unique_ptr<bool[]> occ(new bool[o.size()]);
+  scene.occluded(rows(o, d, tnear, tfar), {occ.get(), o.size()});
+  std::size_t hit_count = 0;
+  for (std::size_t i = 0; i < o.size(); ++i) {
+    float best = kInf;
+    int best_prim = -1;
+    for (std::size_t p = 0; p < soup.f.size(); ++p) {
+      const auto& t = soup.f[p];
+      const auto h = intersect_triangle(o[i], d[i], soup.v[t[0]], soup.v[t[1]], soup.v[t[2]], tnear, tfar);
+      if (h && h->t < best) best = h->t, best_prim = int(p);
+    }
+    hit_count += best_prim >= 0;
+    ASSERT_EQ(hits.prim_id[i], best_prim) << "ray " << i;
+    ASSERT_EQ(hits.t[i], best) << "ray " << i;
+    ASSERT_EQ(bool(occ[i]), best_prim >= 0) << "ray " << i;
+  }
+  EXPECT_GT(hit_count, o.size() / 20);
+}
+
+TEST_P(NativeIsa, WideTraversalEqualsBruteForceAndAfterRefit) {
+  for (int leaf : {1, 8}) {
+    Soup soup = random_soup(3000, 81 + unsigned(leaf), 10.0f, 0.8f);
+    SceneOptions opt;
+    opt.build.max_leaf_size = leaf;
+    Scene scene(opt);
+    const auto m = scene.add_mesh({soup.v.data(), soup.v.size()}, {soup.f.data(), soup.f.size()});
+    scene.commit();
+    const SceneStats st = scene.stats();
+    // One wide node per up to 7 interior binary nodes opened (leaves excepted).
+    EXPECT_GE(st.bottom[0].wide_node_count, (st.bottom[0].bvh.node_count - st.bottom[0].bvh.leaf_count) / 7);
+    EXPECT_LT(st.bottom[0].wide_node_count, st.bottom[0].bvh.node_count / 2);
+    std::vector<Point3f> o;
+    std::vector<Vector3f> d;
+    random_rays(2000, 83, 12.0f, o, d);
+    expect_brute_force(scene, soup, o, d, kInf);
+    expect_brute_force(scene, soup, o, d, 4.0f);  // bounded rays: any-hit exits early
+    for (auto& p : soup.v) p = {p.x + 0.02f * p.y * p.y, p.y * 1.1f, p.z - 0.05f * p.x};
+    scene.update_vertices(m, {soup.v.data(), soup.v.size()});
+    scene.commit();  // refit: the binary boxes, then the wide nodes and leaf triangles
+    expect_brute_force(scene, soup, o, d, kInf);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Isas, NativeIsa, ::testing::Values(Isa::scalar, Isa::avx2),
+                         [](const auto& info) { return std::string(isa_name(info.param)); });
+
+// The scalar and AVX2 kernels visit the same nodes in the same order: bit-identical hits
+// on a scene of meshes, spheres and instances.
+TEST(NativeIsaVariants, ScalarAndAvx2GiveIdenticalHits) {
+  if (supported_isa() < Isa::avx2) GTEST_SKIP() << "CPU without AVX2";
+  const Soup soup = random_soup(5000, 91, 3.0f, 0.4f);
+  std::vector<Point3f> centers;
+  std::vector<float> radii;
+  std::mt19937 rng(92);
+  std::uniform_real_distribution<float> u(-3, 3), ur(0.05f, 0.3f);
+  for (int i = 0; i < 300; ++i) centers.push_back({u(rng), u(rng), u(rng)}), radii.push_back(ur(rng));
+  Scene s;
+  const auto m = s.add_mesh({soup.v.data(), soup.v.size()}, {soup.f.data(), soup.f.size()});
+  const auto sp = s.add_spheres({centers.data(), centers.size()}, {radii.data(), radii.size()});
+  s.add_instance(m, translate(4, 0, 0) * rotate(30, {0, 1, 1}));
+  s.add_instance(m, translate(-4, 1, 0) * scale(1, 2, 0.5));
+  s.add_instance(sp, translate(0, 5, 0));
+  s.commit();
+  std::vector<Point3f> o;
+  std::vector<Vector3f> d;
+  random_rays(30000, 93, 12.0f, o, d);
+  const float tn = 0, tf = kInf, tf_short = 3.0f;
+  Hits h[2];
+  std::unique_ptr<bool[]> occ[2] = {std::unique_ptr<bool[]>(new bool[o.size()]),
+                                    std::unique_ptr<bool[]>(new bool[o.size()])};
+  for (int k = 0; k < 2; ++k) {
+    set_max_isa(k == 0 ? Isa::scalar : Isa::avx2);
+    s.intersect(rows(o, d, tn, tf), h[k]);
+    s.occluded(rows(o, d, tn, tf_short), {occ[k].get(), o.size()});
+  }
+  set_max_isa(Isa::avx2);
+  std::size_t hits = 0;
+  for (std::size_t i = 0; i < o.size(); ++i) hits += h[0].prim_id[i] >= 0;
+  EXPECT_GT(hits, o.size() / 10);
+  EXPECT_EQ(0, std::memcmp(h[0].t.data(), h[1].t.data(), o.size() * sizeof(float)));
+  EXPECT_EQ(0, std::memcmp(h[0].u.data(), h[1].u.data(), o.size() * sizeof(float)));
+  EXPECT_EQ(0, std::memcmp(h[0].v.data(), h[1].v.data(), o.size() * sizeof(float)));
+  EXPECT_EQ(h[0].prim_id, h[1].prim_id);
+  EXPECT_EQ(h[0].geom_id, h[1].geom_id);
+  EXPECT_EQ(h[0].inst_id, h[1].inst_id);
+  EXPECT_EQ(0, std::memcmp(occ[0].get(), occ[1].get(), o.size()));
 }
