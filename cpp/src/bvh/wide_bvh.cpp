@@ -49,7 +49,6 @@ std::uint32_t WideBvh::emit(const std::vector<BvhNode>& binary, std::uint32_t in
   Aabb empty;
   empty.lo = {kInf, kInf, kInf};
   empty.hi = {-kInf, -kInf, -kInf};
-  m_nodes[w].size = static_cast<std::uint32_t>(size);
   for (int i = 0; i < kWide; ++i) {
     set_slot(w, i, i < size ? binary[slots[i]].bounds : empty);
     m_nodes[w].child[i] = 0;
@@ -77,7 +76,7 @@ void WideBvh::collapse(const Bvh& bvh) {
 void WideBvh::refit(const Bvh& bvh) {
   const std::vector<BvhNode>& binary = bvh.nodes();
   for (std::size_t w = 0; w < m_nodes.size(); ++w)
-    for (std::uint32_t i = 0; i < m_nodes[w].size; ++i) set_slot(w, int(i), binary[m_source[w * kWide + i]].bounds);
+    for (int i = 0; i < kWide && !m_nodes[w].empty_slot(i); ++i) set_slot(w, i, binary[m_source[w * kWide + i]].bounds);
 }
 
 }  // namespace gfxcore::detail

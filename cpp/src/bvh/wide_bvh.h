@@ -16,19 +16,23 @@ namespace gfxcore::detail {
 // Children per wide node: one AVX2 register of floats per box coordinate.
 inline constexpr int kWide = 8;
 
-// One node, structure of arrays: child slot i's box is (lo[0][i], lo[1][i], lo[2][i]) to
-// (hi[0][i], hi[1][i], hi[2][i]). A slot with count[i] > 0 is a leaf holding the
-// primitives prim_indices()[child[i] .. child[i] + count[i]) of the binary tree; with
-// count[i] == 0 it is the wide node child[i]. Slots [size, kWide) are empty (box empty,
-// lo = +inf > hi = -inf) and also masked out by `size`. Children have larger indices
-// than their parent; the root is node 0.
-struct alignas(32) WideNode {
+// One node, structure of arrays, 256 bytes on a cache-line boundary (the boxes take
+// three lines, child indices and counts the fourth): child slot i's box is
+// (lo[0][i], lo[1][i], lo[2][i]) to (hi[0][i], hi[1][i], hi[2][i]). A slot with
+// count[i] > 0 is a leaf holding the primitives at positions [child[i], child[i] +
+// count[i]) of the binary tree's prim_indices(); with count[i] == 0 it is the wide node
+// child[i]. Unused slots have an empty box (lo = +inf > hi = -inf, which no ray with a
+// finite origin enters) and child = count = 0: the root, never anyone's child, so the
+// traversal can also recognise them. Children have larger indices than their parent;
+// the root is node 0.
+struct alignas(64) WideNode {
   float lo[3][kWide];
   float hi[3][kWide];
   std::uint32_t child[kWide];
   std::uint32_t count[kWide];
-  std::uint32_t size;
+  bool empty_slot(int i) const { return child[i] == 0 && count[i] == 0; }
 };
+static_assert(sizeof(WideNode) == 256, "a wide node is four cache lines");
 
 class WideBvh {
  public:

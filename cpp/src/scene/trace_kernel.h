@@ -65,7 +65,7 @@ inline unsigned intersect_children(const WideNode& n, const WideBoxRay<W>& r, fl
     simd::store(dist + c, t0);
     mask |= simd::bits(t0 <= t1) << c;
   }
-  return mask & ((1u << n.size) - 1u);
+  return mask;
 }
 
 struct StackEntry {
@@ -97,11 +97,20 @@ bool traverse(const WideNode* nodes, const float o[3], const float d[3], float t
     int hits = 0;
     for (; mask != 0; mask &= mask - 1) {
       const int i = __builtin_ctz(mask);
+      if (n.empty_slot(i)) continue;  // entered only by a ray with an infinite origin
       int j = hits++;
       for (; j > 0 && dist[order[j - 1]] <= dist[i]; --j) order[j] = order[j - 1];
       order[j] = i;
     }
-    for (int j = 0; j < hits; ++j) stack[top++] = {n.child[order[j]], n.count[order[j]], dist[order[j]]};
+    for (int j = 0; j < hits; ++j) {
+      const int i = order[j];
+      stack[top++] = {n.child[i], n.count[i], dist[i]};
+      // Start the children's memory loads now, so their misses overlap.
+      if (n.count[i] == 0) {
+        const char* p = reinterpret_cast<const char*>(nodes + n.child[i]);
+        for (int line = 0; line < 256; line += 64) __builtin_prefetch(p + line);
+      }
+    }
   }
   return false;
 }
