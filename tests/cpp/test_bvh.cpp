@@ -600,7 +600,7 @@ void expect_brute_force(const Scene& scene, const Soup& soup, const std::vector<
 }
 
 TEST_P(NativeIsa, WideTraversalEqualsBruteForceAndAfterRefit) {
-  for (int leaf : {1, 8}) {
+  for (int leaf : {1, 8, 32}) {  // 32: binary leaves above the wide leaf size
     Soup soup = random_soup(3000, 81 + unsigned(leaf), 10.0f, 0.8f);
     SceneOptions opt;
     opt.build.max_leaf_size = leaf;
@@ -608,9 +608,10 @@ TEST_P(NativeIsa, WideTraversalEqualsBruteForceAndAfterRefit) {
     const auto m = scene.add_mesh({soup.v.data(), soup.v.size()}, {soup.f.data(), soup.f.size()});
     scene.commit();
     const SceneStats st = scene.stats();
-    // One wide node per up to 7 interior binary nodes opened (leaves excepted).
-    EXPECT_GE(st.bottom[0].wide_node_count, (st.bottom[0].bvh.node_count - st.bottom[0].bvh.leaf_count) / 7);
-    EXPECT_LT(st.bottom[0].wide_node_count, st.bottom[0].bvh.node_count / 2);
+    // Each wide node opens at least one interior binary node (subtrees of up to 8
+    // primitives become leaves).
+    EXPECT_GT(st.bottom[0].wide_node_count, 0u);
+    EXPECT_LT(st.bottom[0].wide_node_count, st.bottom[0].bvh.node_count - st.bottom[0].bvh.leaf_count);
     std::vector<Point3f> o;
     std::vector<Vector3f> d;
     random_rays(2000, 83, 12.0f, o, d);

@@ -359,7 +359,6 @@ def test_stats_and_sweep_builder():
         assert st["backend"] == "native" and st["geometries"] == 1 and b["primitives"] == 5000
         assert b["node_count"] == 2 * b["leaf_count"] - 1 and b["max_leaf_size"] <= 8
         # The traced tree is the binary one collapsed to 8 children per node.
-        interior = b["node_count"] - b["leaf_count"]
-        assert interior // 7 <= b["wide_node_count"] < interior
+        assert 0 < b["wide_node_count"] < b["node_count"] - b["leaf_count"]
         costs[build] = b["sah_cost"]
     assert costs["sweep"] <= costs["binned"] * 1.01

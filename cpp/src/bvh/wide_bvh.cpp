@@ -3,6 +3,7 @@
 
 #include "bvh/aabb_ops.h"
 
+#include <algorithm>
 #include <limits>
 
 namespace gfxcore::detail {
@@ -17,13 +18,17 @@ void WideBvh::set_slot(std::size_t node, int slot, const Aabb& b) {
   n.hi[0][slot] = b.hi.x, n.hi[1][slot] = b.hi.y, n.hi[2][slot] = b.hi.z;
 }
 
+bool WideBvh::is_wide_leaf(std::uint32_t b) const {
+  return m_spans[b].contiguous && m_spans[b].count <= kWideLeafSize;
+}
+
 // Emits the wide node standing for binary node `index` (its children, opened up to
 // kWide slots) and, depth first, the wide nodes of its interior slots.
 std::uint32_t WideBvh::emit(const std::vector<BvhNode>& binary, std::uint32_t index) {
   std::uint32_t slots[kWide];
   int size = 0;
   const BvhNode& root = binary[index];
-  if (root.is_leaf()) {
+  if (is_wide_leaf(index)) {
     slots[size++] = index;
   } else {
     slots[size++] = root.first;
@@ -35,7 +40,7 @@ std::uint32_t WideBvh::emit(const std::vector<BvhNode>& binary, std::uint32_t in
     for (int i = 0; i < size; ++i) {
       const BvhNode& n = binary[slots[i]];
       const double a = half_area(n.bounds);
-      if (!n.is_leaf() && a > widest_area) widest = i, widest_area = a;
+      if (!is_wide_leaf(slots[i]) && a > widest_area) widest = i, widest_area = a;
     }
     if (widest < 0) break;
     const std::uint32_t first = binary[slots[widest]].first;
@@ -55,11 +60,12 @@ std::uint32_t WideBvh::emit(const std::vector<BvhNode>& binary, std::uint32_t in
     m_nodes[w].count[i] = 0;
   }
   for (int i = 0; i < size; ++i) {
-    const BvhNode& n = binary[slots[i]];
+    const Span span = m_spans[slots[i]];
+    const bool leaf = is_wide_leaf(slots[i]);
     m_source[std::size_t(w) * kWide + i] = slots[i];
-    const std::uint32_t child = n.is_leaf() ? n.first : emit(binary, slots[i]);
+    const std::uint32_t child = leaf ? span.first : emit(binary, slots[i]);
     m_nodes[w].child[i] = child;  // after emit: m_nodes may have moved
-    m_nodes[w].count[i] = n.count;
+    m_nodes[w].count[i] = leaf ? span.count : 0;
   }
   return w;
 }
@@ -68,7 +74,21 @@ void WideBvh::collapse(const Bvh& bvh) {
   m_nodes.clear();
   m_source.clear();
   if (bvh.empty()) return;
-  emit(bvh.nodes(), 0);
+  const std::vector<BvhNode>& binary = bvh.nodes();
+  // Children have larger indices than their parent: one reverse pass is bottom-up.
+  m_spans.resize(binary.size());
+  for (std::size_t i = binary.size(); i-- > 0;) {
+    const BvhNode& n = binary[i];
+    if (n.is_leaf()) {
+      m_spans[i] = {n.first, n.count, true};
+      continue;
+    }
+    const Span l = m_spans[n.first], r = m_spans[n.first + 1];
+    const bool adjacent = l.first + l.count == r.first || r.first + r.count == l.first;
+    m_spans[i] = {std::min(l.first, r.first), l.count + r.count, l.contiguous && r.contiguous && adjacent};
+  }
+  emit(binary, 0);
+  m_spans = {};
   m_nodes.shrink_to_fit();
   m_source.shrink_to_fit();
 }

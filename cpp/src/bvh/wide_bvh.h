@@ -16,6 +16,13 @@ namespace gfxcore::detail {
 // Children per wide node: one AVX2 register of floats per box coordinate.
 inline constexpr int kWide = 8;
 
+// Largest leaf of the wide tree: a binary subtree of at most this many primitives (whose
+// leaves hold one contiguous range of prim_indices(), as both builders make them) becomes
+// one leaf. The AVX2 leaf test takes 8 triangles in one step, about the cost of one
+// node's 8 box tests, so opening such a subtree into nodes would only add box tests and
+// node fetches (Embree's BVH8 ends in blocks of 4 or 8 triangles for the same reason).
+inline constexpr std::uint32_t kWideLeafSize = kWide;
+
 // One node, structure of arrays, 256 bytes on a cache-line boundary (the boxes take
 // three lines, child indices and counts the fourth): child slot i's box is
 // (lo[0][i], lo[1][i], lo[2][i]) to (hi[0][i], hi[1][i], hi[2][i]). A slot with
@@ -38,7 +45,8 @@ class WideBvh {
  public:
   // Collapses `bvh` top-down: starting from a node's two children, the interior child
   // with the largest surface area is replaced by its two children until kWide slots are
-  // filled or only leaves remain (Embree's BVH8 collapse). O(N).
+  // filled or only leaves remain (Embree's BVH8 collapse); subtrees of at most
+  // kWideLeafSize primitives are leaves. O(N).
   void collapse(const Bvh& bvh);
   // Copies the binary tree's boxes into the wide nodes after Bvh::refit (same tree). O(N).
   void refit(const Bvh& bvh);
@@ -47,11 +55,18 @@ class WideBvh {
   std::size_t node_count() const { return m_nodes.size(); }
 
  private:
+  // A binary subtree's primitives: positions [first, first + count) when contiguous.
+  struct Span {
+    std::uint32_t first, count;
+    bool contiguous;
+  };
+  bool is_wide_leaf(std::uint32_t binary_index) const;
   std::uint32_t emit(const std::vector<BvhNode>& binary, std::uint32_t index);
   void set_slot(std::size_t node, int slot, const Aabb& b);
 
   std::vector<WideNode> m_nodes;
   std::vector<std::uint32_t> m_source;  // kWide per node: the binary node behind each slot
+  std::vector<Span> m_spans;            // per binary node, during collapse
 };
 
 }  // namespace gfxcore::detail

@@ -80,6 +80,12 @@ class NativeBackend final : public SceneBackend {
   }
 
  private:
+  struct Bottom {
+    Bvh bvh;
+    WideBvh wide;
+    std::vector<float> triangles;  // meshes: 9 floats per leaf position (TraceGeometry)
+  };
+
   // The binary tree is built (or refit) first; the wide tree is collapsed from it (or
   // takes its refit boxes), and the triangles are copied in the new leaf order.
   void update_bottom(std::size_t g) {
@@ -96,14 +102,23 @@ class NativeBackend final : public SceneBackend {
       b.wide.collapse(b.bvh);
     }
     b.triangles.clear();
-    if (geom.kind != GeomKind::mesh) return;
+    if (geom.kind == GeomKind::mesh) copy_leaf_triangles(geom, b);
+  }
+
+  // Each wide leaf's triangles as nine runs of `count` floats (TraceGeometry::triangles).
+  static void copy_leaf_triangles(const GeometryData& geom, Bottom& b) {
     const std::vector<std::uint32_t>& order = b.bvh.prim_indices();
     b.triangles.resize(9 * order.size());
-    for (std::size_t k = 0; k < order.size(); ++k)
-      for (int c = 0; c < 3; ++c) {
-        const float* v = geom.triangle_vertex(order[k], c);
-        for (int a = 0; a < 3; ++a) b.triangles[9 * k + 3 * std::size_t(c) + std::size_t(a)] = v[a];
+    for (std::size_t w = 0; w < b.wide.node_count(); ++w) {
+      const WideNode& n = b.wide.nodes()[w];
+      for (int i = 0; i < kWide; ++i) {
+        if (n.count[i] == 0) continue;
+        float* out = b.triangles.data() + 9 * std::size_t(n.child[i]);
+        for (std::uint32_t j = 0; j < n.count[i]; ++j)
+          for (int c = 0; c < 9; ++c)
+            out[std::size_t(c) * n.count[i] + j] = geom.triangle_vertex(order[n.child[i] + j], c / 3)[c % 3];
       }
+    }
   }
 
   void build_top() {
@@ -117,12 +132,6 @@ class NativeBackend final : public SceneBackend {
     m_top = Bvh::build({boxes.data(), boxes.size()}, m_options);
     m_top_wide.collapse(m_top);
   }
-
-  struct Bottom {
-    Bvh bvh;
-    WideBvh wide;
-    std::vector<float> triangles;  // meshes: 9 floats per leaf position (TraceGeometry)
-  };
 
   BuildOptions m_options;
   const SceneData* m_data = nullptr;

@@ -15,8 +15,10 @@ namespace gfxcore::detail {
 struct TraceGeometry {
   const WideNode* nodes;
   const std::uint32_t* prims;  // the binary tree's leaf order: position -> primitive id
-  // Meshes: the three vertices of the triangle at each leaf position, 9 floats per
-  // position, copied from the mesh in leaf order (no index lookups while tracing).
+  // Meshes: the vertices of each leaf's triangles, copied from the mesh in leaf order (no
+  // index lookups while tracing): a leaf of `count` triangles at positions [first,
+  // first + count) takes the 9 count floats from 9 first on, as nine runs of `count`
+  // (v0.x of each, v0.y of each, ..., v2.z), so that W triangles load as W lanes.
   const float* triangles;
   const float* spheres;  // sphere sets: x, y, z, radius per primitive id; null for meshes
 };

@@ -115,6 +115,68 @@ bool traverse(const WideNode* nodes, const float o[3], const float d[3], float t
   return false;
 }
 
+// The watertight test (intersect_watertight, the same operations in the same order) on
+// the triangles of one leaf, W at a time. The leaf's `count` triangles are stored as
+// nine runs of `count` floats (v0.x, v0.y, v0.z, v1.x, ... v2.z; TraceGeometry). A
+// triangle is accepted when tnear <= t <= tmax, and t < tmax once a hit is known
+// (`strict`); returns the accepted one with the least t (the first among equal t, as
+// a triangle-by-triangle loop would) in index, t, u, v.
+template <int W>
+bool intersect_leaf(const WatertightRay& r, const float* leaf, std::uint32_t count, float tnear, float tmax,
+                    bool strict, std::uint32_t& index, float& t_out, float& u_out, float& v_out) {
+  using vf = simd::vfloat<W>;
+  const vf o[3] = {vf::broadcast(r.o[0]), vf::broadcast(r.o[1]), vf::broadcast(r.o[2])};
+  const vf sx = vf::broadcast(r.sx), sy = vf::broadcast(r.sy), sz = vf::broadcast(r.sz);
+  const vf zero = vf::broadcast(0.0f), vnear = vf::broadcast(tnear);
+  bool found = false;
+  for (std::uint32_t c = 0; c < count; c += W) {
+    const simd::vmask<W> valid = simd::lanes_below<W>(std::int32_t(c), std::int32_t(count));
+    const float* base = leaf + c;
+    auto rel = [&](int vertex, int axis) { return simd::load(base + (3 * vertex + axis) * count, valid) - o[axis]; };
+    const vf Akz = rel(0, r.kz), Bkz = rel(1, r.kz), Ckz = rel(2, r.kz);
+    const vf Ax = rel(0, r.kx) - sx * Akz, Ay = rel(0, r.ky) - sy * Akz;
+    const vf Bx = rel(1, r.kx) - sx * Bkz, By = rel(1, r.ky) - sy * Bkz;
+    const vf Cx = rel(2, r.kx) - sx * Ckz, Cy = rel(2, r.ky) - sy * Ckz;
+    vf U = Cx * By - Cy * Bx, V = Ax * Cy - Ay * Cx, Wf = Bx * Ay - By * Ax;
+    const simd::vmask<W> exact = valid & ((U == zero) | (V == zero) | (Wf == zero));
+    if (simd::any(exact)) {
+      // The paper's fallback, lane by lane: the 2x2 products are exact in double.
+      float ax[W], ay[W], bx[W], by[W], cx[W], cy[W], u[W], v[W], w[W];
+      simd::store(ax, Ax), simd::store(ay, Ay), simd::store(bx, Bx), simd::store(by, By);
+      simd::store(cx, Cx), simd::store(cy, Cy), simd::store(u, U), simd::store(v, V), simd::store(w, Wf);
+      for (unsigned m = simd::bits(exact); m != 0; m &= m - 1) {
+        const int i = __builtin_ctz(m);
+        u[i] = static_cast<float>(double(cx[i]) * double(by[i]) - double(cy[i]) * double(bx[i]));
+        v[i] = static_cast<float>(double(ax[i]) * double(cy[i]) - double(ay[i]) * double(cx[i]));
+        w[i] = static_cast<float>(double(bx[i]) * double(ay[i]) - double(by[i]) * double(ax[i]));
+      }
+      U = vf::load(u), V = vf::load(v), Wf = vf::load(w);
+    }
+    const simd::vmask<W> outside =
+        ((U < zero) | (V < zero) | (Wf < zero)) & ((U > zero) | (V > zero) | (Wf > zero));
+    const vf det = U + V + Wf;
+    const vf T = U * (sz * Akz) + V * (sz * Bkz) + Wf * (sz * Ckz);
+    const vf rcp = vf::broadcast(1.0f) / det;
+    const vf t = T * rcp;
+    const vf vfar = vf::broadcast(tmax);
+    simd::vmask<W> hit = valid & !outside & (det != zero) & (vnear <= t) & (t <= vfar);
+    if (strict) hit = hit & (t < vfar);
+    if (!simd::any(hit)) continue;
+    float ts[W];
+    simd::store(ts, t);
+    int lane = -1;
+    for (unsigned m = simd::bits(hit); m != 0; m &= m - 1) {
+      const int i = __builtin_ctz(m);
+      if (lane < 0 || ts[i] < ts[lane]) lane = i;
+    }
+    float us[W], vs[W];
+    simd::store(us, V * rcp), simd::store(vs, Wf * rcp);
+    index = c + std::uint32_t(lane), t_out = ts[lane], u_out = us[lane], v_out = vs[lane];
+    tmax = t_out, strict = true, found = true;
+  }
+  return found;
+}
+
 // Among hits at the same t the first one found is kept, so that the result depends
 // only on the (deterministic) traversal order.
 inline bool closer(const detail::Hit& best, float t) { return best.geom_id < 0 || t < best.t; }
@@ -127,16 +189,15 @@ bool trace_geometry(const detail::TraceGeometry& g, std::int32_t geom_id, std::i
   if (g.triangles != nullptr) {
     const WatertightRay wr = make_watertight_ray(o, d);
     return traverse<W>(g.nodes, o, d, tnear, tfar, [&](std::uint32_t first, std::uint32_t count, float& tmax) {
-      for (std::uint32_t k = first; k < first + count; ++k) {
-        const float* tri = g.triangles + 9 * std::size_t(k);
-        float t, u, v;
-        if (!intersect_watertight(wr, tri, tri + 3, tri + 6, tnear, tmax, t, u, v) || !closer(best, t)) continue;
-        best = {t, u, v, std::int32_t(g.prims[k]), geom_id, inst_id};
-        tmax = t;
-        found = true;
-        if (AnyHit) return true;
-      }
-      return false;
+      std::uint32_t k;
+      float t, u, v;
+      if (!intersect_leaf<W>(wr, g.triangles + 9 * std::size_t(first), count, tnear, tmax, best.geom_id >= 0, k, t,
+                             u, v))
+        return false;
+      best = {t, u, v, std::int32_t(g.prims[first + k]), geom_id, inst_id};
+      tmax = t;
+      found = true;
+      return AnyHit;
     }) || found;
   }
   return traverse<W>(g.nodes, o, d, tnear, tfar, [&](std::uint32_t first, std::uint32_t count, float& tmax) {

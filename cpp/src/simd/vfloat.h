@@ -36,6 +36,8 @@ template <>
 struct vmask<1> {
   bool v;
   friend vmask operator&(vmask a, vmask b) { return {a.v && b.v}; }
+  friend vmask operator|(vmask a, vmask b) { return {a.v || b.v}; }
+  friend vmask operator!(vmask a) { return {!a.v}; }
   static vmask all() { return {true}; }
 };
 inline bool any(vmask<1> m) { return m.v; }
@@ -81,6 +83,8 @@ struct vfloat<1> {
   friend vmask<1> operator>(vfloat a, vfloat b) { return {a.v > b.v}; }
   friend vmask<1> operator<(vfloat a, vfloat b) { return {a.v < b.v}; }
   friend vmask<1> operator<=(vfloat a, vfloat b) { return {a.v <= b.v}; }
+  friend vmask<1> operator==(vfloat a, vfloat b) { return {a.v == b.v}; }
+  friend vmask<1> operator!=(vfloat a, vfloat b) { return {a.v != b.v}; }
   static vfloat lanes() { return {0.0f}; }
 };
 inline vfloat<1> min(vfloat<1> a, vfloat<1> b) { return {b.v < a.v ? b.v : a.v}; }
@@ -150,6 +154,8 @@ template <>
 struct vmask<8> {
   __m256 v;
   friend vmask operator&(vmask a, vmask b) { return {_mm256_and_ps(a.v, b.v)}; }
+  friend vmask operator|(vmask a, vmask b) { return {_mm256_or_ps(a.v, b.v)}; }
+  friend vmask operator!(vmask a) { return {_mm256_xor_ps(a.v, all().v)}; }
   static vmask all() { return {_mm256_castsi256_ps(_mm256_set1_epi32(-1))}; }
 };
 inline bool any(vmask<8> m) { return _mm256_movemask_ps(m.v) != 0; }
@@ -194,6 +200,9 @@ struct vfloat<8> {
   friend vmask<8> operator>(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GT_OQ)}; }
   friend vmask<8> operator<(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LT_OQ)}; }
   friend vmask<8> operator<=(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LE_OQ)}; }
+  friend vmask<8> operator==(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_EQ_OQ)}; }
+  // Unordered: true where either side is NaN, as for scalar '!='.
+  friend vmask<8> operator!=(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_NEQ_UQ)}; }
   static vfloat lanes() { return {_mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7)}; }
 };
 // Same NaN handling as the scalar versions: min(a, b) = b < a ? b : a (vminps returns its
