@@ -13,6 +13,7 @@
 #include <xmmintrin.h>
 #include <pmmintrin.h>
 
+#include <algorithm>
 #include <limits>
 #include <mutex>
 #include <stdexcept>
@@ -23,6 +24,8 @@ namespace gfxcore::detail {
 namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
+// Rays per Embree call: the Scene front's chunk (64 rays), so one chunk is one call.
+constexpr std::size_t kBatch = 64;
 
 // Embree expects flush-to-zero and denormals-are-zero (its documentation's advice for
 // performance); set for the duration of a batch on the calling thread, then restored.
@@ -81,29 +84,41 @@ class EmbreeBackend final : public SceneBackend {
     if (data.top_dirty) build_top();
   }
 
+  // Rays go to Embree kBatch at a time (embree::intersect_batch: the stream API or
+  // packets), not one call per ray.
   void intersect(const Ray* rays, Hit* hits, std::size_t n) const override {
     FlushDenormals ftz;
-    for (std::size_t i = 0; i < n; ++i) {
-      RTCRayHit rh{};
-      fill(rh.ray, rays[i]);
-      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-      embree::intersect1(m_top, rh);
-      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
-      const TracedInstance& ti = m_data->traced[rh.hit.instID[0]];
-      const bool mesh = m_data->geoms[ti.geom]->kind == GeomKind::mesh;
-      hits[i] = {rh.ray.tfar, mesh ? rh.hit.u : 0.0f, mesh ? rh.hit.v : 0.0f, std::int32_t(rh.hit.primID),
-                 std::int32_t(ti.geom), ti.inst_id};
+    RTCRayHit rh[kBatch];
+    for (std::size_t first = 0; first < n; first += kBatch) {
+      const unsigned m = unsigned(std::min<std::size_t>(kBatch, n - first));
+      for (unsigned i = 0; i < m; ++i) {
+        rh[i] = {};
+        fill(rh[i].ray, rays[first + i]);
+        rh[i].hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        rh[i].hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      }
+      embree::intersect_batch(m_top, rh, m);
+      for (unsigned i = 0; i < m; ++i) {
+        if (rh[i].hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
+        const TracedInstance& ti = m_data->traced[rh[i].hit.instID[0]];
+        const bool mesh = m_data->geoms[ti.geom]->kind == GeomKind::mesh;
+        hits[first + i] = {rh[i].ray.tfar, mesh ? rh[i].hit.u : 0.0f, mesh ? rh[i].hit.v : 0.0f,
+                           std::int32_t(rh[i].hit.primID), std::int32_t(ti.geom), ti.inst_id};
+      }
     }
   }
 
   void occluded(const Ray* rays, bool* out, std::size_t n) const override {
     FlushDenormals ftz;
-    for (std::size_t i = 0; i < n; ++i) {
-      RTCRay r{};
-      fill(r, rays[i]);
-      embree::occluded1(m_top, r);
-      out[i] = r.tfar == -kInf;
+    RTCRay r[kBatch];
+    for (std::size_t first = 0; first < n; first += kBatch) {
+      const unsigned m = unsigned(std::min<std::size_t>(kBatch, n - first));
+      for (unsigned i = 0; i < m; ++i) {
+        r[i] = {};
+        fill(r[i], rays[first + i]);
+      }
+      embree::occluded_batch(m_top, r, m);
+      for (unsigned i = 0; i < m; ++i) out[first + i] = r[i].tfar == -kInf;
     }
   }
 
