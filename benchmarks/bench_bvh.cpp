@@ -1,12 +1,14 @@
 // Ray tracing throughput (rays/s) and BVH build speed (triangles/s), native and Embree
-// side by side, on 1 and 2 scene threads. The native traversal is scalar C++ (no SIMD
-// kernel yet); Embree is pinned to AVX2 (rtcNewDevice "isa=avx2") for a like-for-like ISA.
+// side by side, on 1 and 2 scene threads. The native traversal runs its AVX2 kernel and,
+// for reference, its scalar one (set_max_isa); Embree is pinned to AVX2 (rtcNewDevice
+// "isa=avx2") for a like-for-like ISA and gets 64 rays per call (rtcIntersect1M).
 //   S1  icosphere, 8 subdivisions: 1,310,720 triangles (generated)
 //   R1  primary rays of a 1920x1080 pinhole camera outside the bounds, aimed at the center
 //   R2  2M incoherent rays: origins uniform in the bounds, directions uniform on the sphere
 //   R3  occlusion of the R2 rays with tfar = half the bounds' diagonal
 // GFXCORE_BENCH_SMALL=1 shrinks everything (5 subdivisions, 1/36 of the rays) for the
 // ctest smoke run.
+#include <gfxcore/cpu.h>
 #include <gfxcore/scene.h>
 
 #include "icosphere.h"
@@ -106,11 +108,22 @@ Scene& scene(Backend b, int threads) {
 }
 
 void label(benchmark::State& state, Backend b) {
-  state.SetLabel(b == Backend::embree ? "embree isa=avx2" : "native scalar");
+  state.SetLabel(b == Backend::embree ? "embree isa=avx2" : std::string("native ") + isa_name(active_isa()));
 }
 
-void BM_trace(benchmark::State& state, Backend b, int workload) {
+// Caps the native kernels' ISA for one benchmark.
+class IsaCap {
+ public:
+  explicit IsaCap(Isa isa) { set_max_isa(isa); }
+  ~IsaCap() { set_max_isa(Isa::avx2); }
+  IsaCap(const IsaCap&) = delete;
+  IsaCap& operator=(const IsaCap&) = delete;
+};
+
+void BM_trace(benchmark::State& state, Backend b, int workload, Isa isa) {
   if (b == Backend::embree && !have_embree()) return state.SkipWithError("built without Embree");
+  if (supported_isa() < isa) return state.SkipWithError("ISA not supported by this CPU");
+  const IsaCap cap(isa);
   const int threads = int(state.range(0));
   Scene& s = scene(b, threads);
   const Rays& rays = workload == 1 ? primary() : incoherent();
@@ -142,16 +155,19 @@ void BM_build(benchmark::State& state, Backend b, BuildMethod m) {
   label(state, b);
 }
 
-#define GFXCORE_TRACE(name, backend, workload)                                                    \
-  BENCHMARK_CAPTURE(BM_trace, name, backend, workload)->Arg(1)->Arg(2)->ArgName("threads")      \
+#define GFXCORE_TRACE(name, backend, workload, isa)                                               \
+  BENCHMARK_CAPTURE(BM_trace, name, backend, workload, isa)->Arg(1)->Arg(2)->ArgName("threads") \
       ->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(small() ? 0.01 : 0.5)
 
-GFXCORE_TRACE(R1_primary_native_scalar, Backend::native, 1);
-GFXCORE_TRACE(R1_primary_embree_avx2, Backend::embree, 1);
-GFXCORE_TRACE(R2_incoherent_native_scalar, Backend::native, 2);
-GFXCORE_TRACE(R2_incoherent_embree_avx2, Backend::embree, 2);
-GFXCORE_TRACE(R3_occlusion_native_scalar, Backend::native, 3);
-GFXCORE_TRACE(R3_occlusion_embree_avx2, Backend::embree, 3);
+GFXCORE_TRACE(R1_primary_native_avx2, Backend::native, 1, Isa::avx2);
+GFXCORE_TRACE(R1_primary_embree_avx2, Backend::embree, 1, Isa::avx2);
+GFXCORE_TRACE(R2_incoherent_native_avx2, Backend::native, 2, Isa::avx2);
+GFXCORE_TRACE(R2_incoherent_embree_avx2, Backend::embree, 2, Isa::avx2);
+GFXCORE_TRACE(R3_occlusion_native_avx2, Backend::native, 3, Isa::avx2);
+GFXCORE_TRACE(R3_occlusion_embree_avx2, Backend::embree, 3, Isa::avx2);
+GFXCORE_TRACE(R1_primary_native_scalar, Backend::native, 1, Isa::scalar);
+GFXCORE_TRACE(R2_incoherent_native_scalar, Backend::native, 2, Isa::scalar);
+GFXCORE_TRACE(R3_occlusion_native_scalar, Backend::native, 3, Isa::scalar);
 
 BENCHMARK_CAPTURE(BM_build, S1_binned_native, Backend::native, BuildMethod::binned)
     ->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(small() ? 2 : 3);
