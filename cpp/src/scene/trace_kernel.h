@@ -73,46 +73,57 @@ struct StackEntry {
   float entry;
 };
 
+// Starts the memory loads of `bytes` at p, so that the misses of several children overlap.
+inline void prefetch(const void* p, std::size_t bytes) {
+  const char* c = static_cast<const char*>(p);
+  for (std::size_t line = 0; line < bytes; line += 64) __builtin_prefetch(c + line);
+}
+
 // Ordered traversal from the root of `nodes`. `leaf(first, count, tfar)` tests a leaf,
-// shrinks tfar on a hit and returns true to stop (any-hit queries).
+// shrinks tfar on a hit and returns true to stop (any-hit queries). `leaf_data`, when
+// not null, holds `leaf_bytes` per leaf position (prefetched when a leaf is pushed).
 template <int W, class Leaf>
-bool traverse(const WideNode* nodes, const float o[3], const float d[3], float tnear, float& tfar, Leaf&& leaf) {
+bool traverse(const WideNode* nodes, const float o[3], const float d[3], float tnear, float& tfar,
+              const char* leaf_data, std::size_t leaf_bytes, Leaf&& leaf) {
   const WideBoxRay<W> r = make_wide_box_ray<W>(o, d);
   StackEntry stack[kWideStackSize];
   int top = 0;
-  stack[top++] = {0, 0, tnear};
-  while (top > 0) {
-    const StackEntry e = stack[--top];
-    if (e.entry > tfar) continue;
-    if (e.count != 0) {
-      if (leaf(e.child, e.count, tfar)) return true;
-      continue;
-    }
-    const WideNode& n = nodes[e.child];
-    alignas(32) float dist[kWide];
-    unsigned mask = intersect_children<W>(n, r, tnear, tfar, dist);
-    // Push the children hit farthest first, so the nearest pops next; among equal
-    // distances the lower slot pops first.
-    int order[kWide];
-    int hits = 0;
-    for (; mask != 0; mask &= mask - 1) {
-      const int i = __builtin_ctz(mask);
-      if (n.empty_slot(i)) continue;  // entered only by a ray with an infinite origin
-      int j = hits++;
-      for (; j > 0 && dist[order[j - 1]] <= dist[i]; --j) order[j] = order[j - 1];
-      order[j] = i;
-    }
-    for (int j = 0; j < hits; ++j) {
-      const int i = order[j];
-      stack[top++] = {n.child[i], n.count[i], dist[i]};
-      // Start the children's memory loads now, so their misses overlap.
-      if (n.count[i] == 0) {
-        const char* p = reinterpret_cast<const char*>(nodes + n.child[i]);
-        for (int line = 0; line < 256; line += 64) __builtin_prefetch(p + line);
+  StackEntry e{0, 0, tnear};
+  for (;;) {
+    if (e.entry <= tfar) {
+      if (e.count != 0) {
+        if (leaf(e.child, e.count, tfar)) return true;
+      } else {
+        const WideNode& n = nodes[e.child];
+        alignas(32) float dist[kWide];
+        unsigned mask = intersect_children<W>(n, r, tnear, tfar, dist);
+        // Children hit, farthest first; among equal distances the lower slot is nearer.
+        int order[kWide];
+        int hits = 0;
+        for (; mask != 0; mask &= mask - 1) {
+          const int i = __builtin_ctz(mask);
+          if (n.empty_slot(i)) continue;  // entered only by a ray with an infinite origin
+          int j = hits++;
+          for (; j > 0 && dist[order[j - 1]] <= dist[i]; --j) order[j] = order[j - 1];
+          order[j] = i;
+        }
+        for (int j = 0; j < hits; ++j) {
+          const int i = order[j];
+          if (n.count[i] == 0) prefetch(nodes + n.child[i], sizeof(WideNode));
+          else if (leaf_data != nullptr) prefetch(leaf_data + n.child[i] * leaf_bytes, n.count[i] * leaf_bytes);
+        }
+        // The nearest is visited next, the others deferred on the stack.
+        for (int j = 0; j + 1 < hits; ++j) stack[top++] = {n.child[order[j]], n.count[order[j]], dist[order[j]]};
+        if (hits > 0) {
+          const int i = order[hits - 1];
+          e = {n.child[i], n.count[i], dist[i]};
+          continue;
+        }
       }
     }
+    if (top == 0) return false;
+    e = stack[--top];
   }
-  return false;
 }
 
 // The watertight test (intersect_watertight, the same operations in the same order) on
@@ -188,7 +199,9 @@ bool trace_geometry(const detail::TraceGeometry& g, std::int32_t geom_id, std::i
   bool found = false;
   if (g.triangles != nullptr) {
     const WatertightRay wr = make_watertight_ray(o, d);
-    return traverse<W>(g.nodes, o, d, tnear, tfar, [&](std::uint32_t first, std::uint32_t count, float& tmax) {
+    const char* data = reinterpret_cast<const char*>(g.triangles);
+    return traverse<W>(g.nodes, o, d, tnear, tfar, data, 9 * sizeof(float),
+                       [&](std::uint32_t first, std::uint32_t count, float& tmax) {
       std::uint32_t k;
       float t, u, v;
       if (!intersect_leaf<W>(wr, g.triangles + 9 * std::size_t(first), count, tnear, tmax, best.geom_id >= 0, k, t,
@@ -200,7 +213,7 @@ bool trace_geometry(const detail::TraceGeometry& g, std::int32_t geom_id, std::i
       return AnyHit;
     }) || found;
   }
-  return traverse<W>(g.nodes, o, d, tnear, tfar, [&](std::uint32_t first, std::uint32_t count, float& tmax) {
+  return traverse<W>(g.nodes, o, d, tnear, tfar, nullptr, 0, [&](std::uint32_t first, std::uint32_t count, float& tmax) {
     for (std::uint32_t k = first; k < first + count; ++k) {
       const std::uint32_t p = g.prims[k];
       float t;
@@ -219,7 +232,8 @@ bool trace_geometry(const detail::TraceGeometry& g, std::int32_t geom_id, std::i
 template <int W, bool AnyHit>
 bool trace_ray(const detail::TraceScene& s, const detail::Ray& ray, detail::Hit& best) {
   float tfar = ray.tfar;
-  return traverse<W>(s.top, ray.o, ray.d, ray.tnear, tfar, [&](std::uint32_t first, std::uint32_t count, float& tmax) {
+  return traverse<W>(s.top, ray.o, ray.d, ray.tnear, tfar, nullptr, 0,
+                     [&](std::uint32_t first, std::uint32_t count, float& tmax) {
     for (std::uint32_t k = first; k < first + count; ++k) {
       const detail::TracedInstance& ti = s.traced[s.top_prims[k]];
       float o[3], d[3];
