@@ -13,6 +13,7 @@
 #include <tbb/parallel_for.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -83,7 +84,7 @@ class NativeBackend final : public SceneBackend {
   struct Bottom {
     Bvh bvh;
     WideBvh wide;
-    std::vector<float> triangles;  // meshes: 9 floats per leaf position (TraceGeometry)
+    std::vector<float> triangles;  // meshes: kLeafWords per leaf position (TraceGeometry)
   };
 
   // The binary tree is built (or refit) first; the wide tree is collapsed from it (or
@@ -105,18 +106,20 @@ class NativeBackend final : public SceneBackend {
     if (geom.kind == GeomKind::mesh) copy_leaf_triangles(geom, b);
   }
 
-  // Each wide leaf's triangles as nine runs of `count` floats (TraceGeometry::triangles).
+  // Each wide leaf's triangles as runs of `count` words (TraceGeometry::triangles).
   static void copy_leaf_triangles(const GeometryData& geom, Bottom& b) {
     const std::vector<std::uint32_t>& order = b.bvh.prim_indices();
-    b.triangles.resize(9 * order.size());
+    b.triangles.resize(kLeafWords * order.size());
     for (std::size_t w = 0; w < b.wide.node_count(); ++w) {
       const WideNode& n = b.wide.nodes()[w];
       for (int i = 0; i < kWide; ++i) {
         if (n.count[i] == 0) continue;
-        float* out = b.triangles.data() + 9 * std::size_t(n.child[i]);
-        for (std::uint32_t j = 0; j < n.count[i]; ++j)
-          for (int c = 0; c < 9; ++c)
-            out[std::size_t(c) * n.count[i] + j] = geom.triangle_vertex(order[n.child[i] + j], c / 3)[c % 3];
+        float* out = b.triangles.data() + kLeafWords * std::size_t(n.child[i]);
+        for (std::uint32_t j = 0; j < n.count[i]; ++j) {
+          const std::uint32_t prim = order[n.child[i] + j];
+          for (int c = 0; c < 9; ++c) out[std::size_t(c) * n.count[i] + j] = geom.triangle_vertex(prim, c / 3)[c % 3];
+          std::memcpy(out + 9 * std::size_t(n.count[i]) + j, &prim, sizeof prim);
+        }
       }
     }
   }

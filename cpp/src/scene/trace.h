@@ -11,14 +11,19 @@
 
 namespace gfxcore::detail {
 
+// Words per triangle in TraceGeometry::triangles: 9 coordinates and the primitive id.
+inline constexpr std::size_t kLeafWords = 10;
+
 // One geometry's bottom level.
 struct TraceGeometry {
   const WideNode* nodes;
   const std::uint32_t* prims;  // the binary tree's leaf order: position -> primitive id
   // Meshes: the vertices of each leaf's triangles, copied from the mesh in leaf order (no
   // index lookups while tracing): a leaf of `count` triangles at positions [first,
-  // first + count) takes the 9 count floats from 9 first on, as nine runs of `count`
-  // (v0.x of each, v0.y of each, ..., v2.z), so that W triangles load as W lanes.
+  // first + count) takes the kLeafWords * count words from kLeafWords * first on, as
+  // runs of `count`: v0.x of each, v0.y of each, ..., v2.z, then the primitive ids (as
+  // uint32 bits), so that W triangles load as W lanes and a hit's id is on the lines
+  // just read.
   const float* triangles;
   const float* spheres;  // sphere sets: x, y, z, radius per primitive id; null for meshes
 };

@@ -200,14 +200,15 @@ bool trace_geometry(const detail::TraceGeometry& g, std::int32_t geom_id, std::i
   if (g.triangles != nullptr) {
     const WatertightRay wr = make_watertight_ray(o, d);
     const char* data = reinterpret_cast<const char*>(g.triangles);
-    return traverse<W>(g.nodes, o, d, tnear, tfar, data, 9 * sizeof(float),
+    return traverse<W>(g.nodes, o, d, tnear, tfar, data, detail::kLeafWords * sizeof(float),
                        [&](std::uint32_t first, std::uint32_t count, float& tmax) {
       std::uint32_t k;
       float t, u, v;
-      if (!intersect_leaf<W>(wr, g.triangles + 9 * std::size_t(first), count, tnear, tmax, best.geom_id >= 0, k, t,
-                             u, v))
-        return false;
-      best = {t, u, v, std::int32_t(g.prims[first + k]), geom_id, inst_id};
+      const float* leaf = g.triangles + detail::kLeafWords * std::size_t(first);
+      if (!intersect_leaf<W>(wr, leaf, count, tnear, tmax, best.geom_id >= 0, k, t, u, v)) return false;
+      std::int32_t prim;
+      __builtin_memcpy(&prim, leaf + 9 * std::size_t(count) + k, sizeof prim);
+      best = {t, u, v, prim, geom_id, inst_id};
       tmax = t;
       found = true;
       return AnyHit;
