@@ -21,6 +21,7 @@ namespace gfxcore::detail {
 namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
+
 // World box of an object box under an affine map (all eight corners, in double,
 // rounded outward to float).
 Aabb transform_box(const Aabb& b, const Mat4& m) {

@@ -17,7 +17,7 @@ inline constexpr std::size_t kLeafWords = 10;
 // One geometry's bottom level.
 struct TraceGeometry {
   const WideNode* nodes;
-  const std::uint32_t* prims;  // the binary tree's leaf order: position -> primitive id
+  const std::uint32_t* prims;  // the binary tree's leaf order: position -> primitive id (spheres)
   // Meshes: the vertices of each leaf's triangles, copied from the mesh in leaf order (no
   // index lookups while tracing): a leaf of `count` triangles at positions [first,
   // first + count) takes the kLeafWords * count words from kLeafWords * first on, as

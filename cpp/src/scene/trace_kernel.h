@@ -199,22 +199,22 @@ bool trace_geometry(const detail::TraceGeometry& g, std::int32_t geom_id, std::i
   bool found = false;
   if (g.triangles != nullptr) {
     const WatertightRay wr = make_watertight_ray(o, d);
-    const char* data = reinterpret_cast<const char*>(g.triangles);
-    return traverse<W>(g.nodes, o, d, tnear, tfar, data, detail::kLeafWords * sizeof(float),
-                       [&](std::uint32_t first, std::uint32_t count, float& tmax) {
+    auto triangles = [&](std::uint32_t first, std::uint32_t count, float& tmax) {
       std::uint32_t k;
       float t, u, v;
       const float* leaf = g.triangles + detail::kLeafWords * std::size_t(first);
       if (!intersect_leaf<W>(wr, leaf, count, tnear, tmax, best.geom_id >= 0, k, t, u, v)) return false;
       std::int32_t prim;
-      __builtin_memcpy(&prim, leaf + 9 * std::size_t(count) + k, sizeof prim);
+      __builtin_memcpy(&prim, leaf + 9 * std::size_t(count) + k, sizeof prim);  // the id run
       best = {t, u, v, prim, geom_id, inst_id};
       tmax = t;
       found = true;
       return AnyHit;
-    }) || found;
+    };
+    const char* data = reinterpret_cast<const char*>(g.triangles);
+    return traverse<W>(g.nodes, o, d, tnear, tfar, data, detail::kLeafWords * sizeof(float), triangles) || found;
   }
-  return traverse<W>(g.nodes, o, d, tnear, tfar, nullptr, 0, [&](std::uint32_t first, std::uint32_t count, float& tmax) {
+  auto spheres = [&](std::uint32_t first, std::uint32_t count, float& tmax) {
     for (std::uint32_t k = first; k < first + count; ++k) {
       const std::uint32_t p = g.prims[k];
       float t;
@@ -225,7 +225,8 @@ bool trace_geometry(const detail::TraceGeometry& g, std::int32_t geom_id, std::i
       if (AnyHit) return true;
     }
     return false;
-  }) || found;
+  };
+  return traverse<W>(g.nodes, o, d, tnear, tfar, nullptr, 0, spheres) || found;
 }
 
 // The top level over the traced instances; rays of transformed instances are carried
@@ -233,8 +234,7 @@ bool trace_geometry(const detail::TraceGeometry& g, std::int32_t geom_id, std::i
 template <int W, bool AnyHit>
 bool trace_ray(const detail::TraceScene& s, const detail::Ray& ray, detail::Hit& best) {
   float tfar = ray.tfar;
-  return traverse<W>(s.top, ray.o, ray.d, ray.tnear, tfar, nullptr, 0,
-                     [&](std::uint32_t first, std::uint32_t count, float& tmax) {
+  auto instances = [&](std::uint32_t first, std::uint32_t count, float& tmax) {
     for (std::uint32_t k = first; k < first + count; ++k) {
       const detail::TracedInstance& ti = s.traced[s.top_prims[k]];
       float o[3], d[3];
@@ -245,13 +245,13 @@ bool trace_ray(const detail::TraceScene& s, const detail::Ray& ray, detail::Hit&
         if (d[0] == 0 && d[1] == 0 && d[2] == 0) continue;
         po = o, pd = d;
       }
-      if (trace_geometry<W, AnyHit>(s.geoms[ti.geom], std::int32_t(ti.geom), ti.inst_id, po, pd, ray.tnear, tmax,
-                                    best) &&
-          AnyHit)
+      const detail::TraceGeometry& g = s.geoms[ti.geom];
+      if (trace_geometry<W, AnyHit>(g, std::int32_t(ti.geom), ti.inst_id, po, pd, ray.tnear, tmax, best) && AnyHit)
         return true;
     }
     return false;
-  }) || best.geom_id >= 0;
+  };
+  return traverse<W>(s.top, ray.o, ray.d, ray.tnear, tfar, nullptr, 0, instances) || best.geom_id >= 0;
 }
 
 template <int W>
