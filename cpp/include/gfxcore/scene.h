@@ -17,7 +17,9 @@
 //   inverse transpose; zero on a miss). A ray with a NaN component, a NaN tnear/tfar,
 //   a zero direction or tnear > tfar misses.
 // - The native backend traces with the watertight test of gfxcore/bvh.h on binned or
-//   sweep SAH BVHs (one per geometry, one over the instances). The Embree backend
+//   sweep SAH BVHs (one per geometry, one over the instances), each collapsed into an
+//   8-wide BVH for the traversal (AVX2 where the CPU has it; set_max_isa caps it, with
+//   identical results). The Embree backend
 //   builds the same scene in Embree (robust mode); both fill the same Hits.
 // Thread safety: intersect, occluded and stats are const and may run concurrently
 // from any threads once the scene is committed. add_*, set_transform, update_vertices
