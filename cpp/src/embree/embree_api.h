@@ -70,7 +70,7 @@ inline void put_ray(Packet& p, int i, const RTCRay& r) {
 inline void intersect_packets(RTCScene scene, RTCRayHit* rays, unsigned n) {
   for (unsigned first = 0; first < n; first += 8) {
     RTCRayHit8 p;
-    int valid[8];
+    alignas(32) int valid[8];  // Embree wants the mask aligned like the packet
     for (int i = 0; i < 8; ++i) {
       valid[i] = first + unsigned(i) < n ? -1 : 0;
       const RTCRayHit& r = rays[valid[i] ? first + unsigned(i) : first];
@@ -91,7 +91,7 @@ inline void intersect_packets(RTCScene scene, RTCRayHit* rays, unsigned n) {
 inline void occluded_packets(RTCScene scene, RTCRay* rays, unsigned n) {
   for (unsigned first = 0; first < n; first += 8) {
     RTCRay8 p;
-    int valid[8];
+    alignas(32) int valid[8];  // Embree wants the mask aligned like the packet
     for (int i = 0; i < 8; ++i) {
       valid[i] = first + unsigned(i) < n ? -1 : 0;
       put_ray(p, i, rays[valid[i] ? first + unsigned(i) : first]);
