@@ -596,22 +596,32 @@ void expect_brute_force(const Scene& scene, const Soup& soup, const std::vector<
     ASSERT_EQ(hits.t[i], best) << "ray " << i;
     ASSERT_EQ(bool(occ[i]), best_prim >= 0) << "ray " << i;
   }
-  EXPECT_GT(hit_count, o.size() / 20);
+  EXPECT_GT(hit_count, soup.f.size() < 1000 ? 0 : o.size() / 20);
 }
 
 TEST_P(NativeIsa, WideTraversalEqualsBruteForceAndAfterRefit) {
-  for (int leaf : {1, 8, 32}) {  // 32: binary leaves above the wide leaf size
-    Soup soup = random_soup(3000, 81 + unsigned(leaf), 10.0f, 0.8f);
+  // Leaf sizes 1 and 8 with the default costs, and binary leaves of up to 32 (an
+  // expensive C_trav makes the SAH choose them; wide leaves then span several lane
+  // groups), also as the root leaf of a small mesh.
+  struct Case {
+    int leaf;
+    float traversal_cost;
+    std::size_t triangles;
+  };
+  for (const Case c : {Case{1, 1.0f, 3000}, Case{8, 1.0f, 3000}, Case{32, 50.0f, 3000}, Case{32, 50.0f, 20}}) {
+    Soup soup = random_soup(c.triangles, 81 + unsigned(c.leaf), 10.0f, c.triangles < 100 ? 5.0f : 0.8f);
     SceneOptions opt;
-    opt.build.max_leaf_size = leaf;
+    opt.build.max_leaf_size = c.leaf;
+    opt.build.traversal_cost = c.traversal_cost;
     Scene scene(opt);
     const auto m = scene.add_mesh({soup.v.data(), soup.v.size()}, {soup.f.data(), soup.f.size()});
     scene.commit();
     const SceneStats st = scene.stats();
-    // Each wide node opens at least one interior binary node (subtrees of up to 8
-    // primitives become leaves).
+    // Each wide node but a lone root opens at least one interior binary node (subtrees
+    // of up to 8 primitives become leaves).
     EXPECT_GT(st.bottom[0].wide_node_count, 0u);
-    EXPECT_LT(st.bottom[0].wide_node_count, st.bottom[0].bvh.node_count - st.bottom[0].bvh.leaf_count);
+    EXPECT_LE(st.bottom[0].wide_node_count, std::max<std::size_t>(1, st.bottom[0].bvh.node_count - st.bottom[0].bvh.leaf_count));
+    if (c.traversal_cost > 1) EXPECT_GT(st.bottom[0].bvh.max_leaf_size, 8u) << "no leaf above the wide leaf size";
     std::vector<Point3f> o;
     std::vector<Vector3f> d;
     random_rays(2000, 83, 12.0f, o, d);

@@ -18,9 +18,7 @@ void WideBvh::set_slot(std::size_t node, int slot, const Aabb& b) {
   n.hi[0][slot] = b.hi.x, n.hi[1][slot] = b.hi.y, n.hi[2][slot] = b.hi.z;
 }
 
-bool WideBvh::is_wide_leaf(std::uint32_t b) const {
-  return m_spans[b].contiguous && m_spans[b].count <= kWideLeafSize;
-}
+bool WideBvh::is_wide_leaf(std::uint32_t b) const { return m_spans[b].wide_leaf; }
 
 // Emits the wide node standing for binary node `index` (its children, opened up to
 // kWide slots) and, depth first, the wide nodes of its interior slots.
@@ -80,12 +78,14 @@ void WideBvh::collapse(const Bvh& bvh) {
   for (std::size_t i = binary.size(); i-- > 0;) {
     const BvhNode& n = binary[i];
     if (n.is_leaf()) {
-      m_spans[i] = {n.first, n.count, true};
+      m_spans[i] = {n.first, n.count, true, true};
       continue;
     }
     const Span l = m_spans[n.first], r = m_spans[n.first + 1];
     const bool adjacent = l.first + l.count == r.first || r.first + r.count == l.first;
-    m_spans[i] = {std::min(l.first, r.first), l.count + r.count, l.contiguous && r.contiguous && adjacent};
+    const bool contiguous = l.contiguous && r.contiguous && adjacent;
+    const std::uint32_t count = l.count + r.count;
+    m_spans[i] = {std::min(l.first, r.first), count, contiguous, contiguous && count <= kWideLeafSize};
   }
   emit(binary, 0);
   m_spans = {};

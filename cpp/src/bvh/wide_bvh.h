@@ -16,9 +16,9 @@ namespace gfxcore::detail {
 // Children per wide node: one AVX2 register of floats per box coordinate.
 inline constexpr int kWide = 8;
 
-// Largest leaf of the wide tree: a binary subtree of at most this many primitives (whose
-// leaves hold one contiguous range of prim_indices(), as both builders make them) becomes
-// one leaf. The AVX2 leaf test takes 8 triangles in one step, about the cost of one
+// A binary subtree of at most this many primitives (whose leaves hold one contiguous
+// range of prim_indices(), as both builders make them) becomes one leaf of the wide tree;
+// binary leaves stay leaves whatever their size (max_leaf_size may exceed this). The AVX2 leaf test takes 8 triangles in one step, about the cost of one
 // node's 8 box tests, so opening such a subtree into nodes would only add box tests and
 // node fetches (Embree's BVH8 ends in blocks of 4 or 8 triangles for the same reason).
 inline constexpr std::uint32_t kWideLeafSize = kWide;
@@ -56,9 +56,11 @@ class WideBvh {
 
  private:
   // A binary subtree's primitives: positions [first, first + count) when contiguous.
+  // wide_leaf: the subtree becomes one wide leaf (a binary leaf of any size, or a
+  // contiguous subtree of at most kWideLeafSize primitives).
   struct Span {
     std::uint32_t first, count;
-    bool contiguous;
+    bool contiguous, wide_leaf;
   };
   bool is_wide_leaf(std::uint32_t binary_index) const;
   std::uint32_t emit(const std::vector<BvhNode>& binary, std::uint32_t index);
