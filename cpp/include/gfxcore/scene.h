@@ -17,7 +17,9 @@
 //   inverse transpose; zero on a miss). A ray with a NaN component, a NaN tnear/tfar,
 //   a zero direction or tnear > tfar misses.
 // - The native backend traces with the watertight test of gfxcore/bvh.h on binned or
-//   sweep SAH BVHs (one per geometry, one over the instances). The Embree backend
+//   sweep SAH BVHs (one per geometry, one over the instances), each collapsed into an
+//   8-wide BVH for the traversal (AVX2 where the CPU has it; set_max_isa caps it, with
+//   identical results). The Embree backend
 //   builds the same scene in Embree (robust mode); both fill the same Hits.
 // Thread safety: intersect, occluded and stats are const and may run concurrently
 // from any threads once the scene is committed. add_*, set_transform, update_vertices
@@ -83,7 +85,9 @@ struct SceneStats {
   struct Level {
     std::int32_t geom_id = -1;   // -1 for the top level
     bool spheres = false;
-    BvhStats bvh;                // native backend only (zeros under Embree)
+    BvhStats bvh;                // native backend only (zeros under Embree): the binary
+                                 // SAH tree the traversal tree is collapsed from
+    std::size_t wide_node_count = 0;  // native: nodes of the 8-wide tree that is traced
   };
   Backend backend = Backend::native;
   std::size_t geometry_count = 0;

@@ -36,10 +36,14 @@ template <>
 struct vmask<1> {
   bool v;
   friend vmask operator&(vmask a, vmask b) { return {a.v && b.v}; }
+  friend vmask operator|(vmask a, vmask b) { return {a.v || b.v}; }
+  friend vmask operator!(vmask a) { return {!a.v}; }
   static vmask all() { return {true}; }
 };
 inline bool any(vmask<1> m) { return m.v; }
 inline int count(vmask<1> m) { return m.v ? 1 : 0; }
+// Bit i set for lane i.
+inline unsigned bits(vmask<1> m) { return m.v ? 1u : 0u; }
 
 template <int W>
 struct vint;
@@ -81,6 +85,8 @@ struct vfloat<1> {
   friend vmask<1> operator<(vfloat a, vfloat b) { return {a.v < b.v}; }
   friend vmask<1> operator>=(vfloat a, vfloat b) { return {a.v >= b.v}; }
   friend vmask<1> operator<=(vfloat a, vfloat b) { return {a.v <= b.v}; }
+  friend vmask<1> operator==(vfloat a, vfloat b) { return {a.v == b.v}; }
+  friend vmask<1> operator!=(vfloat a, vfloat b) { return {a.v != b.v}; }
   static vfloat lanes() { return {0.0f}; }
 };
 
@@ -177,10 +183,13 @@ template <>
 struct vmask<8> {
   __m256 v;
   friend vmask operator&(vmask a, vmask b) { return {_mm256_and_ps(a.v, b.v)}; }
+  friend vmask operator|(vmask a, vmask b) { return {_mm256_or_ps(a.v, b.v)}; }
+  friend vmask operator!(vmask a) { return {_mm256_xor_ps(a.v, all().v)}; }
   static vmask all() { return {_mm256_castsi256_ps(_mm256_set1_epi32(-1))}; }
 };
 inline bool any(vmask<8> m) { return _mm256_movemask_ps(m.v) != 0; }
 inline int count(vmask<8> m) { return __builtin_popcount(static_cast<unsigned>(_mm256_movemask_ps(m.v))); }
+inline unsigned bits(vmask<8> m) { return static_cast<unsigned>(_mm256_movemask_ps(m.v)); }
 
 template <>
 struct vint<8> {
@@ -224,6 +233,9 @@ struct vfloat<8> {
   friend vmask<8> operator<(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LT_OQ)}; }
   friend vmask<8> operator>=(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GE_OQ)}; }
   friend vmask<8> operator<=(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LE_OQ)}; }
+  friend vmask<8> operator==(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_EQ_OQ)}; }
+  // Unordered: true where either side is NaN, as for scalar '!='.
+  friend vmask<8> operator!=(vfloat a, vfloat b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_NEQ_UQ)}; }
   static vfloat lanes() { return {_mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7)}; }
 };
 

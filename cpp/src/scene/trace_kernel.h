@@ -1,0 +1,271 @@
+// The native two-level traversal, written once over the lane width W (W = 1 scalar,
+// W = 8 AVX2) and compiled by trace_scalar.cpp and trace_avx2.cpp. A ray is traced
+// alone through 8-wide nodes (bvh/wide_bvh.h): the 8 child boxes of a node are tested
+// kWide / W lanes at a time with Ize's robust slab test (bvh/intersect.h), the children
+// hit are visited nearest first (sorted by entry distance, on an explicit stack), and
+// entries farther than the closest hit found when they pop are skipped. The lane
+// operations round identically in every width, so both variants visit the same nodes
+// in the same order and return bit-identical hits.
+#pragma once
+
+#include "bvh/build.h"
+#include "bvh/intersect.h"
+#include "scene/trace.h"
+#include "simd/vfloat.h"
+
+#include <cstddef>
+#include <cstdint>
+
+namespace gfxcore::GFXCORE_ISA {
+
+using detail::kWide;
+using detail::WideNode;
+
+// A path from the root passes at most kMaxDepth binary nodes, hence at most as many
+// wide nodes; each wide node on it leaves at most kWide - 1 deferred siblings.
+inline constexpr int kWideStackSize = (kWide - 1) * detail::kMaxDepth + 1;
+
+// The slab test's per-ray constants, broadcast to W lanes.
+template <int W>
+struct WideBoxRay {
+  simd::vfloat<W> o[3], inv[3];
+  int near_is_hi[3];
+};
+
+template <int W>
+inline WideBoxRay<W> make_wide_box_ray(const float o[3], const float d[3]) {
+  const BoxRay r = make_box_ray(o, d);
+  WideBoxRay<W> w;
+  for (int k = 0; k < 3; ++k) {
+    w.o[k] = simd::vfloat<W>::broadcast(r.o[k]);
+    w.inv[k] = simd::vfloat<W>::broadcast(r.inv[k]);
+    w.near_is_hi[k] = r.near_is_hi[k];
+  }
+  return w;
+}
+
+// Ize's test (intersect_box) on all children of `n`: returns a bit per child hit
+// within [tnear, tfar] and each child's entry distance in dist.
+template <int W>
+inline unsigned intersect_children(const WideNode& n, const WideBoxRay<W>& r, float tnear, float tfar,
+                                   float* dist) {
+  using vf = simd::vfloat<W>;
+  const vf scale = vf::broadcast(kFarScale);
+  unsigned mask = 0;
+  for (int c = 0; c < kWide; c += W) {
+    vf t0 = vf::broadcast(tnear), t1 = vf::broadcast(tfar);
+    for (int k = 0; k < 3; ++k) {
+      const float* near_plane = r.near_is_hi[k] ? n.hi[k] : n.lo[k];
+      const float* far_plane = r.near_is_hi[k] ? n.lo[k] : n.hi[k];
+      const vf tn = (vf::load(near_plane + c) - r.o[k]) * r.inv[k];
+      const vf tf = (vf::load(far_plane + c) - r.o[k]) * r.inv[k] * scale;
+      t0 = max(t0, tn);  // tn > t0 ? tn : t0: a NaN never wins
+      t1 = min(t1, tf);
+    }
+    simd::store(dist + c, t0);
+    mask |= simd::bits(t0 <= t1) << c;
+  }
+  return mask;
+}
+
+struct StackEntry {
+  std::uint32_t child, count;  // as in WideNode: count > 0 is a leaf
+  float entry;
+};
+
+// Starts the memory loads of `bytes` at p, so that the misses of several children overlap.
+inline void prefetch(const void* p, std::size_t bytes) {
+  const char* c = static_cast<const char*>(p);
+  for (std::size_t line = 0; line < bytes; line += 64) __builtin_prefetch(c + line);
+}
+
+// Ordered traversal from the root of `nodes`. `leaf(first, count, tfar)` tests a leaf,
+// shrinks tfar on a hit and returns true to stop (any-hit queries). `leaf_data`, when
+// not null, holds `leaf_bytes` per leaf position (prefetched when a leaf is pushed).
+template <int W, class Leaf>
+bool traverse(const WideNode* nodes, const float o[3], const float d[3], float tnear, float& tfar,
+              const char* leaf_data, std::size_t leaf_bytes, Leaf&& leaf) {
+  const WideBoxRay<W> r = make_wide_box_ray<W>(o, d);
+  StackEntry stack[kWideStackSize];
+  int top = 0;
+  StackEntry e{0, 0, tnear};
+  for (;;) {
+    if (e.entry <= tfar) {
+      if (e.count != 0) {
+        if (leaf(e.child, e.count, tfar)) return true;
+      } else {
+        const WideNode& n = nodes[e.child];
+        alignas(32) float dist[kWide];
+        unsigned mask = intersect_children<W>(n, r, tnear, tfar, dist);
+        // Children hit, farthest first; among equal distances the lower slot is nearer.
+        int order[kWide];
+        int hits = 0;
+        for (; mask != 0; mask &= mask - 1) {
+          const int i = __builtin_ctz(mask);
+          if (n.empty_slot(i)) continue;  // entered only by a ray with an infinite origin
+          int j = hits++;
+          for (; j > 0 && dist[order[j - 1]] <= dist[i]; --j) order[j] = order[j - 1];
+          order[j] = i;
+        }
+        for (int j = 0; j < hits; ++j) {
+          const int i = order[j];
+          if (n.count[i] == 0) prefetch(nodes + n.child[i], sizeof(WideNode));
+          else if (leaf_data != nullptr) prefetch(leaf_data + n.child[i] * leaf_bytes, n.count[i] * leaf_bytes);
+        }
+        // The nearest is visited next, the others deferred on the stack.
+        for (int j = 0; j + 1 < hits; ++j) stack[top++] = {n.child[order[j]], n.count[order[j]], dist[order[j]]};
+        if (hits > 0) {
+          const int i = order[hits - 1];
+          e = {n.child[i], n.count[i], dist[i]};
+          continue;
+        }
+      }
+    }
+    if (top == 0) return false;
+    e = stack[--top];
+  }
+}
+
+// The watertight test (intersect_watertight, the same operations in the same order) on
+// the triangles of one leaf, W at a time. The leaf's `count` triangles are stored as
+// nine runs of `count` floats (v0.x, v0.y, v0.z, v1.x, ... v2.z; TraceGeometry). A
+// triangle is accepted when tnear <= t <= tmax, and t < tmax once a hit is known
+// (`strict`); returns the accepted one with the least t (the first among equal t, as
+// a triangle-by-triangle loop would) in index, t, u, v.
+template <int W>
+bool intersect_leaf(const WatertightRay& r, const float* leaf, std::uint32_t count, float tnear, float tmax,
+                    bool strict, std::uint32_t& index, float& t_out, float& u_out, float& v_out) {
+  using vf = simd::vfloat<W>;
+  const vf o[3] = {vf::broadcast(r.o[0]), vf::broadcast(r.o[1]), vf::broadcast(r.o[2])};
+  const vf sx = vf::broadcast(r.sx), sy = vf::broadcast(r.sy), sz = vf::broadcast(r.sz);
+  const vf zero = vf::broadcast(0.0f), vnear = vf::broadcast(tnear);
+  bool found = false;
+  for (std::uint32_t c = 0; c < count; c += W) {
+    const simd::vmask<W> valid = simd::lanes_below<W>(std::int32_t(c), std::int32_t(count));
+    const float* base = leaf + c;
+    auto rel = [&](int vertex, int axis) { return simd::load(base + (3 * vertex + axis) * count, valid) - o[axis]; };
+    const vf Akz = rel(0, r.kz), Bkz = rel(1, r.kz), Ckz = rel(2, r.kz);
+    const vf Ax = rel(0, r.kx) - sx * Akz, Ay = rel(0, r.ky) - sy * Akz;
+    const vf Bx = rel(1, r.kx) - sx * Bkz, By = rel(1, r.ky) - sy * Bkz;
+    const vf Cx = rel(2, r.kx) - sx * Ckz, Cy = rel(2, r.ky) - sy * Ckz;
+    vf U = Cx * By - Cy * Bx, V = Ax * Cy - Ay * Cx, Wf = Bx * Ay - By * Ax;
+    const simd::vmask<W> exact = valid & ((U == zero) | (V == zero) | (Wf == zero));
+    if (simd::any(exact)) {
+      // The paper's fallback, lane by lane: the 2x2 products are exact in double.
+      float ax[W], ay[W], bx[W], by[W], cx[W], cy[W], u[W], v[W], w[W];
+      simd::store(ax, Ax), simd::store(ay, Ay), simd::store(bx, Bx), simd::store(by, By);
+      simd::store(cx, Cx), simd::store(cy, Cy), simd::store(u, U), simd::store(v, V), simd::store(w, Wf);
+      for (unsigned m = simd::bits(exact); m != 0; m &= m - 1) {
+        const int i = __builtin_ctz(m);
+        u[i] = static_cast<float>(double(cx[i]) * double(by[i]) - double(cy[i]) * double(bx[i]));
+        v[i] = static_cast<float>(double(ax[i]) * double(cy[i]) - double(ay[i]) * double(cx[i]));
+        w[i] = static_cast<float>(double(bx[i]) * double(ay[i]) - double(by[i]) * double(ax[i]));
+      }
+      U = vf::load(u), V = vf::load(v), Wf = vf::load(w);
+    }
+    const simd::vmask<W> outside =
+        ((U < zero) | (V < zero) | (Wf < zero)) & ((U > zero) | (V > zero) | (Wf > zero));
+    const vf det = U + V + Wf;
+    const vf T = U * (sz * Akz) + V * (sz * Bkz) + Wf * (sz * Ckz);
+    const vf rcp = vf::broadcast(1.0f) / det;
+    const vf t = T * rcp;
+    const vf vfar = vf::broadcast(tmax);
+    simd::vmask<W> hit = valid & !outside & (det != zero) & (vnear <= t) & (t <= vfar);
+    if (strict) hit = hit & (t < vfar);
+    if (!simd::any(hit)) continue;
+    float ts[W];
+    simd::store(ts, t);
+    int lane = -1;
+    for (unsigned m = simd::bits(hit); m != 0; m &= m - 1) {
+      const int i = __builtin_ctz(m);
+      if (lane < 0 || ts[i] < ts[lane]) lane = i;
+    }
+    float us[W], vs[W];
+    simd::store(us, V * rcp), simd::store(vs, Wf * rcp);
+    index = c + std::uint32_t(lane), t_out = ts[lane], u_out = us[lane], v_out = vs[lane];
+    tmax = t_out, strict = true, found = true;
+  }
+  return found;
+}
+
+// Among hits at the same t the first one found is kept, so that the result depends
+// only on the (deterministic) traversal order.
+inline bool closer(const detail::Hit& best, float t) { return best.geom_id < 0 || t < best.t; }
+
+// One geometry in object space; true when it was hit (meaningful for AnyHit).
+template <int W, bool AnyHit>
+bool trace_geometry(const detail::TraceGeometry& g, std::int32_t geom_id, std::int32_t inst_id, const float o[3],
+                    const float d[3], float tnear, float& tfar, detail::Hit& best) {
+  bool found = false;
+  if (g.triangles != nullptr) {
+    const WatertightRay wr = make_watertight_ray(o, d);
+    auto triangles = [&](std::uint32_t first, std::uint32_t count, float& tmax) {
+      std::uint32_t k;
+      float t, u, v;
+      const float* leaf = g.triangles + detail::kLeafWords * std::size_t(first);
+      if (!intersect_leaf<W>(wr, leaf, count, tnear, tmax, best.geom_id >= 0, k, t, u, v)) return false;
+      std::int32_t prim;
+      __builtin_memcpy(&prim, leaf + 9 * std::size_t(count) + k, sizeof prim);  // the id run
+      best = {t, u, v, prim, geom_id, inst_id};
+      tmax = t;
+      found = true;
+      return AnyHit;
+    };
+    const char* data = reinterpret_cast<const char*>(g.triangles);
+    return traverse<W>(g.nodes, o, d, tnear, tfar, data, detail::kLeafWords * sizeof(float), triangles) || found;
+  }
+  auto spheres = [&](std::uint32_t first, std::uint32_t count, float& tmax) {
+    for (std::uint32_t k = first; k < first + count; ++k) {
+      const std::uint32_t p = g.prims[k];
+      float t;
+      if (!intersect_sphere(o, d, g.spheres + 4 * std::size_t(p), tnear, tmax, t) || !closer(best, t)) continue;
+      best = {t, 0, 0, std::int32_t(p), geom_id, inst_id};
+      tmax = t;
+      found = true;
+      if (AnyHit) return true;
+    }
+    return false;
+  };
+  return traverse<W>(g.nodes, o, d, tnear, tfar, nullptr, 0, spheres) || found;
+}
+
+// The top level over the traced instances; rays of transformed instances are carried
+// into object space with the float inverse.
+template <int W, bool AnyHit>
+bool trace_ray(const detail::TraceScene& s, const detail::Ray& ray, detail::Hit& best) {
+  float tfar = ray.tfar;
+  auto instances = [&](std::uint32_t first, std::uint32_t count, float& tmax) {
+    for (std::uint32_t k = first; k < first + count; ++k) {
+      const detail::TracedInstance& ti = s.traced[s.top_prims[k]];
+      float o[3], d[3];
+      const float *po = ray.o, *pd = ray.d;
+      if (!ti.identity) {
+        ti.to_object.apply_point(ray.o, o);
+        ti.to_object.apply_vector(ray.d, d);
+        if (d[0] == 0 && d[1] == 0 && d[2] == 0) continue;
+        po = o, pd = d;
+      }
+      const detail::TraceGeometry& g = s.geoms[ti.geom];
+      if (trace_geometry<W, AnyHit>(g, std::int32_t(ti.geom), ti.inst_id, po, pd, ray.tnear, tmax, best) && AnyHit)
+        return true;
+    }
+    return false;
+  };
+  return traverse<W>(s.top, ray.o, ray.d, ray.tnear, tfar, nullptr, 0, instances) || best.geom_id >= 0;
+}
+
+template <int W>
+void trace_intersect(const detail::TraceScene& s, const detail::Ray* rays, detail::Hit* hits, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) trace_ray<W, false>(s, rays[i], hits[i]);
+}
+
+template <int W>
+void trace_occluded(const detail::TraceScene& s, const detail::Ray* rays, bool* out, std::size_t n) {
+  constexpr float kInf = __builtin_inff();
+  for (std::size_t i = 0; i < n; ++i) {
+    detail::Hit h{kInf, 0, 0, -1, -1, -1};
+    out[i] = trace_ray<W, true>(s, rays[i], h);
+  }
+}
+
+}  // namespace gfxcore::GFXCORE_ISA
