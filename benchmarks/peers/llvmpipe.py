@@ -125,10 +125,9 @@ def available() -> bool:
 
 
 class Llvmpipe:
-    def __init__(self, width: int, height: int, threads: int | None = None):
-        if threads is not None:
-            # Read when the driver's screen is created: set before the first context.
-            os.environ["LP_NUM_THREADS"] = str(threads)
+    def __init__(self, width: int, height: int):
+        # The thread count is LP_NUM_THREADS as the process started with it: Mesa reads it
+        # once, when the first context creates the driver's screen.
         os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
         import moderngl
         from OpenGL import GL

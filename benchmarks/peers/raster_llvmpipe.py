@@ -4,14 +4,16 @@
                                                      shared-edge triangles (exit 1 on any
                                                      difference)
   python benchmarks/peers/raster_llvmpipe.py bench [--bench-binary PATH] [--threads 1 2]
-                                                     times W1-W4 (benchmarks/raster_workloads.h,
-                                                     dumped by bench_raster) on both and prints
-                                                     gfxcore / llvmpipe time ratios
+                                                     times W1-W4, W2_lambert, W2_ggx
+                                                     (benchmarks/raster_workloads.h, dumped by
+                                                     bench_raster) on both and prints the ratios
 
-Timing: best of 5 after 2 warm-ups, each a clear plus the whole draw; llvmpipe's ends with
-glFinish and writes a constant color into RGBA8 with a D32F depth buffer (W2_lambert and
-W2_ggx: its fragment shader does the shading; gfxcore: draw plus Rasterizer.shade). llvmpipe runs in a subprocess per thread count (LP_NUM_THREADS is read when its
-screen is created); gfxcore runs with threads=N in this process.
+Timing: best of 5 after 2 warm-ups, each a clear plus the whole draw. llvmpipe writes a
+constant color into RGBA8 with a D32F depth buffer and ends with glFinish; for W2_lambert
+and W2_ggx its fragment shader does the shading, while gfxcore draws and then runs
+Rasterizer.shade. llvmpipe runs in a subprocess per thread count, with LP_NUM_THREADS in
+its environment from the start (Mesa reads it once, when the first context creates its
+screen); gfxcore runs with threads=N in this process.
 """
 
 from __future__ import annotations
@@ -129,8 +131,11 @@ def best_of(fn, warmups: int = 2, runs: int = 5) -> float:
 
 def time_llvmpipe(binary: Path, threads: int) -> dict:
     """Runs in a fresh process (LP_NUM_THREADS)."""
+    # LP_NUM_THREADS is read when the driver's screen is created, so it must be in the
+    # environment before the worker creates its first GL context.
+    env = dict(os.environ, LP_NUM_THREADS=str(threads))
     out = subprocess.run([sys.executable, __file__, "_llvmpipe_worker", str(binary), str(threads)],
-                         capture_output=True, text=True, check=True)
+                         capture_output=True, text=True, check=True, env=env)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -138,7 +143,8 @@ def _llvmpipe_worker(binary: Path, threads: int) -> None:
     import moderngl
 
     work = load_workloads(binary)
-    peer = llvmpipe.Llvmpipe(1920, 1080, threads=threads)
+    assert os.environ.get("LP_NUM_THREADS") == str(threads)
+    peer = llvmpipe.Llvmpipe(1920, 1080)
     times = {}
     programs = {"plain": peer.shaded_program("plain"), "W2_lambert": peer.shaded_program("lambert"),
                 "W2_ggx": peer.shaded_program("ggx")}
@@ -227,12 +233,12 @@ def main() -> int:
     w.add_argument("binary", type=Path)
     w.add_argument("threads", type=int)
     args = ap.parse_args()
+    if args.cmd == "_llvmpipe_worker":  # no probe here: its context would fix the thread count
+        _llvmpipe_worker(args.binary, args.threads)
+        return 0
     if not llvmpipe.available():
         print("llvmpipe is not available (moderngl + Mesa EGL)", file=sys.stderr)
         return 2
-    if args.cmd == "_llvmpipe_worker":
-        _llvmpipe_worker(args.binary, args.threads)
-        return 0
     if args.cmd == "check":
         res = coverage_check()
         print(json.dumps(res, indent=2))
