@@ -6,44 +6,29 @@ if(NOT SKBUILD AND NOT nanobind_DIR)
 endif()
 find_package(nanobind CONFIG REQUIRED)
 
-nanobind_add_module(_core NB_STATIC
-  module.cpp
-  arrays.cpp
-  core.cpp
-  math.cpp
-  raster.cpp
-  scene.cpp
-  shading.cpp
-  texture.cpp
-  testing.cpp)
-target_link_libraries(_core PRIVATE gfxcore)
-target_compile_options(_core PRIVATE -Wall -Wextra)
+# gfxcore_add_python_module(<name> LINK <library> SOURCES <file>...): the extension
+# gfxcore.<name>, its type stubs (generated from the built module on every build) and,
+# in a wheel, both installed in the package beside libgfxcore (found through $ORIGIN).
+function(gfxcore_add_python_module name)
+  cmake_parse_arguments(ARG "" "LINK" "SOURCES" ${ARGN})
+  nanobind_add_module(${name} NB_STATIC ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LINK})
+  target_compile_options(${name} PRIVATE -Wall -Wextra)
+  nanobind_add_stub(${name}_stub
+    MODULE ${name}
+    OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/${name}.pyi
+    PYTHON_PATH $<TARGET_FILE_DIR:${name}>
+    DEPENDS ${name})
+  if(SKBUILD)
+    set_target_properties(${name} PROPERTIES INSTALL_RPATH "$ORIGIN")
+    install(TARGETS ${name} LIBRARY DESTINATION gfxcore)
+    install(FILES ${CMAKE_CURRENT_BINARY_DIR}/${name}.pyi DESTINATION gfxcore)
+  endif()
+endfunction()
 
-# Type stubs, generated from the built module on every build, installed beside it.
-nanobind_add_stub(gfxcore_stub
-  MODULE _core
-  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/_core.pyi
-  PYTHON_PATH $<TARGET_FILE_DIR:_core>
-  DEPENDS _core)
-
-if(SKBUILD)
-  set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN")
-  install(TARGETS _core LIBRARY DESTINATION gfxcore)
-  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/_core.pyi DESTINATION gfxcore)
-endif()
+gfxcore_add_python_module(_core LINK gfxcore SOURCES
+  module.cpp arrays.cpp core.cpp math.cpp raster.cpp scene.cpp shading.cpp texture.cpp testing.cpp)
 
 # gfxcore._io: image files (OpenImageIO), a module of its own so that `import gfxcore`
 # does not load OpenImageIO; gfxcore.read_image / write_image import it on first use.
-nanobind_add_module(_io NB_STATIC io.cpp arrays.cpp)
-target_link_libraries(_io PRIVATE gfxcore_io)
-target_compile_options(_io PRIVATE -Wall -Wextra)
-nanobind_add_stub(gfxcore_io_stub
-  MODULE _io
-  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/_io.pyi
-  PYTHON_PATH $<TARGET_FILE_DIR:_io>
-  DEPENDS _io)
-if(SKBUILD)
-  set_target_properties(_io PROPERTIES INSTALL_RPATH "$ORIGIN")
-  install(TARGETS _io LIBRARY DESTINATION gfxcore)
-  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/_io.pyi DESTINATION gfxcore)
-endif()
+gfxcore_add_python_module(_io LINK gfxcore_io SOURCES io.cpp arrays.cpp)
