@@ -74,7 +74,8 @@ Texture::Texture(const float* texels, int width, int height, int channels, Wrap 
   m_texels = std::make_shared<std::vector<float>>(texels, texels + n);
   for (float t : *m_texels)
     if (!std::isfinite(t)) throw std::invalid_argument("Texture: texels must be finite");
-  m_levels = {{width, height, 0, nullptr}};
+  m_levels.clear();
+  m_levels.push_back({width, height, 0, nullptr});  // (not `= {{...}}`: GCC 14 warns falsely)
   build(mipmaps);
   for (Level& l : m_levels) l.data = m_texels->data() + l.offset;
 }
