@@ -33,18 +33,15 @@ DepthTest parse_depth_test(const std::string& s) {
 // Positions: (N, 3) float32 object space (needs mvp) or (N, 4) float32 clip space.
 nb::ndarray<nb::ro, nb::device::cpu> positions_array(nb::handle obj) {
   nb::ndarray<nb::ro> probe;
-  long cols = 3;
-  if (nb::try_cast(obj, probe, false) && probe.ndim() == 2 && probe.shape(1) == 4) cols = 4;
-  ArraySpec spec = float32_rows("draw", "positions", cols);
-  if (cols == 3 && nb::try_cast(obj, probe, false) && !(probe.ndim() == 2 && probe.shape(1) == 3)) {
-    // Neither (N, 3) nor (N, 4): say both are accepted.
-    if (probe.dtype() == nb::dtype<float>()) {
-      PyErr_SetString(PyExc_ValueError, ("draw(): positions must be a C-contiguous float32 array of shape (N, 3) "
-                                         "or (N, 4) (got " + describe(obj) + ")").c_str());
-      throw nb::python_error();
-    }
+  const bool array = nb::try_cast(obj, probe, false);
+  const bool rows = array && probe.ndim() == 2 && (probe.shape(1) == 3 || probe.shape(1) == 4);
+  if (array && probe.dtype() == nb::dtype<float>() && !rows) {  // say that both shapes are accepted
+    PyErr_SetString(PyExc_ValueError, ("draw(): positions must be a C-contiguous float32 array of shape (N, 3) "
+                                       "or (N, 4) (got " + describe(obj) + ")").c_str());
+    throw nb::python_error();
   }
-  return as_input(obj, spec);
+  // Everything else (dtype, layout, not an array) is reported by as_input.
+  return as_input(obj, float32_rows("draw", "positions", rows && probe.shape(1) == 4 ? 4 : 3));
 }
 
 nb::ndarray<nb::ro, nb::device::cpu> indices_array(nb::handle obj) {
