@@ -145,6 +145,38 @@ def armadillo(tmp_dir):
     return read_ply(Path(tmp_dir) / "Armadillo.ply")
 
 
+def read_obj(text: str) -> tuple[np.ndarray, np.ndarray]:
+    """Positions (N, 3) float64 and triangles (M, 3) int32 of OBJ text: polygons fanned,
+    1-based and negative (relative) indices resolved, texture and normal indices ignored."""
+    verts: list[list[float]] = []
+    faces: list[list[int]] = []
+    for line in text.splitlines():
+        if line.startswith("v "):
+            verts.append([float(x) for x in line.split()[1:4]])
+        elif line.startswith("f "):
+            ids = []
+            for tok in line.split()[1:]:
+                i = int(tok.split("/", 1)[0])
+                ids.append(i - 1 if i > 0 else len(verts) + i)
+            faces.extend([ids[0], ids[k], ids[k + 1]] for k in range(1, len(ids) - 1))
+    return np.array(verts), np.array(faces, np.int32)
+
+
+def _zipped_obj(folder: str, archive: str, member: str) -> tuple[np.ndarray, np.ndarray]:
+    with zipfile.ZipFile(DATA / folder / archive) as z:
+        return read_obj(z.read(member).decode("utf-8", errors="replace"))
+
+
+def conference():
+    """McGuire's Conference Room (public domain): 331,179 triangles."""
+    return _zipped_obj("conference", "conference.zip", "conference.obj")
+
+
+def lost_empire():
+    """McGuire's Lost Empire (CC BY 3.0): quads with relative indices, 224,998 faces."""
+    return _zipped_obj("lost-empire", "lost-empire.zip", "lost_empire.obj")
+
+
 def icosphere(subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
     """Unit icosphere, 20 * 4**s triangles, closed (shared vertex indices), float64 vertices."""
     t = (1 + 5 ** 0.5) / 2

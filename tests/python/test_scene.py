@@ -196,12 +196,26 @@ def test_watertight_icosphere_far_from_origin(backend):
         assert misses == 0
 
 
+def _coplanar(V, F, pa, pb):
+    """Whether triangles pa[i] and pb[i] lie in one plane (overlapping coincident surfaces)."""
+    def plane(p):
+        A, B, C = (V[F[p, k]].astype(np.float64) for k in range(3))
+        n = np.cross(B - A, C - A)
+        n /= np.linalg.norm(n, axis=1, keepdims=True)
+        return n, (n * A).sum(1)
+    na, da = plane(pa)
+    nb, db = plane(pb)
+    cos = (na * nb).sum(1)
+    return (np.abs(np.abs(cos) - 1) < 1e-4) & (np.abs(da - np.sign(cos) * db) < 1e-4 * (1 + np.abs(da)))
+
+
 def _agreement(V, F, o, d, name):
     """Rays on which the backends disagree: hit/miss, prim_id (a duplicated face, the same
-    three vertices listed twice, counts as the same primitive, and so does the neighbour
-    across a shared edge when both report the same t: the ray hit the edge), or
+    three vertices listed twice, counts as the same primitive; so do the neighbour across a
+    shared edge and a coplanar, overlapping face when both report the same t: the ray hit
+    the edge, or a surface modelled twice, and either primitive is the nearest), or
     t beyond 1e-5 relative to max(t, 1) (t in units of |d|; near t = 0 the two backends'
-    float roundings differ by a fixed absolute amount)."""
+    float roundings differ by a fixed absolute amount). Each class is counted and printed."""
     hs = []
     for b in ("native", "embree"):
         s = gc.Scene(b)
@@ -221,10 +235,14 @@ def _agreement(V, F, o, d, name):
     with np.errstate(invalid="ignore"):
         close = (a.prim_id < 0) | (np.abs(a.t - b.t) <= 1e-5 * np.maximum(a.t, 1))
     edge &= close
-    bad = int((~((same_prim | dup | edge) & close)).sum())
+    coplanar = np.zeros_like(same_prim)
+    rest = both & ~dup & ~edge & close
+    if rest.any():
+        coplanar[rest] = _coplanar(V, F, a.prim_id[rest], b.prim_id[rest])
+    bad = int((~((same_prim | dup | edge | coplanar) & close)).sum())
     print(f"{name}: {bad} of {len(o)} rays disagree ({int((a.prim_id >= 0).sum())} hits; "
           f"{int((~same_prim).sum())} with different prim_id: {int(dup.sum())} duplicated faces, "
-          f"{int(edge.sum())} hits on a shared edge)")
+          f"{int(edge.sum())} hits on a shared edge, {int(coplanar.sum())} ties on coplanar overlapping faces)")
     return bad, int((a.prim_id >= 0).sum())
 
 
@@ -261,6 +279,18 @@ def test_native_agrees_with_embree_on_armadillo(tmp_path):
     assert V.shape == (172974, 3) and F.shape == (345944, 3)
     o, d = _camera_rays(V, 100_000, 14)
     bad, hits = _agreement(V, F, o, d, "armadillo")
+    assert hits > 20_000 and bad <= 1e-4 * len(o)
+
+
+@pytest.mark.skipif(not HAVE_EMBREE, reason="no Embree")
+@pytest.mark.parametrize("name", ["conference", "lost_empire"])
+def test_native_agrees_with_embree_on_interiors(name):
+    """McGuire's interiors: the conference room (many materials, thin geometry) and Lost
+    Empire (axis-aligned, coplanar, many shared edges), seen from outside."""
+    V, F = getattr(mesh_data, name)()
+    assert len(F) > 200_000
+    o, d = _camera_rays(V, 100_000, 16)
+    bad, hits = _agreement(V.astype(np.float32), F, o, d, name)
     assert hits > 20_000 and bad <= 1e-4 * len(o)
 
 
