@@ -275,7 +275,6 @@ TEST_P(SceneTest, ClosestHitEqualsBruteForce) {
   const float tnear = 0, tfar = kInf;
   Hits hits;
   scene.intersect(rows(o, d, tnear, tfar), hits);
-  std::vector<bool> occ_buf(o.size());
   std::unique_ptr<bool[]> occ(new bool[o.size()]);
   scene.occluded(rows(o, d, tnear, tfar), {occ.get(), o.size()});
   std::size_t hit_count = 0, disagree = 0;
