@@ -27,7 +27,7 @@ function(gfxcore_add_python_module name)
 endfunction()
 
 gfxcore_add_python_module(_core LINK gfxcore SOURCES
-  module.cpp arrays.cpp core.cpp math.cpp raster.cpp scene.cpp shading.cpp texture.cpp testing.cpp)
+  module.cpp arrays.cpp core.cpp math.cpp raster.cpp render.cpp render_scene.cpp scene.cpp shading.cpp texture.cpp testing.cpp)
 
 # gfxcore._io: image files (OpenImageIO), a module of its own so that `import gfxcore`
 # does not load OpenImageIO; gfxcore.read_image / write_image import it on first use.

@@ -152,6 +152,7 @@ std::array<double, N> as_doubles(nb::handle obj, const char* fn, const char* arg
   return v;
 }
 template std::array<double, 3> as_doubles<3>(nb::handle, const char*, const char*);
+template std::array<double, 4> as_doubles<4>(nb::handle, const char*, const char*);
 
 nb::ndarray<nb::numpy, double> to_numpy(const Mat4& m) {
   auto a = new_array<double, 2>({4, 4});

@@ -9,6 +9,8 @@ namespace gfxcore::py {
 void bind_core(nb::module_& m);
 void bind_math(nb::module_& m);
 void bind_raster(nb::module_& m);
+void bind_render(nb::module_& m);
+void bind_render_scene(nb::module_& m);
 void bind_scene(nb::module_& m);
 void bind_shading(nb::module_& m);
 void bind_texture(nb::module_& m);
@@ -22,6 +24,8 @@ NB_MODULE(_core, m) {
   gfxcore::py::bind_math(m);
   gfxcore::py::bind_raster(m);
   gfxcore::py::bind_scene(m);
+  gfxcore::py::bind_render_scene(m);
+  gfxcore::py::bind_render(m);
   gfxcore::py::bind_shading(m);
   gfxcore::py::bind_texture(m);
   gfxcore::py::bind_testing(m);

@@ -12,13 +12,18 @@ import os as _os
 import typing as _typing
 
 from ._core import (
+    Camera,
+    Frame,
     Hits,
     Rasterizer,
+    Renderer,
+    RenderScene,
     Scene,
     Texture,
     __version__,
     active_isa,
     build_info,
+    default_camera,
     embree_runtime_version,
     frustum,
     intersect_triangle,
@@ -33,24 +38,33 @@ from ._core import (
     supported_isa,
     translate,
 )
+from ._render import render
 
 __all__ = [
+    "Camera",
+    "Frame",
     "Hits",
     "Rasterizer",
+    "RenderScene",
+    "Renderer",
     "Scene",
     "Texture",
     "__version__",
     "active_isa",
     "build_info",
     "cmake_dir",
+    "default_camera",
+    "default_scene",
     "embree_runtime_version",
     "frustum",
     "intersect_triangle",
+    "load_gltf",
     "look_at",
     "orthographic",
     "perspective",
     "project",
     "read_image",
+    "render",
     "rotate",
     "scale",
     "set_max_isa",
@@ -75,6 +89,24 @@ def write_image(path: str, array: _typing.Any) -> None:
     from ._io import write_image as _write
 
     _write(_os.fspath(path), array)
+
+
+def load_gltf(path: str) -> RenderScene:
+    """Loads a glTF 2.0 file (.gltf with its .bin and images, embedded data URIs, or .glb)
+    into a RenderScene: meshes, metallic-roughness materials, textures, the node hierarchy as
+    instances, KHR_lights_punctual lights and cameras. Raises OSError for a missing file and
+    ValueError naming the file and the problem for a malformed or unsupported one."""
+    from ._io import load_gltf as _load
+
+    return _load(_os.fspath(path))
+
+
+def default_scene() -> tuple[RenderScene, Camera]:
+    """The bundled scene `gfxcore render` draws without arguments, and its camera: the
+    Damaged Helmet and Spot on a checkered floor, a mirror, a glass sphere and two lights."""
+    from ._scenes import default_scene as _default
+
+    return _default()
 
 
 def cmake_dir() -> str:

@@ -1,10 +1,13 @@
-"""The gfxcore command: `gfxcore info`, `gfxcore demo`."""
+"""The gfxcore command: `gfxcore render`, `gfxcore info`, `gfxcore demo`."""
 
 from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
+
+import typing
 
 from . import _core
 
@@ -47,18 +50,115 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+class Progress:
+    """A progress bar on stderr that appears only once a render has taken a moment."""
+
+    def __init__(self, label: str, delay: float = 0.5, stream: typing.TextIO | None = None) -> None:
+        self.label, self.delay, self.stream = label, delay, stream or sys.stderr
+        self.start = time.perf_counter()
+        self.shown = False
+
+    def __call__(self, fraction: float) -> None:
+        elapsed = time.perf_counter() - self.start
+        if not self.shown and (elapsed < self.delay or fraction >= 1.0):
+            return
+        self.shown = True
+        width = 30
+        filled = int(round(width * min(max(fraction, 0.0), 1.0)))
+        self.stream.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f}% {elapsed:6.1f} s")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from . import _render, _scenes, load_gltf, write_image
+
+    width, height = args.size
+    t0 = time.perf_counter()
+    if args.scene is None:
+        scene, camera = _scenes.default_scene()
+        name = "the default scene"
+    else:
+        try:
+            scene = load_gltf(args.scene)
+        except (OSError, ValueError) as e:
+            print(f"gfxcore render: {e}", file=sys.stderr)
+            return 2
+        name = str(args.scene)
+        if not scene.lights:  # glTF files often carry none: a key and a fill light
+            lo, hi = scene.bounds()
+            size = float(max(hi - lo))
+            center = 0.5 * (lo + hi)
+            scene.add_light("point", position=center + size * _core_vec(1.2, 1.8, 1.5), color=(1.0, 0.95, 0.9),
+                            intensity=12.0 * size * size, name="key")
+            scene.add_light("directional", direction=(0.4, -0.5, -0.7), color=(0.8, 0.85, 1.0), intensity=1.0,
+                            name="fill")
+        camera = _render.resolve_camera(scene, args.camera)
+    t_load = time.perf_counter() - t0
+    renderer = _core.Renderer(scene, backend=args.backend, threads=args.threads)
+    progress = Progress(f"{args.mode} {width}x{height}")
+    try:
+        frame = renderer.render(camera, width=width, height=height, mode=args.mode, max_depth=args.max_depth,
+                                exposure=args.exposure, progress=progress)
+    finally:
+        progress.close()
+    write_image(args.output, frame.color)
+    st = frame.stats
+    tris = renderer.triangle_count
+    print(f"wrote {args.output} ({width}x{height}, {args.mode}, {renderer.backend} backend, {renderer.threads} threads): {name}")
+    print(f"  scene: {tris} triangles in {len(scene.instances)} instances, loaded in {t_load * 1e3:.0f} ms, "
+          f"acceleration structure built in {renderer.build_seconds * 1e3:.1f} ms "
+          f"({tris / max(renderer.build_seconds, 1e-9) / 1e6:.2f} M triangles/s)")
+    line = f"  frame: {st['seconds'] * 1e3:.1f} ms"
+    if st["raster_seconds"] > 0:
+        line += (f"; rasterized {st['triangles_drawn']} triangles in {st['raster_seconds'] * 1e3:.1f} ms "
+                 f"({st['triangles_drawn'] / st['raster_seconds'] / 1e6:.1f} M triangles/s)")
+    if st["rays"] > 0:
+        line += (f"; {st['rays'] / 1e6:.2f} M rays ({st['primary_rays']} primary, {st['shadow_rays']} shadow, "
+                 f"{st['secondary_rays']} secondary) traced in {st['trace_seconds'] * 1e3:.1f} ms "
+                 f"({st['rays'] / max(st['trace_seconds'], 1e-9) / 1e6:.2f} M rays/s)")
+    print(line)
+    return 0
+
+
+def _core_vec(x: float, y: float, z: float) -> typing.Any:
+    import numpy as np
+
+    return np.array([x, y, z], np.float32)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="gfxcore", description="gfxcore command line")
     sub = parser.add_subparsers(dest="command", required=True)
+    render = sub.add_parser("render", help="render a glTF file, or the bundled default scene, to an image file")
+    render.add_argument("scene", nargs="?", type=Path, default=None,
+                        help="a .gltf or .glb file (default: the bundled scene)")
+    render.add_argument("-o", "--output", type=Path, default=Path("gfxcore-render.png"),
+                        help="image file (PNG, JPEG, EXR, ...; default gfxcore-render.png)")
+    render.add_argument("--mode", choices=("raster", "raytrace", "hybrid"), default="hybrid")
+    render.add_argument("--size", type=_size, default=(1280, 720), help="WIDTHxHEIGHT (default 1280x720)")
+    render.add_argument("--threads", type=int, default=0, help="worker threads (default 0: every core)")
+    render.add_argument("--backend", choices=("native", "embree"), default="native",
+                        help="ray tracing backend (default native)")
+    render.add_argument("--camera", type=int, default=None, help="index of the file's camera (default: its first, "
+                        "else one framing the scene)")
+    render.add_argument("--max-depth", type=int, default=6, help="reflection/refraction bounces (default 6)")
+    render.add_argument("--exposure", type=float, default=0.0, help="exposure in EV (default 0)")
     sub.add_parser("info", help="print the build: version, ISA, backends, dependency versions")
     demo = sub.add_parser("demo", help="rasterize and shade the bundled, textured Spot mesh (an image file)")
     demo.add_argument("-o", "--output", type=Path, default=Path("gfxcore-demo.png"))
     demo.add_argument("--size", type=_size, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)")
     demo.add_argument("--threads", type=int, default=0, help="rasterizer threads (default 0: every core)")
     args = parser.parse_args(argv)
-    if args.command == "demo" and args.threads < 0:
+    if args.command in ("demo", "render") and args.threads < 0:
         parser.error("--threads must be >= 0")
-    return {"info": cmd_info, "demo": cmd_demo}[args.command](args)
+    if args.command == "render" and args.backend == "embree" and not _core.build_info()["embree"]:
+        parser.error("--backend embree: this build of gfxcore has no Embree backend")
+    return {"info": cmd_info, "demo": cmd_demo, "render": cmd_render}[args.command](args)
 
 
 if __name__ == "__main__":

@@ -74,6 +74,9 @@ GFXCORE_API Mat4 translate(double x, double y, double z);
 // the axis points at the viewer (right-hand rule).
 GFXCORE_API Mat4 rotate(double deg, Vector3d axis);
 GFXCORE_API Mat4 scale(double x, double y, double z);
+// Inverse of an affine matrix (last row 0 0 0 1) in double precision. Throws
+// std::invalid_argument when it is not affine, not finite or singular.
+GFXCORE_API Mat4 inverse_affine(const Mat4& m);
 
 // Where a point lands on a framebuffer: pixel coordinates (see the conventions above)
 // and the stored depth.

@@ -21,6 +21,7 @@
 
 #include <gfxcore/export.h>
 #include <gfxcore/math.h>
+#include <gfxcore/raster.h>
 #include <gfxcore/scene.h>
 #include <gfxcore/texture.h>
 
@@ -127,6 +128,104 @@ struct RenderScene {
   // Throws std::invalid_argument naming the first inconsistency (attribute sizes, indices,
   // material / texture / mesh references out of range, non-finite data).
   GFXCORE_API void validate() const;
+  // Appends every mesh, material, texture, instance, light and camera of `other`, placed
+  // by `transform` (instances, lights and cameras are moved; indices are renumbered).
+  // Returns the index of the first appended instance.
+  GFXCORE_API std::uint32_t append(const RenderScene& other, const Mat4& transform = Mat4::identity());
+};
+
+// ---------------------------------------------------------------------------------------
+// Renderers. All three shade with the same function (the metal-rough BRDF of gfxcore/shading.h
+// per light, plus emission and an ambient term times base color and occlusion), so their
+// images differ only where light transport does:
+// - raster: primary visibility from the Rasterizer's visibility buffer, direct light without
+//   shadows, no secondary rays. Alpha MASK and BLEND draw as opaque (the rasterizer has no
+//   alpha test).
+// - raytrace (Whitted): camera rays through pixel centers; a shadow ray per light (materials
+//   with alpha or transmission attenuate it, opaque ones block it); a mirror reflection
+//   for smooth surfaces (roughness <= kMirrorRoughness), weighted by Fresnel-Schlick; a
+//   refraction for transmissive ones (Snell's law, total internal reflection, the exact
+//   dielectric Fresnel weight); alpha MASK and BLEND continue the ray; up to max_depth
+//   bounces. Camera rays skip back faces of single-sided materials, as rasterization culls
+//   them; secondary rays see both sides.
+// - hybrid: primary visibility rasterized, then everything else ray traced from the hit
+//   points reconstructed from the visibility buffer (triangle, barycentrics).
+// Secondary ray origins are offset along the geometric normal by a few float ulps of the
+// hit point's coordinates (so no surface shadows or reflects itself at any scale).
+// Texture level of detail: camera-ray hits use ray differentials to the neighbouring
+// pixels (the same derivatives rasterization would give), secondary hits a ray cone.
+enum class RenderMode { raster, raytrace, hybrid };
+GFXCORE_API const char* render_mode_name(RenderMode m) noexcept;
+// Inverse of render_mode_name; throws std::invalid_argument naming the accepted values.
+GFXCORE_API RenderMode parse_render_mode(const char* name);
+
+inline constexpr float kMirrorRoughness = 0.1f;
+
+struct RenderOptions {
+  int width = 1280, height = 720;         // 1 .. kMaxFramebufferSize
+  RenderMode mode = RenderMode::hybrid;
+  int max_depth = 6;                      // secondary bounces (reflection, refraction) per path
+  bool shadows = true;                    // ray-traced modes
+  int anisotropy = 8;                     // texture filtering: 1 trilinear, up to 16 anisotropic
+  std::array<float, 3> background{0.02f, 0.02f, 0.025f};  // radiance of rays leaving the scene
+  std::array<float, 3> ambient{0.03f, 0.03f, 0.03f};      // irradiance-like term times base color
+  float exposure = 0.0f;                  // EV
+  ToneMap tone_map = ToneMap::reinhard;
+  Transfer transfer = Transfer::srgb;
+  // Called on the calling thread with the fraction done (0..1), between bands of rows.
+  std::function<void(double)> progress;
+};
+
+struct RenderStats {
+  double seconds = 0;          // the whole frame
+  double raster_seconds = 0;   // rasterization (raster, hybrid)
+  double trace_seconds = 0;    // inside intersect / occluded
+  double shade_seconds = 0;    // surface reconstruction, shading, ray generation, encoding
+  std::uint64_t primary_rays = 0, shadow_rays = 0, secondary_rays = 0;
+  std::uint64_t triangles_drawn = 0;   // rasterized (instances times triangles)
+  std::uint64_t pixels_covered = 0;    // pixels whose camera ray / fragment hit a surface
+  std::uint64_t rays() const { return primary_rays + shadow_rays + secondary_rays; }
+};
+
+struct Frame {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> color;  // (H, W, 3) tone-mapped and encoded
+  std::vector<float> hdr;           // (H, W, 3) linear radiance after exposure
+  std::vector<std::int32_t> instance;  // (H, W) instance seen by the camera, -1: none
+  std::vector<std::int32_t> triangle;  // (H, W) its triangle, -1: none
+  RenderStats stats;
+};
+
+// A camera that frames the scene's bounds from the front (+z), slightly above, with a 45
+// degree vertical field of view.
+GFXCORE_API Camera default_camera(const RenderScene& scene);
+
+class RendererImpl;
+
+// Builds the acceleration structure of a scene once and renders frames of it. The scene is
+// read at construction (it is not referenced afterwards). Thread safety: render() calls
+// are serialized.
+class GFXCORE_API Renderer {
+ public:
+  // Throws std::invalid_argument when the scene is inconsistent (RenderScene::validate)
+  // or draws nothing, and what Scene throws for the backend.
+  explicit Renderer(const RenderScene& scene, Backend backend = Backend::native, int threads = 0);
+  ~Renderer();
+  Renderer(Renderer&&) noexcept;
+  Renderer& operator=(Renderer&&) noexcept;
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  // Throws std::invalid_argument for bad options or a bad camera.
+  Frame render(const Camera& camera, const RenderOptions& options) const;
+
+  double build_seconds() const;        // building the acceleration structure
+  std::uint64_t triangle_count() const;  // triangles drawn per frame (over all instances)
+  Backend backend() const;
+  int threads() const;
+
+ private:
+  std::unique_ptr<RendererImpl> m_impl;
 };
 
 }  // namespace gfxcore

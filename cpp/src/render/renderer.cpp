@@ -1,0 +1,941 @@
+// The raster, raytrace (Whitted) and hybrid renderers (gfxcore/render.h).
+//
+// A frame is rendered in bands of rows. Each band is a wavefront: a batch of paths (a ray
+// plus its throughput and pixel) is intersected at once through gfxcore::Scene, every hit
+// is shaded in parallel into fixed per-path slots (emitted radiance, one shadow ray per
+// light, up to three child paths), and the slots are then gathered in path order on one
+// thread, so images do not depend on the thread count. Raster and hybrid take the first
+// hits from the rasterizer's visibility buffer instead of camera rays.
+#include <gfxcore/render.h>
+
+#include <gfxcore/raster.h>
+#include <gfxcore/shading.h>
+
+#include "core/thread_pool.h"
+#include "render/vec.h"
+#include "shading/shade.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+
+namespace gfxcore {
+
+using render::Affine3;
+using render::V3;
+
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+constexpr int kMaxLayers = 16;       // alpha / back-face continuations per path
+constexpr float kMinWeight = 1e-3f;  // paths below this throughput are not traced
+
+double now() {
+  using clock = std::chrono::steady_clock;
+  return std::chrono::duration<double>(clock::now().time_since_epoch()).count();
+}
+
+// Moves p off its surface along n by a number of float ulps that grows with |p| (and by a
+// fixed small distance near the origin, where ulps vanish), after Waechter and Binder,
+// "A Fast and Robust Method for Avoiding Self-Intersection" (Ray Tracing Gems, 2019).
+V3 offset_point(V3 p, V3 n) {
+  constexpr float kOrigin = 1.0f / 32.0f, kFloatScale = 1.0f / 65536.0f, kIntScale = 256.0f;
+  V3 r;
+  for (int k = 0; k < 3; ++k) {
+    const float pk = p[k], nk = n[k];
+    if (std::fabs(pk) < kOrigin) {
+      r[k] = pk + kFloatScale * nk;
+      continue;
+    }
+    std::int32_t bits;
+    std::memcpy(&bits, &pk, sizeof bits);
+    const auto ulps = static_cast<std::int32_t>(kIntScale * nk);
+    bits += (pk < 0.0f) ? -ulps : ulps;
+    float moved;
+    std::memcpy(&moved, &bits, sizeof moved);
+    r[k] = moved;
+  }
+  return r;
+}
+
+// Exact unpolarized Fresnel reflectance of a dielectric interface; eta = n_incident /
+// n_transmitted, cos_i > 0. Returns 1 on total internal reflection (cos_t unset then).
+float dielectric_fresnel(float cos_i, float eta, float& cos_t) {
+  const float sin2_t = eta * eta * std::max(0.0f, 1.0f - cos_i * cos_i);
+  if (sin2_t >= 1.0f) return 1.0f;
+  cos_t = std::sqrt(1.0f - sin2_t);
+  const float rs = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+  const float rp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+  return 0.5f * (rs * rs + rp * rp);
+}
+
+V3 schlick(float cos_theta, V3 f0) {
+  const float x = 1.0f - std::clamp(cos_theta, 0.0f, 1.0f), x5 = x * x * x * x * x;
+  return f0 + (V3(1.0f) - f0) * x5;
+}
+
+// ---------------------------------------------------------------------------------------
+// Camera rays. Directions are not normalized: in camera space they are (x, y, -1), so t is
+// the camera-space depth and [znear, zfar] is the rasterizer's clip range.
+struct CameraRays {
+  bool ortho = false;
+  V3 eye, right, up, back;  // columns of camera_to_world
+  float tan_x = 1, tan_y = 1, xmag = 1, ymag = 1, znear = 0.01f, zfar = kInf;
+  int width = 1, height = 1;
+  float spread = 0;  // cone spread angle per pixel (radians), secondary rays
+  Mat4 view_projection;
+
+  CameraRays(const Camera& c, int w, int h) : width(w), height(h) {
+    const Mat4& m = c.camera_to_world;
+    auto col = [&](int k) { return V3(float(m(0, k)), float(m(1, k)), float(m(2, k))); };
+    right = col(0), up = col(1), back = col(2), eye = col(3);
+    const double aspect = c.aspect > 0.0 ? c.aspect : double(w) / double(h);
+    znear = float(c.znear);
+    zfar = float(c.zfar);
+    const Mat4 view = inverse_affine(m);
+    if (c.type == Camera::Type::orthographic) {
+      ortho = true;
+      xmag = float(c.xmag), ymag = float(c.ymag);
+      if (!std::isfinite(c.zfar))
+        throw std::invalid_argument("render: an orthographic camera needs a finite zfar");
+      view_projection = orthographic(-c.xmag, c.xmag, -c.ymag, c.ymag, c.znear, c.zfar) * view;
+      spread = 0.0f;
+    } else {
+      const double t = std::tan(c.yfov_deg * 3.14159265358979323846 / 360.0);
+      tan_y = float(t), tan_x = float(t * aspect);
+      view_projection = perspective(c.yfov_deg, aspect, c.znear, c.zfar) * view;
+      spread = float(2.0 * t / h);
+    }
+  }
+  float ndc_x(float px) const { return 2.0f * px / float(width) - 1.0f; }
+  float ndc_y(float py) const { return 1.0f - 2.0f * py / float(height); }
+  // The ray through screen position (px, py) (pixel centers at + 0.5).
+  void ray(float px, float py, V3& o, V3& d) const {
+    const float x = ndc_x(px), y = ndc_y(py);
+    if (ortho) {
+      o = eye + right * (x * xmag) + up * (y * ymag);
+      d = -back;
+    } else {
+      o = eye;
+      d = right * (x * tan_x) + up * (y * tan_y) - back;
+    }
+  }
+};
+
+// ---------------------------------------------------------------------------------------
+// Per-frame work items.
+struct Path {
+  V3 o, d;  // ray
+  float tnear, tfar;
+  V3 weight;
+  std::int32_t pixel;
+  std::int16_t depth;   // secondary bounces so far
+  std::int8_t layers;   // continuations so far
+  std::int8_t camera;   // 1: a camera ray (pixel differentials apply)
+  float cone_width;     // ray cone at the origin (secondary rays)
+};
+
+struct ShadowRay {
+  V3 o, d;
+  float tfar;
+  V3 radiance;  // what arrives when unoccluded
+  std::int32_t pixel;  // -1: empty slot
+};
+
+// A hit to shade: from a ray query or from the visibility buffer.
+struct HitRecord {
+  std::int32_t inst = -1, prim = -1;
+  float u = 0, v = 0, t = 0;
+  bool rasterized = false;  // from the visibility buffer
+};
+
+struct InstanceInfo {
+  Affine3 to_world, to_object;  // normals: to_object.transposed
+  float det_sign = 1;
+  std::uint32_t mesh = 0;
+};
+
+// What shading a surface needs, reconstructed from a hit.
+struct Surface {
+  V3 p;        // world position
+  V3 ng;       // unit geometric normal on the side the ray came from
+  V3 n;        // unit shading normal (interpolated, normal-mapped), same side
+  bool front;  // the ray hit the counter-clockwise side
+  V3 base;
+  float alpha = 1, metallic = 0, roughness = 1, occlusion = 1;
+  V3 emissive;
+  const SurfaceMaterial* material;
+  float width = 0;  // ray cone width at the hit
+};
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------
+class RendererImpl {
+ public:
+  RendererImpl(const RenderScene& s, Backend backend, int threads)
+      : scene(s), accel(make_options(backend, threads)), pool(threads) {
+    scene.validate();
+    const double t0 = now();
+    std::vector<std::int32_t> geom(scene.meshes.size(), -1);
+    for (const Instance& inst : scene.instances) {
+      const Mesh& mesh = scene.meshes[inst.mesh];
+      if (geom[inst.mesh] < 0)
+        geom[inst.mesh] = std::int32_t(accel.add_mesh(
+            {mesh.positions.data(), mesh.positions.size()}, {mesh.triangles.data(), mesh.triangles.size()}));
+      accel.add_instance(std::uint32_t(geom[inst.mesh]), inst.transform);
+      InstanceInfo info;
+      info.to_world = Affine3::from(inst.transform);
+      info.to_object = Affine3::from(inverse_affine(inst.transform));
+      const Mat4& t = inst.transform;
+      const double det = t(0, 0) * (t(1, 1) * t(2, 2) - t(1, 2) * t(2, 1)) -
+                         t(0, 1) * (t(1, 0) * t(2, 2) - t(1, 2) * t(2, 0)) +
+                         t(0, 2) * (t(1, 0) * t(2, 1) - t(1, 1) * t(2, 0));
+      info.det_sign = det < 0 ? -1.0f : 1.0f;
+      info.mesh = inst.mesh;
+      instances.push_back(info);
+      triangles += mesh.triangles.size();
+    }
+    if (instances.empty()) throw std::invalid_argument("Renderer: the scene has no instance (nothing to draw)");
+    accel.commit();
+    build_seconds = now() - t0;
+    for (const SurfaceMaterial& m : scene.materials)
+      if (m.alpha_mode != AlphaMode::opaque || m.transmission > 0.0f) transparent_shadows = true;
+  }
+
+  static SceneOptions make_options(Backend backend, int threads) {
+    SceneOptions o;
+    o.backend = backend;
+    o.threads = threads;
+    return o;
+  }
+
+  Frame render(const Camera& camera, const RenderOptions& options) const;
+
+  RenderScene scene;
+  Scene accel;
+  mutable detail::ThreadPool pool;
+  std::vector<InstanceInfo> instances;
+  std::uint64_t triangles = 0;
+  double build_seconds = 0;
+  bool transparent_shadows = false;
+  SurfaceMaterial default_material;
+  mutable std::unique_ptr<Rasterizer> raster;
+  mutable int max_anisotropy = 8;  // of the frame being rendered (render() is serialized)
+  mutable std::mutex mutex;
+
+ private:
+  struct FrameContext;
+  Surface surface(const FrameContext& f, const HitRecord& h, const Path& path, bool textures) const;
+  std::array<float, 4> fetch(const TextureRef& ref, const float uv[2][2], const float duv[2][2][2],
+                             bool derivatives) const;
+  float shade(const FrameContext& f, const Path& path, const HitRecord& h, V3& emitted, ShadowRay* shadows,
+              Path* children) const;
+  void transmit_shadows(const FrameContext& f, std::vector<ShadowRay>& rays, RenderStats& st) const;
+};
+
+struct RendererImpl::FrameContext {
+  const RenderOptions* options;
+  const CameraRays* camera;
+  bool trace;        // shadow and secondary rays (raytrace, hybrid)
+  int light_count;
+  V3 background, ambient;
+  mutable double trace_seconds = 0;
+};
+
+namespace {
+
+// Texture coordinates of a mesh's vertices by set (0, 1); null when absent.
+const Vec2f* uv_set(const Mesh& m, int set) {
+  const auto& v = set == 0 ? m.uv0 : m.uv1;
+  return v.empty() ? nullptr : v.data();
+}
+
+}  // namespace
+
+std::array<float, 4> RendererImpl::fetch(const TextureRef& ref, const float uv[2][2], const float duv[2][2][2],
+                                         bool derivatives) const {
+  const SceneTexture& st = scene.textures[std::size_t(ref.texture)];
+  const Texture& tex = *st.texture;
+  const int set = ref.texcoord;
+  const Vec2f p{uv[set][0], uv[set][1]};
+  const Vec2f dx{duv[set][0][0], duv[set][0][1]}, dy{duv[set][1][0], duv[set][1][1]};
+  float out[4] = {0, 0, 0, 1};
+  const Filter filter = st.nearest && tex.mip_level(dx, dy) <= 0.0f ? Filter::nearest
+                        : !derivatives                              ? Filter::bilinear
+                        : max_anisotropy > 1                        ? Filter::anisotropic
+                                                                    : Filter::trilinear;
+  tex.sample(1, {&p, 1}, {&dx, 1}, {&dy, 1}, filter, std::max(1, max_anisotropy), out);
+  std::array<float, 4> r{out[0], out[1], out[2], out[3]};
+  switch (tex.channels()) {
+    case 1: r = {out[0], out[0], out[0], 1.0f}; break;
+    case 2: r = {out[0], out[0], out[0], out[1]}; break;
+    case 3: r[3] = 1.0f; break;
+    default: break;
+  }
+  return r;
+}
+
+Surface RendererImpl::surface(const FrameContext& f, const HitRecord& h, const Path& path, bool textures) const {
+  const InstanceInfo& I = instances[std::size_t(h.inst)];
+  const Mesh& mesh = scene.meshes[I.mesh];
+  const auto& tri = mesh.triangles[std::size_t(h.prim)];
+  const V3 p0 = I.to_world.point(V3(mesh.positions[tri[0]])), p1 = I.to_world.point(V3(mesh.positions[tri[1]])),
+           p2 = I.to_world.point(V3(mesh.positions[tri[2]]));
+  const V3 e1 = p1 - p0, e2 = p2 - p0, ngw = cross(e1, e2);
+  const float ngw2 = dot(ngw, ngw);
+  const float b0 = 1.0f - h.u - h.v;
+  Surface s;
+  s.p = p0 * b0 + p1 * h.u + p2 * h.v;
+  const V3 ng = render::normalize(ngw);
+  s.front = dot(ng, path.d) < 0.0f;
+  s.ng = s.front ? ng : -ng;
+  s.material = mesh.material >= 0 ? &scene.materials[std::size_t(mesh.material)] : &default_material;
+  const SurfaceMaterial& m = *s.material;
+
+  // Texture coordinates and their screen derivatives (per set).
+  float uv[2][2] = {{0, 0}, {0, 0}}, duv[2][2][2] = {};
+  const float dist = h.t * length(path.d);
+  s.width = path.camera ? 0.0f : path.cone_width + f.camera->spread * dist;
+  if (textures) {
+    // Barycentric differentials: a world offset D in the plane moves (b1, b2) by
+    // (dot(D x e2, ngw), dot(e1 x D, ngw)) / |ngw|^2.
+    float db[2][2] = {};
+    bool have_db = false;
+    if (path.camera && ngw2 > 0.0f) {
+      const CameraRays& c = *f.camera;
+      const V3 dpx = c.ortho ? c.right * (2.0f * c.xmag / float(c.width)) : V3();
+      const V3 dpy = c.ortho ? c.up * (-2.0f * c.ymag / float(c.height)) : V3();
+      const V3 ddx = c.ortho ? V3() : c.right * (2.0f * c.tan_x / float(c.width));
+      const V3 ddy = c.ortho ? V3() : c.up * (-2.0f * c.tan_y / float(c.height));
+      const V3 offs_o[2] = {dpx, dpy}, offs_d[2] = {ddx, ddy};
+      for (int k = 0; k < 2; ++k) {
+        const V3 o = path.o + offs_o[k], d = path.d + offs_d[k];
+        const float denom = dot(d, ngw);
+        if (denom == 0.0f) continue;
+        const float t = dot(s.p - o, ngw) / denom;
+        const V3 D = o + d * t - s.p;
+        db[k][0] = dot(cross(D, e2), ngw) / ngw2;
+        db[k][1] = dot(cross(e1, D), ngw) / ngw2;
+      }
+      have_db = true;
+    }
+    for (int set = 0; set < 2; ++set) {
+      const Vec2f* t = uv_set(mesh, set);
+      if (!t) continue;
+      const Vec2f a = t[tri[0]], b = t[tri[1]], c = t[tri[2]];
+      uv[set][0] = a.x * b0 + b.x * h.u + c.x * h.v;
+      uv[set][1] = a.y * b0 + b.y * h.u + c.y * h.v;
+      const float du1 = b.x - a.x, dv1 = b.y - a.y, du2 = c.x - a.x, dv2 = c.y - a.y;
+      if (have_db) {
+        for (int k = 0; k < 2; ++k) {
+          duv[set][k][0] = du1 * db[k][0] + du2 * db[k][1];
+          duv[set][k][1] = dv1 * db[k][0] + dv2 * db[k][1];
+        }
+      } else if (ngw2 > 0.0f) {
+        // Ray cone: the footprint's width in uv units, isotropic.
+        const float w = s.width * std::sqrt(std::fabs(du1 * dv2 - du2 * dv1) / std::sqrt(ngw2));
+        duv[set][0][0] = w, duv[set][1][1] = w;
+      }
+    }
+  }
+  const bool derivatives = textures;
+
+  // Material inputs.
+  std::array<float, 4> base = m.base_color;
+  if (!mesh.colors.empty()) {
+    const auto &c0 = mesh.colors[tri[0]], &c1 = mesh.colors[tri[1]], &c2 = mesh.colors[tri[2]];
+    for (int k = 0; k < 4; ++k) base[std::size_t(k)] *= c0[k] * b0 + c1[k] * h.u + c2[k] * h.v;
+  }
+  if (textures && m.base_color_texture.valid()) {
+    const auto t = fetch(m.base_color_texture, uv, duv, derivatives);
+    for (int k = 0; k < 4; ++k) base[std::size_t(k)] *= t[std::size_t(k)];
+  }
+  s.base = V3(base[0], base[1], base[2]);
+  s.alpha = base[3];
+  s.metallic = m.metallic;
+  s.roughness = m.roughness;
+  if (textures && m.metallic_roughness_texture.valid()) {
+    const auto t = fetch(m.metallic_roughness_texture, uv, duv, derivatives);
+    s.roughness *= t[1];
+    s.metallic *= t[2];
+  }
+  s.emissive = V3(m.emissive[0], m.emissive[1], m.emissive[2]);
+  if (textures && m.emissive_texture.valid() && max_component(s.emissive) > 0.0f) {
+    const auto t = fetch(m.emissive_texture, uv, duv, derivatives);
+    s.emissive = s.emissive * V3(t[0], t[1], t[2]);
+  }
+  if (textures && m.occlusion_texture.valid()) {
+    const auto t = fetch(m.occlusion_texture, uv, duv, derivatives);
+    s.occlusion = 1.0f + m.occlusion_strength * (t[0] - 1.0f);
+  }
+
+  // Shading normal: interpolated vertex normals (or the geometric one), normal-mapped,
+  // then turned to the side the ray came from (glTF flips back faces' normals).
+  V3 n = ng;
+  if (!mesh.normals.empty()) {
+    const V3 no = V3(mesh.normals[tri[0]]) * b0 + V3(mesh.normals[tri[1]]) * h.u + V3(mesh.normals[tri[2]]) * h.v;
+    n = render::normalize(I.to_object.transposed(no), ng);
+  }
+  if (textures && m.normal_texture.valid()) {
+    V3 T, B;
+    bool frame = false;
+    if (!mesh.tangents.empty()) {
+      const auto &t0 = mesh.tangents[tri[0]], &t1 = mesh.tangents[tri[1]], &t2 = mesh.tangents[tri[2]];
+      const V3 to = V3(t0[0], t0[1], t0[2]) * b0 + V3(t1[0], t1[1], t1[2]) * h.u + V3(t2[0], t2[1], t2[2]) * h.v;
+      T = I.to_world.vector(to);
+      B = cross(n, T) * ((t0[3] < 0.0f ? -1.0f : 1.0f) * I.det_sign);
+      frame = true;
+    } else if (const Vec2f* t = uv_set(mesh, m.normal_texture.texcoord)) {
+      const Vec2f a = t[tri[0]], b = t[tri[1]], c = t[tri[2]];
+      const float du1 = b.x - a.x, dv1 = b.y - a.y, du2 = c.x - a.x, dv2 = c.y - a.y;
+      const float r = du1 * dv2 - du2 * dv1;
+      if (r != 0.0f) {
+        T = (e1 * dv2 - e2 * dv1) * (1.0f / r);
+        B = (e1 * du2 - e2 * du1) * (1.0f / r);  // -dP/dv: the image's up is decreasing v
+        frame = true;
+      }
+    }
+    if (frame) {
+      T = T - n * dot(n, T);
+      const float tl = length(T);
+      if (tl > 0.0f && std::isfinite(tl)) {
+        T = T * (1.0f / tl);
+        const V3 nt = cross(n, T);
+        B = dot(nt, B) < 0.0f ? -nt : nt;
+        const auto c = fetch(m.normal_texture, uv, duv, derivatives);
+        const float x = (2.0f * c[0] - 1.0f) * m.normal_scale, y = (2.0f * c[1] - 1.0f) * m.normal_scale;
+        const float z = 2.0f * c[2] - 1.0f;
+        n = render::normalize(T * x + B * y + n * z, n);
+      }
+    }
+  }
+  s.n = s.front ? n : -n;
+  return s;
+}
+
+// Shades one hit of `path`: `emitted` gets the radiance that needs no further ray, shadows[0,
+// light_count) the direct light per light behind a shadow ray, children[0..3) the reflected,
+// refracted and continued paths (pixel -1 where unused). Returns the surface's coverage
+// (alpha and back-face culling; 0: the path went through).
+float RendererImpl::shade(const FrameContext& f, const Path& path, const HitRecord& h, V3& emitted,
+                          ShadowRay* shadows, Path* children) const {
+  emitted = V3();
+  for (int k = 0; k < f.light_count; ++k) shadows[k].pixel = -1;
+  for (int k = 0; k < 3; ++k) children[k].pixel = -1;
+  const Surface s = surface(f, h, path, true);
+  const SurfaceMaterial& m = *s.material;
+  const V3 d = render::normalize(path.d);
+  const V3 v = -d;
+
+  // Alpha: MASK passes below the cutoff, BLEND splits the path (traced modes only).
+  float coverage = 1.0f;
+  if (f.trace && m.alpha_mode != AlphaMode::opaque)
+    coverage = m.alpha_mode == AlphaMode::mask ? (s.alpha >= m.alpha_cutoff ? 1.0f : 0.0f)
+                                               : std::clamp(s.alpha, 0.0f, 1.0f);
+  // Camera rays skip the back faces of single-sided materials, as rasterization culls them
+  // (for hits from the visibility buffer the rasterizer has decided).
+  if (f.trace && path.camera && !h.rasterized && !s.front && !m.double_sided) coverage = 0.0f;
+  if (coverage < 1.0f) {
+    Path& c = children[2];
+    if (path.layers < kMaxLayers) {
+      const float t_hit = dot(s.p - path.o, path.d) / dot(path.d, path.d);
+      c = path;
+      c.o = offset_point(s.p, -s.ng);
+      c.tnear = 0.0f;
+      c.tfar = std::isfinite(path.tfar) ? std::max(0.0f, path.tfar - t_hit) : kInf;
+      c.d = path.d;
+      c.weight = path.weight * (1.0f - coverage);
+      c.layers = std::int8_t(path.layers + 1);
+      c.cone_width = s.width;
+      if (max_component(c.weight) < kMinWeight) c.pixel = -1;
+    }
+    if (coverage == 0.0f) return coverage;
+  }
+  const V3 weight = path.weight * coverage;
+  if (m.unlit) {
+    emitted = weight * s.base;
+    return coverage;
+  }
+  emitted = weight * s.emissive;
+
+  const bool smooth = s.roughness <= kMirrorRoughness;
+  const float tw = m.transmission * (1.0f - s.metallic);  // transmissive share
+  const V3 f0 = V3(0.04f) + (s.base - V3(0.04f)) * s.metallic;
+  emitted += weight * f.ambient * s.base * (s.occlusion * (1.0f - tw));
+
+  // Direct light: the metal-rough BRDF per light (specular only on rough surfaces when
+  // rays carry the mirror reflection), in shadow rays.
+  const float ndv = dot(s.n, v);
+  const bool mirror = smooth && f.trace;
+  const float roughness = std::max(s.roughness, mirror ? 0.0f : kMirrorRoughness);
+  for (int k = 0; k < f.light_count; ++k) {
+    const SceneLight& light = scene.lights[std::size_t(k)];
+    V3 l, E;
+    float tfar = kInf;
+    const V3 base_color(light.color[0], light.color[1], light.color[2]);
+    if (light.type == SceneLight::Type::point) {
+      const V3 L = V3(light.position) - s.p;
+      const float dist2 = dot(L, L);
+      if (!(dist2 > 0.0f)) continue;
+      l = L * (1.0f / std::sqrt(dist2));
+      E = base_color * (light.intensity / dist2);
+      tfar = 1.0f;
+    } else {
+      l = -render::normalize(V3(light.direction));
+      E = base_color * light.intensity;
+    }
+    const float ndl = dot(s.n, l);
+    if (ndl <= 0.0f || ndv <= 0.0f || dot(s.ng, l) <= 0.0f) continue;
+    const V3 h_vec = render::normalize(l + v);
+    const float vdh = std::max(0.0f, dot(v, h_vec));
+    const V3 F = schlick(vdh, f0);
+    V3 f_r = (V3(1.0f) - F) * s.base * ((1.0f - s.metallic) * (1.0f - tw) / shading::kPi);
+    if (!mirror) {
+      const shading::CookTorrance ct = shading::cook_torrance(
+          {s.n.x, s.n.y, s.n.z}, {l.x, l.y, l.z}, {v.x, v.y, v.z}, roughness, 0.0f);
+      // D G / (4 n.v n.l), times the per-channel Fresnel.
+      f_r += F * (ct.D * ct.G / (4.0f * ndv * ndl));
+    }
+    const V3 radiance = weight * f_r * E * ndl;
+    if (max_component(radiance) <= 0.0f) continue;
+    ShadowRay& r = shadows[k];
+    r.radiance = radiance;
+    r.pixel = path.pixel;
+    r.o = offset_point(s.p, s.ng);
+    if (light.type == SceneLight::Type::point) {
+      r.d = V3(light.position) - r.o;
+      r.tfar = tfar;
+    } else {
+      r.d = l;
+      r.tfar = kInf;
+    }
+  }
+
+  // Reflection and refraction.
+  V3 reflect_weight, refract_weight;
+  float eta = 1.0f, cos_t = 0.0f, cos_i = std::max(ndv, 0.0f);
+  if (tw > 0.0f) {
+    eta = s.front ? 1.0f / m.ior : m.ior;
+    const float fr = dielectric_fresnel(std::max(cos_i, 1e-6f), eta, cos_t);
+    if (smooth) reflect_weight = V3(tw * fr);
+    refract_weight = s.base * (tw * (1.0f - fr));
+  }
+  if (smooth) reflect_weight += schlick(cos_i, f0) * (1.0f - tw);
+  if (!f.trace) {
+    // No rays: reflections and refractions see the background.
+    emitted += weight * (reflect_weight + refract_weight) * f.background;
+    return coverage;
+  }
+  if (path.depth >= f.options->max_depth) return coverage;
+  auto child = [&](Path& c, V3 dir, V3 w, V3 side) {
+    if (max_component(w) < kMinWeight) return;
+    c = path;
+    c.o = offset_point(s.p, side);
+    c.d = dir;
+    c.tnear = 0.0f;
+    c.tfar = kInf;
+    c.weight = w;
+    c.depth = std::int16_t(path.depth + 1);
+    c.layers = 0;
+    c.camera = 0;
+    c.cone_width = s.width;
+  };
+  if (max_component(reflect_weight) > 0.0f) {
+    V3 r = d - s.n * (2.0f * dot(d, s.n));
+    if (dot(r, s.ng) <= 0.0f) r = d - s.ng * (2.0f * dot(d, s.ng));  // below the surface: mirror on ng
+    child(children[0], render::normalize(r), weight * reflect_weight, s.ng);
+  }
+  if (max_component(refract_weight) > 0.0f && cos_t > 0.0f) {
+    const V3 t = d * eta + s.n * (eta * cos_i - cos_t);
+    if (dot(t, s.ng) < 0.0f) child(children[1], render::normalize(t), weight * refract_weight, -s.ng);
+  }
+  return coverage;
+}
+
+// Shadow rays through alpha-masked, blended and transmissive surfaces: closest hits, layer
+// by layer, each attenuating the ray's radiance by what the surface lets through (clear
+// coverage, and transmission times base color, without bending). Opaque hits block.
+void RendererImpl::transmit_shadows(const FrameContext& f, std::vector<ShadowRay>& rays, RenderStats& st) const {
+  std::vector<std::size_t> active(rays.size());
+  for (std::size_t i = 0; i < rays.size(); ++i) active[i] = i;
+  std::vector<ShadowRay> work;
+  std::vector<std::uint8_t> done;
+  Hits hits;
+  static const float zero = 0.0f;
+  for (int layer = 0; layer <= kMaxLayers && !active.empty(); ++layer) {
+    const std::size_t n = active.size();
+    work.resize(n);
+    for (std::size_t j = 0; j < n; ++j) work[j] = rays[active[j]];
+    const double tt = now();
+    RayBatch batch;
+    for (int k = 0; k < 3; ++k) {
+      batch.org[k] = StridedView<const float>(&work[0].o.x + k, n, sizeof(ShadowRay));
+      batch.dir[k] = StridedView<const float>(&work[0].d.x + k, n, sizeof(ShadowRay));
+    }
+    batch.tnear = RayBatch::uniform(zero, n);
+    batch.tfar = StridedView<const float>(&work[0].tfar, n, sizeof(ShadowRay));
+    accel.intersect(batch, hits);
+    st.trace_seconds += now() - tt;
+    st.shadow_rays += n;
+    // done: 0 continue, 1 visible, 2 blocked
+    done.assign(n, 0);
+    pool.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t j = r.begin(); j < r.end(); ++j) {
+          ShadowRay& ray = rays[active[j]];
+          if (hits.inst_id[j] < 0) {
+            done[j] = 1;
+            continue;
+          }
+          const HitRecord h{hits.inst_id[j], hits.prim_id[j], hits.u[j], hits.v[j], hits.t[j], false};
+          Path probe{};
+          probe.o = work[j].o, probe.d = work[j].d;
+          const Surface s = surface(f, h, probe, true);
+          const SurfaceMaterial& m = *s.material;
+          const float coverage = m.alpha_mode == AlphaMode::opaque ? 1.0f
+                                 : m.alpha_mode == AlphaMode::mask ? (s.alpha >= m.alpha_cutoff ? 1.0f : 0.0f)
+                                                                   : std::clamp(s.alpha, 0.0f, 1.0f);
+          const float tw = m.transmission * (1.0f - s.metallic);
+          const V3 pass = V3(1.0f - coverage) + s.base * (coverage * tw);
+          ray.radiance = ray.radiance * pass;
+          if (max_component(ray.radiance) <= 0.0f || layer == kMaxLayers) {
+            done[j] = 2;
+            continue;
+          }
+          const V3 target = ray.o + ray.d * ray.tfar;  // the light (point) or nothing (directional)
+          ray.o = offset_point(s.p, -s.ng);
+          if (std::isfinite(ray.tfar)) ray.d = target - ray.o;
+        }
+      });
+    });
+    std::size_t keep = 0;
+    for (std::size_t j = 0; j < n; ++j) {
+      if (done[j] == 2) rays[active[j]].pixel = -1;
+      if (done[j] == 0) active[keep++] = active[j];
+    }
+    active.resize(keep);
+  }
+}
+
+Frame RendererImpl::render(const Camera& camera, const RenderOptions& options) const {
+  std::lock_guard<std::mutex> lock(mutex);
+  const double t_start = now();
+  if (options.width < 1 || options.height < 1 || options.width > kMaxFramebufferSize ||
+      options.height > kMaxFramebufferSize)
+    throw std::invalid_argument("render: width and height must be in 1.." + std::to_string(kMaxFramebufferSize) +
+                                ", got " + std::to_string(options.width) + "x" + std::to_string(options.height));
+  if (options.max_depth < 0 || options.max_depth > 64)
+    throw std::invalid_argument("render: max_depth must be in 0..64, got " + std::to_string(options.max_depth));
+  if (options.anisotropy < 1 || options.anisotropy > 16)
+    throw std::invalid_argument("render: anisotropy must be in 1..16, got " + std::to_string(options.anisotropy));
+  for (float c : options.background)
+    if (!(c >= 0.0f) || !std::isfinite(c)) throw std::invalid_argument("render: background must be finite and >= 0");
+  for (float c : options.ambient)
+    if (!(c >= 0.0f) || !std::isfinite(c)) throw std::invalid_argument("render: ambient must be finite and >= 0");
+  if (!std::isfinite(options.exposure)) throw std::invalid_argument("render: exposure must be finite");
+  if (camera.type == Camera::Type::perspective && !(camera.yfov_deg > 0.0 && camera.yfov_deg < 180.0))
+    throw std::invalid_argument("render: the camera's yfov must be in (0, 180) degrees");
+  if (!(camera.znear > 0.0) || !(camera.zfar > camera.znear))
+    throw std::invalid_argument("render: the camera needs 0 < znear < zfar");
+  const int W = options.width, H = options.height;
+  const CameraRays cam(camera, W, H);
+  max_anisotropy = options.anisotropy;
+
+  FrameContext f;
+  f.options = &options;
+  f.camera = &cam;
+  f.trace = options.mode != RenderMode::raster;
+  f.light_count = int(scene.lights.size());
+  f.background = V3(options.background[0], options.background[1], options.background[2]);
+  f.ambient = V3(options.ambient[0], options.ambient[1], options.ambient[2]);
+  const int L = f.light_count;
+
+  Frame frame;
+  frame.width = W, frame.height = H;
+  const std::size_t npix = std::size_t(W) * std::size_t(H);
+  std::vector<float> hdr(npix * 3, 0.0f);
+  frame.instance.assign(npix, -1);
+  frame.triangle.assign(npix, -1);
+  RenderStats& st = frame.stats;
+
+  // Primary visibility from the rasterizer (raster, hybrid).
+  const bool rasterize = options.mode != RenderMode::raytrace;
+  if (rasterize) {
+    const double t0 = now();
+    if (!raster || raster->width() != W || raster->height() != H)
+      raster = std::make_unique<Rasterizer>(W, H, pool.threads());
+    raster->clear(1.0f);
+    for (const Instance& inst : scene.instances) {
+      const Mesh& mesh = scene.meshes[inst.mesh];
+      const SurfaceMaterial& m = mesh.material >= 0 ? scene.materials[std::size_t(mesh.material)] : default_material;
+      const InstanceInfo& info = instances[std::size_t(&inst - scene.instances.data())];
+      const Mat4 mvp = cam.view_projection * inst.transform;
+      DrawCall call;
+      call.positions = {mesh.positions.data(), mesh.positions.size()};
+      call.mvp = &mvp;
+      call.triangles = {reinterpret_cast<const Triangle*>(mesh.triangles.data()), mesh.triangles.size()};
+      // A negative determinant turns the winding (glTF): cull the other side.
+      call.cull = m.double_sided ? CullMode::none : info.det_sign < 0 ? CullMode::front : CullMode::back;
+      raster->draw(call);
+    }
+    st.triangles_drawn = triangles;
+    st.raster_seconds = now() - t0;
+  }
+  if (options.progress) options.progress(rasterize ? 0.05 : 0.0);
+
+  const int band_rows = std::max(1, std::min(H, 65536 / W));
+  std::vector<Path> paths, next;
+  std::vector<HitRecord> records;
+  std::vector<V3> emitted;
+  std::vector<float> coverage;
+  std::vector<ShadowRay> shadows;
+  std::vector<Path> children;
+  Hits hits;
+  std::unique_ptr<bool[]> occluded;
+  std::size_t occluded_capacity = 0;
+
+  for (int y0 = 0; y0 < H; y0 += band_rows) {
+    const int y1 = std::min(H, y0 + band_rows);
+    const double ts = now();
+    paths.clear();
+    records.clear();
+    for (int y = y0; y < y1; ++y)
+      for (int x = 0; x < W; ++x) {
+        const std::int32_t pixel = y * W + x;
+        if (rasterize && raster->triangle_id()[pixel] < 0) {
+          for (int c = 0; c < 3; ++c) hdr[std::size_t(pixel) * 3 + c] = f.background[c];
+          continue;
+        }
+        Path p{};
+        cam.ray(float(x) + 0.5f, float(y) + 0.5f, p.o, p.d);
+        p.tnear = cam.znear;
+        p.tfar = cam.zfar;
+        p.weight = V3(1.0f);
+        p.pixel = pixel;
+        p.camera = 1;
+        paths.push_back(p);
+        if (rasterize) {
+          HitRecord r;
+          r.inst = raster->draw_id()[pixel];
+          r.prim = raster->triangle_id()[pixel];
+          r.u = raster->barycentrics()[2 * std::size_t(pixel)];
+          r.v = raster->barycentrics()[2 * std::size_t(pixel) + 1];
+          r.rasterized = true;
+          records.push_back(r);
+        }
+      }
+    if (!rasterize) st.primary_rays += paths.size();
+    st.shade_seconds += now() - ts;
+
+    bool first = true;
+    while (!paths.empty()) {
+      const std::size_t n = paths.size();
+      // Hits: the visibility buffer's for the first wave of raster / hybrid, else rays.
+      if (!(first && rasterize)) {
+        const double tt = now();
+        RayBatch batch;
+        for (int k = 0; k < 3; ++k) {
+          batch.org[k] = StridedView<const float>(&paths[0].o.x + k, n, sizeof(Path));
+          batch.dir[k] = StridedView<const float>(&paths[0].d.x + k, n, sizeof(Path));
+        }
+        batch.tnear = StridedView<const float>(&paths[0].tnear, n, sizeof(Path));
+        batch.tfar = StridedView<const float>(&paths[0].tfar, n, sizeof(Path));
+        accel.intersect(batch, hits);
+        st.trace_seconds += now() - tt;
+        records.resize(n);
+        for (std::size_t i = 0; i < n; ++i) {
+          records[i].inst = hits.inst_id[i];
+          records[i].prim = hits.prim_id[i];
+          records[i].u = hits.u[i];
+          records[i].v = hits.v[i];
+          records[i].t = hits.t[i];
+        }
+      }
+      first = false;
+      const double ts2 = now();
+      emitted.assign(n, V3());
+      coverage.assign(n, 0.0f);
+      shadows.resize(n * std::size_t(L));
+      children.resize(n * 3);
+      pool.execute([&] {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const tbb::blocked_range<std::size_t>& r) {
+          for (std::size_t i = r.begin(); i < r.end(); ++i) {
+            const HitRecord& h = records[i];
+            if (h.inst < 0) {
+              emitted[i] = paths[i].weight * f.background;
+              for (int k = 0; k < L; ++k) shadows[i * std::size_t(L) + std::size_t(k)].pixel = -1;
+              for (int k = 0; k < 3; ++k) children[i * 3 + std::size_t(k)].pixel = -1;
+              continue;
+            }
+            coverage[i] = shade(f, paths[i], h, emitted[i], &shadows[i * std::size_t(L)], &children[i * 3]);
+          }
+        });
+      });
+      // Gather in path order: deterministic for any thread count.
+      next.clear();
+      std::size_t shadow_count = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        const Path& p = paths[i];
+        float* px = &hdr[std::size_t(p.pixel) * 3];
+        px[0] += emitted[i].x, px[1] += emitted[i].y, px[2] += emitted[i].z;
+        const HitRecord& h = records[i];
+        if (p.camera && h.inst >= 0 && coverage[i] > 0.0f && frame.instance[std::size_t(p.pixel)] < 0) {
+          frame.instance[std::size_t(p.pixel)] = h.inst;
+          frame.triangle[std::size_t(p.pixel)] = h.prim;
+        }
+        for (int k = 0; k < L; ++k) {
+          const ShadowRay& s = shadows[i * std::size_t(L) + std::size_t(k)];
+          if (s.pixel >= 0) shadows[shadow_count++] = s;
+        }
+        for (int k = 0; k < 3; ++k) {
+          const Path& c = children[i * 3 + std::size_t(k)];
+          if (c.pixel >= 0) next.push_back(c);
+        }
+      }
+      shadows.resize(shadow_count);
+      st.shade_seconds += now() - ts2;
+
+      if (shadow_count > 0) {
+        if (!f.trace || !options.shadows) {
+          for (const ShadowRay& s : shadows) {
+            float* px = &hdr[std::size_t(s.pixel) * 3];
+            px[0] += s.radiance.x, px[1] += s.radiance.y, px[2] += s.radiance.z;
+          }
+        } else if (transparent_shadows) {
+          transmit_shadows(f, shadows, st);
+          for (const ShadowRay& s : shadows) {
+            if (s.pixel < 0) continue;
+            float* px = &hdr[std::size_t(s.pixel) * 3];
+            px[0] += s.radiance.x, px[1] += s.radiance.y, px[2] += s.radiance.z;
+          }
+        } else {
+          const double tt = now();
+          if (occluded_capacity < shadow_count) {
+            occluded.reset(new bool[shadow_count]);
+            occluded_capacity = shadow_count;
+          }
+          RayBatch batch;
+          for (int k = 0; k < 3; ++k) {
+            batch.org[k] = StridedView<const float>(&shadows[0].o.x + k, shadow_count, sizeof(ShadowRay));
+            batch.dir[k] = StridedView<const float>(&shadows[0].d.x + k, shadow_count, sizeof(ShadowRay));
+          }
+          static const float zero = 0.0f;
+          batch.tnear = RayBatch::uniform(zero, shadow_count);
+          batch.tfar = StridedView<const float>(&shadows[0].tfar, shadow_count, sizeof(ShadowRay));
+          accel.occluded(batch, {occluded.get(), shadow_count});
+          st.trace_seconds += now() - tt;
+          st.shadow_rays += shadow_count;
+          for (std::size_t i = 0; i < shadow_count; ++i) {
+            if (occluded[i]) continue;
+            const ShadowRay& s = shadows[i];
+            float* px = &hdr[std::size_t(s.pixel) * 3];
+            px[0] += s.radiance.x, px[1] += s.radiance.y, px[2] += s.radiance.z;
+          }
+        }
+      }
+      for (const Path& c : next) (c.camera ? st.primary_rays : st.secondary_rays) += 1;
+      std::swap(paths, next);
+    }
+    if (options.progress) options.progress((rasterize ? 0.05 : 0.0) + (rasterize ? 0.95 : 1.0) * double(y1) / H);
+  }
+
+  // Exposure, tone mapping, encoding.
+  const double te = now();
+  ShadeParams sp;
+  sp.tone_map = options.tone_map;
+  sp.transfer = options.transfer;
+  const shading::detail::Encoder encoder(sp);
+  const float scale = std::exp2(options.exposure);
+  frame.color.resize(npix * 3);
+  pool.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, npix, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t i = r.begin(); i < r.end(); ++i)
+        for (int c = 0; c < 3; ++c) {
+          float& v = hdr[i * 3 + std::size_t(c)];
+          v *= scale;
+          frame.color[i * 3 + std::size_t(c)] = encoder(v);
+        }
+    });
+  });
+  frame.hdr = std::move(hdr);
+  for (std::int32_t id : frame.instance) st.pixels_covered += id >= 0;
+  st.shade_seconds += now() - te;
+  st.seconds = now() - t_start;
+  return frame;
+}
+
+// ---------------------------------------------------------------------------------------
+const char* render_mode_name(RenderMode m) noexcept {
+  switch (m) {
+    case RenderMode::raster: return "raster";
+    case RenderMode::raytrace: return "raytrace";
+    case RenderMode::hybrid: return "hybrid";
+  }
+  return "?";
+}
+
+RenderMode parse_render_mode(const char* name) {
+  const std::string s = name ? name : "";
+  if (s == "raster") return RenderMode::raster;
+  if (s == "raytrace") return RenderMode::raytrace;
+  if (s == "hybrid") return RenderMode::hybrid;
+  throw std::invalid_argument("render mode must be 'raster', 'raytrace' or 'hybrid', got '" + s + "'");
+}
+
+Camera default_camera(const RenderScene& scene) {
+  const auto b = scene.bounds();
+  Camera c;
+  c.yfov_deg = 45.0;
+  if (!(b[0].x <= b[1].x)) return c;
+  const double cx = 0.5 * (double(b[0].x) + b[1].x), cy = 0.5 * (double(b[0].y) + b[1].y),
+               cz = 0.5 * (double(b[0].z) + b[1].z);
+  const double dx = double(b[1].x) - b[0].x, dy = double(b[1].y) - b[0].y, dz = double(b[1].z) - b[0].z;
+  const double radius = std::max(1e-6, 0.5 * std::sqrt(dx * dx + dy * dy + dz * dz));
+  // Far enough that the bounding sphere fits the vertical field of view, slightly above.
+  const double dist = radius / std::sin(c.yfov_deg * 3.14159265358979323846 / 360.0);
+  const double dir[3] = {0.0, 0.25, 1.0};
+  const double dl = std::sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+  const double eye[3] = {cx + dist * dir[0] / dl, cy + dist * dir[1] / dl, cz + dist * dir[2] / dl};
+  // camera_to_world of a look-at: columns right, up, back, eye.
+  double back[3] = {dir[0] / dl, dir[1] / dl, dir[2] / dl};
+  double right[3] = {back[2], 0.0, -back[0]};  // up (0, 1, 0) x back
+  const double rl = std::sqrt(right[0] * right[0] + right[2] * right[2]);
+  for (double& r : right) r /= rl;
+  const double up[3] = {back[1] * right[2] - back[2] * right[1], back[2] * right[0] - back[0] * right[2],
+                        back[0] * right[1] - back[1] * right[0]};
+  Mat4 m = Mat4::identity();
+  for (int r = 0; r < 3; ++r) {
+    m(r, 0) = right[r];
+    m(r, 1) = up[r];
+    m(r, 2) = back[r];
+    m(r, 3) = eye[r];
+  }
+  c.camera_to_world = m;
+  c.znear = std::max(1e-4, (dist - radius) * 0.5);
+  c.zfar = kInf;
+  return c;
+}
+
+Renderer::Renderer(const RenderScene& scene, Backend backend, int threads)
+    : m_impl(std::make_unique<RendererImpl>(scene, backend, threads)) {}
+Renderer::~Renderer() = default;
+Renderer::Renderer(Renderer&&) noexcept = default;
+Renderer& Renderer::operator=(Renderer&&) noexcept = default;
+Frame Renderer::render(const Camera& camera, const RenderOptions& options) const {
+  return m_impl->render(camera, options);
+}
+double Renderer::build_seconds() const { return m_impl->build_seconds; }
+std::uint64_t Renderer::triangle_count() const { return m_impl->triangles; }
+Backend Renderer::backend() const { return m_impl->accel.backend(); }
+int Renderer::threads() const { return m_impl->pool.threads(); }
+
+}  // namespace gfxcore
