@@ -146,7 +146,7 @@ struct RenderScene {
 //   for smooth surfaces (roughness <= kMirrorRoughness), weighted by Fresnel-Schlick; a
 //   refraction for transmissive ones (Snell's law, total internal reflection, the exact
 //   dielectric Fresnel weight); alpha MASK and BLEND continue the ray; up to max_depth
-//   bounces. Camera rays skip back faces of single-sided materials, as rasterization culls
+//   bounces, and paths whose throughput falls below kMinPathWeight are not traced. Camera rays skip back faces of single-sided materials, as rasterization culls
 //   them; secondary rays see both sides.
 // - hybrid: primary visibility rasterized, then everything else ray traced from the hit
 //   points reconstructed from the visibility buffer (triangle, barycentrics).
@@ -160,6 +160,7 @@ GFXCORE_API const char* render_mode_name(RenderMode m) noexcept;
 GFXCORE_API RenderMode parse_render_mode(const char* name);
 
 inline constexpr float kMirrorRoughness = 0.1f;
+inline constexpr float kMinPathWeight = 1e-3f;
 
 struct RenderOptions {
   int width = 1280, height = 720;         // 1 .. kMaxFramebufferSize

@@ -36,7 +36,7 @@ namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr int kMaxLayers = 16;       // alpha / back-face continuations per path
-constexpr float kMinWeight = 1e-3f;  // paths below this throughput are not traced
+constexpr float kMinWeight = kMinPathWeight;
 
 double now() {
   using clock = std::chrono::steady_clock;
@@ -295,7 +295,9 @@ Surface RendererImpl::surface(const FrameContext& f, const HitRecord& h, const P
   const float b0 = 1.0f - h.u - h.v;
   Surface s;
   s.p = p0 * b0 + p1 * h.u + p2 * h.v;
-  const V3 ng = render::normalize(ngw);
+  // The front side: counter-clockwise in world space, clockwise under a mirroring
+  // transform (negative determinant: glTF's rule).
+  const V3 ng = render::normalize(ngw) * I.det_sign;
   s.front = dot(ng, path.d) < 0.0f;
   s.ng = s.front ? ng : -ng;
   s.material = mesh.material >= 0 ? &scene.materials[std::size_t(mesh.material)] : &default_material;
