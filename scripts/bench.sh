@@ -4,7 +4,8 @@
 # side-by-side ratios (NumPy for the vertex stage, Mesa llvmpipe for the rasterizer; the
 # Embree backend runs inside bench_bvh itself).
 #   bash scripts/bench.sh            all suites (about 10 minutes on 2 cores)
-#   bash scripts/bench.sh raster     one suite: transform, raster, shading, bvh
+#   bash scripts/bench.sh raster     one suite: transform, raster, shading, bvh, render
+# (render: frame times of gfxcore render's three modes, benchmarks/render_frames.py)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
@@ -14,9 +15,13 @@ source scripts/python-env.sh
 out=build/bench
 mkdir -p "$out"
 bin=build/test/benchmarks
-suites=("${@:-transform raster shading bvh}")
+suites=("${@:-transform raster shading bvh render}")
 for suite in ${suites[*]}; do
   echo "bench: $suite"
+  if [ "$suite" = render ]; then
+    "$PY" benchmarks/render_frames.py --json "$out/render_frames.json"
+    continue
+  fi
   "$bin/bench_$suite" --benchmark_out="$out/bench_$suite.json" --benchmark_out_format=json
   case "$suite" in
     transform) "$PY" benchmarks/peers/transform_numpy.py ;;

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The main job: installs everything, builds gfxcore into .venv, runs the demo.
+# The main job: installs everything, builds gfxcore into .venv, renders the default scene (gfxcore render).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
@@ -7,6 +7,6 @@ source scripts/python-env.sh
 echo "main: building and installing gfxcore (pip install .)"
 "$PY" -m pip install -q --disable-pip-version-check --no-build-isolation -C build-dir=build/main .
 gfxcore info
-out="$PWD/gfxcore-demo.png"
-gfxcore demo -o "$out"
+out="$PWD/gfxcore-render.png"
+gfxcore render -o "$out"
 echo "main: the image is $out"
