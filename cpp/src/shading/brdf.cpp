@@ -95,16 +95,24 @@ void metal_rough(std::size_t count, StridedView<const Vector3f> n, StridedView<c
   scalar::metal_rough(in, out);
 }
 
+// One sample: the width-1 kernel directly (every ISA rounds identically, and a single
+// sample gains nothing from dispatch or argument checks).
 CookTorrance cook_torrance(Vector3f n, Vector3f l, Vector3f v, float roughness, float f0) {
   CookTorrance r{};
-  cook_torrance(1, {&n, 1}, {&l, 1}, {&v, 1}, {&roughness, 1}, {&f0, 1}, &r.D, &r.F, &r.G, &r.f_r);
+  detail::Inputs in = inputs(1, {&n, 1}, {&l, 1}, {&v, 1}, {&roughness, 1});
+  in.f0 = bytes(&f0);
+  in.f0_stride = 0;
+  scalar::cook_torrance(in, {&r.D, &r.F, &r.G, &r.f_r});
   return r;
 }
 
 float metal_rough(Vector3f n, Vector3f l, Vector3f v, float base, float metalness, float roughness) {
   const Vector3f b{base, base, base};
   float out[3];
-  metal_rough(1, {&n, 1}, {&l, 1}, {&v, 1}, {&b, 1}, {&metalness, 1}, {&roughness, 1}, out);
+  detail::Inputs in = inputs(1, {&n, 1}, {&l, 1}, {&v, 1}, {&roughness, 1});
+  in.base = bytes(&b);
+  in.metalness = bytes(&metalness);
+  scalar::metal_rough(in, out);
   return out[0];
 }
 
