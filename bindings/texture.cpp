@@ -12,6 +12,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace gfxcore::py {
@@ -26,6 +27,20 @@ Wrap parse_wrap(const std::string& s) {
 
 const char* wrap_name(Wrap w) { return w == Wrap::repeat ? "repeat" : w == Wrap::clamp ? "clamp" : "mirror"; }
 
+// wrap= is one mode name for both axes or a (u, v) pair of names.
+std::pair<Wrap, Wrap> parse_wraps(nb::handle wrap) {
+  std::string one;
+  if (nb::try_cast(wrap, one)) return {parse_wrap(one), parse_wrap(one)};
+  nb::sequence seq;
+  std::string u, v;
+  if (!nb::try_cast(wrap, seq) || nb::len(seq) != 2 || !nb::try_cast(seq[0], u) || !nb::try_cast(seq[1], v)) {
+    PyErr_SetString(PyExc_TypeError, ("Texture(): wrap must be a mode name or a (u, v) pair of mode names (got " +
+                                      describe(wrap) + ")").c_str());
+    throw nb::python_error();
+  }
+  return {parse_wrap(u), parse_wrap(v)};
+}
+
 Filter parse_filter(const std::string& s) {
   if (s == "nearest") return Filter::nearest;
   if (s == "bilinear") return Filter::bilinear;
@@ -34,7 +49,7 @@ Filter parse_filter(const std::string& s) {
   throw std::invalid_argument("sample(): filter must be 'nearest', 'bilinear', 'trilinear' or 'anisotropic', got '" + s + "'");
 }
 
-Texture make_texture(nb::handle image, const std::string& wrap, bool mipmaps, std::optional<bool> srgb) {
+Texture make_texture(nb::handle image, nb::handle wrap, bool mipmaps, std::optional<bool> srgb) {
   nb::ndarray<nb::ro> probe;
   if (!nb::ndarray_check(image) || !nb::try_cast(image, probe, false)) {
     PyErr_SetString(PyExc_TypeError, ("Texture(): image must be an (H, W, C) or (H, W) uint8 or float32 array (got " +
@@ -50,15 +65,15 @@ Texture make_texture(nb::handle image, const std::string& wrap, bool mipmaps, st
   const ArraySpec spec{"Texture", "image", u8 ? nb::dtype<std::uint8_t>() : nb::dtype<float>(), "uint8 or float32", ndim, -1};
   const auto a = as_input(image, spec);
   const int h = int(a.shape(0)), w = int(a.shape(1)), c = ndim == 3 ? int(a.shape(2)) : 1;
-  const Wrap wr = parse_wrap(wrap);
+  const auto [wu, wv] = parse_wraps(wrap);
   const bool decode = srgb.value_or(u8);  // 8-bit images are sRGB unless told otherwise
   nb::gil_scoped_release release;
-  if (u8) return Texture::from_u8(static_cast<const std::uint8_t*>(a.data()), w, h, c, decode, wr, mipmaps);
-  if (!decode) return Texture(static_cast<const float*>(a.data()), w, h, c, wr, mipmaps);
+  if (u8) return Texture::from_u8(static_cast<const std::uint8_t*>(a.data()), w, h, c, decode, wu, wv, mipmaps);
+  if (!decode) return Texture(static_cast<const float*>(a.data()), w, h, c, wu, wv, mipmaps);
   std::vector<float> linear(static_cast<const float*>(a.data()), static_cast<const float*>(a.data()) + std::size_t(w) * h * c);
   for (std::size_t i = 0; i < linear.size(); ++i)
     if (int(i % std::size_t(c)) != 3) linear[i] = shading::srgb_decode(linear[i]);
-  return Texture(linear.data(), w, h, c, wr, mipmaps);
+  return Texture(linear.data(), w, h, c, wu, wv, mipmaps);
 }
 
 // (N, 2) float32 read in place, or one (2,) array-like repeated.
@@ -94,18 +109,28 @@ void bind_texture(nb::module_& m) {
                       "A texture with a box-filtered mip pyramid, sampled nearest, bilinear, trilinear or "
                       "anisotropic (see gfxcore/texture.h for the exact conventions).")
       .def("__init__",
-           [](Texture* self, nb::handle image, const std::string& wrap, bool mipmaps, std::optional<bool> srgb) {
+           [](Texture* self, nb::handle image, nb::handle wrap, bool mipmaps, std::optional<bool> srgb) {
              new (self) Texture(make_texture(image, wrap, mipmaps, srgb));
            },
            nb::arg("image"), nb::arg("wrap") = "repeat", nb::arg("mipmaps") = true, nb::arg("srgb") = nb::none(),
-           nb::sig("def __init__(self, image: numpy.typing.NDArray[numpy.uint8] | numpy.typing.NDArray[numpy.float32], wrap: str = 'repeat', mipmaps: bool = True, srgb: bool | None = None) -> None"),
+           nb::sig("def __init__(self, image: numpy.typing.NDArray[numpy.uint8] | numpy.typing.NDArray[numpy.float32], wrap: str | tuple[str, str] = 'repeat', mipmaps: bool = True, srgb: bool | None = None) -> None"),
            "From an (H, W, C) or (H, W) image, C in 1..4: uint8 (sRGB-encoded unless srgb=False; alpha "
            "is linear) or float32 (linear unless srgb=True). The texels are copied and decoded to linear "
-           "float once. wrap: 'repeat', 'clamp' or 'mirror'.")
+           "float once. wrap: 'repeat', 'clamp' or 'mirror' for both axes, or a (u, v) pair of them "
+           "(u along a row, v along a column; glTF's wrapS, wrapT).")
       .def_prop_ro("width", &Texture::width)
       .def_prop_ro("height", &Texture::height)
       .def_prop_ro("channels", &Texture::channels)
-      .def_prop_ro("wrap", [](const Texture& t) { return std::string(wrap_name(t.wrap())); })
+      .def_prop_ro(
+          "wrap",
+          [](const Texture& t) -> nb::object {
+            if (t.wrap_u() == t.wrap_v()) return nb::str(wrap_name(t.wrap_u()));
+            return nb::make_tuple(wrap_name(t.wrap_u()), wrap_name(t.wrap_v()));
+          },
+          nb::sig("def wrap(self) -> str | tuple[str, str]"),
+          "The wrap mode: one name when both axes agree, else the (u, v) pair.")
+      .def_prop_ro("wrap_u", [](const Texture& t) { return std::string(wrap_name(t.wrap_u())); })
+      .def_prop_ro("wrap_v", [](const Texture& t) { return std::string(wrap_name(t.wrap_v())); })
       .def_prop_ro(
           "levels",
           [](nb::pointer_and_handle<Texture> self) {

@@ -135,6 +135,42 @@ def test_nearest_bilinear_trilinear_match_numpy(mode):
     np.testing.assert_allclose(got, np_trilinear(tex.levels, uv, lam, mode), atol=1e-5)
 
 
+@pytest.mark.parametrize("mode_u,mode_v", [("mirror", "clamp"), ("clamp", "repeat"), ("repeat", "mirror")])
+def test_per_axis_wrap_matches_numpy(mode_u, mode_v):
+    """wrap=(u, v): u along a row (columns, x), v along a column (rows, y); glTF's wrapS / wrapT."""
+    rng = np.random.default_rng(11)
+    img = rng.random((5, 7, 2)).astype(np.float32)
+    tex = gc.Texture(img, wrap=(mode_u, mode_v), mipmaps=False)
+    assert tex.wrap == (mode_u, mode_v)
+    assert (tex.wrap_u, tex.wrap_v) == (mode_u, mode_v)
+    assert tex.levels[0].shape == (5, 7, 2) and len(tex.levels) == 1
+    uv = rng.uniform(-2.0, 3.0, (500, 2)).astype(np.float32)
+    i = wrap_index(np.floor(uv[:, 0] * 7).astype(int), 7, mode_u)
+    j = wrap_index(np.floor(uv[:, 1] * 5).astype(int), 5, mode_v)
+    np.testing.assert_array_equal(tex.sample(uv, filter="nearest"), img[j, i])
+    x, y = uv[:, 0].astype(np.float64) * 7 - 0.5, uv[:, 1].astype(np.float64) * 5 - 0.5
+    x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
+    ax, ay = (x - x0)[:, None], (y - y0)[:, None]
+    i0, i1 = wrap_index(x0, 7, mode_u), wrap_index(x0 + 1, 7, mode_u)
+    j0, j1 = wrap_index(y0, 5, mode_v), wrap_index(y0 + 1, 5, mode_v)
+    ref = (img[j0, i0] * (1 - ax) + img[j0, i1] * ax) * (1 - ay) + (img[j1, i0] * (1 - ax) + img[j1, i1] * ax) * ay
+    np.testing.assert_allclose(tex.sample(uv, filter="bilinear"), ref, atol=2e-6)
+
+
+def test_wrap_argument_forms():
+    img = np.zeros((4, 4), np.float32)
+    assert gc.Texture(img).wrap == "repeat"
+    assert gc.Texture(img, wrap="mirror").wrap == "mirror"
+    assert gc.Texture(img, wrap=("clamp", "clamp")).wrap == "clamp"
+    assert gc.Texture(img, wrap=["clamp", "mirror"]).wrap == ("clamp", "mirror")
+    with pytest.raises(ValueError, match="wrap"):
+        gc.Texture(img, wrap=("clamp", "tile"))
+    with pytest.raises(TypeError, match="wrap"):
+        gc.Texture(img, wrap=("clamp",))
+    with pytest.raises(TypeError, match="wrap"):
+        gc.Texture(img, wrap=3)
+
+
 def test_anisotropic_matches_numpy():
     rng = np.random.default_rng(9)
     tex = gc.Texture(rng.random((64, 64, 1)).astype(np.float32))

@@ -17,7 +17,9 @@
 //   samples of levels floor(lambda) and floor(lambda) + 1 by the fraction of lambda.
 //   Anisotropic filtering takes N = min(ceil(long / short), max_anisotropy) trilinear
 //   samples spread along the long axis of the footprint, at the level of long / N.
-// - Wrap modes: repeat, clamp (to the edge texel), mirror (mirrored repeat).
+// - Wrap modes: repeat, clamp (to the edge texel), mirror (mirrored repeat), chosen per
+//   axis (u: columns, v: rows; glTF's wrapS / wrapT). The one-mode constructors use it for
+//   both axes.
 // Thread safety: a Texture is immutable after construction; sampling is safe from any
 // number of threads.
 #pragma once
@@ -43,15 +45,21 @@ class GFXCORE_API Texture {
  public:
   // From linear float texels, row-major (height, width, channels), 1 <= channels <= 4.
   Texture(const float* texels, int width, int height, int channels, Wrap wrap = Wrap::repeat, bool mipmaps = true);
+  // The same with a wrap mode per axis: wrap_u along a row (x), wrap_v along a column (y).
+  Texture(const float* texels, int width, int height, int channels, Wrap wrap_u, Wrap wrap_v, bool mipmaps = true);
   // From 8-bit texels; `srgb` decodes them with the sRGB transfer function (except a
   // fourth, alpha channel, which is always linear), otherwise they are value / 255.
   static Texture from_u8(const std::uint8_t* texels, int width, int height, int channels, bool srgb,
                          Wrap wrap = Wrap::repeat, bool mipmaps = true);
+  static Texture from_u8(const std::uint8_t* texels, int width, int height, int channels, bool srgb, Wrap wrap_u,
+                         Wrap wrap_v, bool mipmaps = true);
 
   int width() const;
   int height() const;
   int channels() const;
-  Wrap wrap() const;
+  Wrap wrap() const;  // = wrap_u() (the mode of both axes unless they differ)
+  Wrap wrap_u() const;
+  Wrap wrap_v() const;
   int levels() const;
   int level_width(int level) const;
   int level_height(int level) const;
@@ -77,7 +85,7 @@ class GFXCORE_API Texture {
   void build(bool mipmaps);
   friend struct TextureSampler;
   int m_channels = 0;
-  Wrap m_wrap = Wrap::repeat;
+  Wrap m_wrap_u = Wrap::repeat, m_wrap_v = Wrap::repeat;
   std::vector<Level> m_levels;
   std::shared_ptr<std::vector<float>> m_texels;
 };

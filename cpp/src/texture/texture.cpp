@@ -61,7 +61,10 @@ int floor_index(float x) {
 
 }  // namespace
 
-Texture::Texture(const float* texels, int width, int height, int channels, Wrap wrap, bool mipmaps) {
+Texture::Texture(const float* texels, int width, int height, int channels, Wrap wrap, bool mipmaps)
+    : Texture(texels, width, height, channels, wrap, wrap, mipmaps) {}
+
+Texture::Texture(const float* texels, int width, int height, int channels, Wrap wrap_u, Wrap wrap_v, bool mipmaps) {
   if (width < 1 || height < 1 || width > kMaxSize || height > kMaxSize)
     throw std::invalid_argument("Texture: width and height must be in 1.." + std::to_string(kMaxSize) + ", got " +
                                 std::to_string(width) + "x" + std::to_string(height));
@@ -69,7 +72,8 @@ Texture::Texture(const float* texels, int width, int height, int channels, Wrap 
     throw std::invalid_argument("Texture: channels must be 1 to 4, got " + std::to_string(channels));
   if (texels == nullptr) throw std::invalid_argument("Texture: texels is null");
   m_channels = channels;
-  m_wrap = wrap;
+  m_wrap_u = wrap_u;
+  m_wrap_v = wrap_v;
   const std::size_t n = std::size_t(width) * height * channels;
   m_texels = std::make_shared<std::vector<float>>(texels, texels + n);
   for (float t : *m_texels)
@@ -82,6 +86,11 @@ Texture::Texture(const float* texels, int width, int height, int channels, Wrap 
 
 Texture Texture::from_u8(const std::uint8_t* texels, int width, int height, int channels, bool srgb, Wrap wrap,
                          bool mipmaps) {
+  return from_u8(texels, width, height, channels, srgb, wrap, wrap, mipmaps);
+}
+
+Texture Texture::from_u8(const std::uint8_t* texels, int width, int height, int channels, bool srgb, Wrap wrap_u,
+                         Wrap wrap_v, bool mipmaps) {
   if (texels == nullptr) throw std::invalid_argument("Texture: texels is null");
   if (width < 1 || height < 1 || width > kMaxSize || height > kMaxSize || channels < 1 || channels > 4)
     throw std::invalid_argument("Texture: bad size " + std::to_string(width) + "x" + std::to_string(height) + "x" +
@@ -94,7 +103,7 @@ Texture Texture::from_u8(const std::uint8_t* texels, int width, int height, int 
   const std::size_t n = std::size_t(width) * height * channels;
   std::vector<float> linear(n);
   for (std::size_t i = 0; i < n; ++i) linear[i] = lut[(i % std::size_t(channels)) == 3 ? 0 : 1][texels[i]];
-  return Texture(linear.data(), width, height, channels, wrap, mipmaps);
+  return Texture(linear.data(), width, height, channels, wrap_u, wrap_v, mipmaps);
 }
 
 void Texture::build(bool mipmaps) {
@@ -135,7 +144,9 @@ void Texture::build(bool mipmaps) {
 int Texture::width() const { return m_levels[0].width; }
 int Texture::height() const { return m_levels[0].height; }
 int Texture::channels() const { return m_channels; }
-Wrap Texture::wrap() const { return m_wrap; }
+Wrap Texture::wrap() const { return m_wrap_u; }
+Wrap Texture::wrap_u() const { return m_wrap_u; }
+Wrap Texture::wrap_v() const { return m_wrap_v; }
 int Texture::levels() const { return int(m_levels.size()); }
 
 int Texture::level_width(int level) const {
@@ -161,12 +172,12 @@ float Texture::mip_level(Vec2f dx, Vec2f dy) const {
 struct TextureSampler {
   const Texture::Level* level;
   int channels;
-  Wrap wrap;
+  Wrap wrap_u, wrap_v;
   int count;
   float width0, height0;
 
   explicit TextureSampler(const Texture& t)
-      : level(t.m_levels.data()), channels(t.m_channels), wrap(t.m_wrap), count(int(t.m_levels.size())),
+      : level(t.m_levels.data()), channels(t.m_channels), wrap_u(t.m_wrap_u), wrap_v(t.m_wrap_v), count(int(t.m_levels.size())),
         width0(float(t.m_levels[0].width)), height0(float(t.m_levels[0].height)) {}
 
   float mip_level(Vec2f dx, Vec2f dy) const {
@@ -175,8 +186,8 @@ struct TextureSampler {
 
   void nearest(int k, float u, float v, float* out) const {
     const int w = level[k].width, h = level[k].height;
-    const int i = wrap_index(floor_index(u * float(w)), w, wrap);
-    const int j = wrap_index(floor_index(v * float(h)), h, wrap);
+    const int i = wrap_index(floor_index(u * float(w)), w, wrap_u);
+    const int j = wrap_index(floor_index(v * float(h)), h, wrap_v);
     const float* t = level[k].data + (std::size_t(j) * w + i) * channels;
     for (int c = 0; c < channels; ++c) out[c] = t[c];
   }
@@ -187,8 +198,8 @@ struct TextureSampler {
     const int x0 = floor_index(x), y0 = floor_index(y);
     // The weights from the clamped coordinates, so that they stay in [0, 1].
     const float ax = clamp_coordinate(x) - static_cast<float>(x0), ay = clamp_coordinate(y) - static_cast<float>(y0);
-    const int i0 = wrap_index(x0, w, wrap), i1 = wrap_index(x0 + 1, w, wrap);
-    const int j0 = wrap_index(y0, h, wrap), j1 = wrap_index(y0 + 1, h, wrap);
+    const int i0 = wrap_index(x0, w, wrap_u), i1 = wrap_index(x0 + 1, w, wrap_u);
+    const int j0 = wrap_index(y0, h, wrap_v), j1 = wrap_index(y0 + 1, h, wrap_v);
     const float* base = level[k].data;
     const float* t00 = base + (std::size_t(j0) * w + i0) * channels;
     const float* t10 = base + (std::size_t(j0) * w + i1) * channels;
