@@ -18,7 +18,8 @@ add_library(gfxcore SHARED
   src/bvh/intersect.cpp
   src/bvh/wide_bvh.cpp
   src/scene/scene.cpp
-  src/scene/native_backend.cpp)
+  src/scene/native_backend.cpp
+  src/render/render_scene.cpp)
 add_library(gfxcore::gfxcore ALIAS gfxcore)
 gfxcore_add_isa_kernels(gfxcore src/math/project src/raster/tile src/raster/vertex src/shading/brdf src/shading/shade
   src/scene/trace)

@@ -120,6 +120,9 @@ struct RenderScene {
   std::vector<SceneLight> lights;
   std::vector<Camera> cameras;
   std::string source;  // the file it was loaded from, if any
+  // What a loader skipped or approximated (e.g. glTF point and line primitives, spot lights
+  // loaded as point lights), one message each; collected, never printed.
+  std::vector<std::string> warnings;
 
   // Axis-aligned world bounds of every instanced mesh: {min, max}; empty scenes give
   // min > max (+inf, -inf).
