@@ -53,12 +53,12 @@ else()
   set_target_properties(gfxcore PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 endif()
 
-# Image files: a library of its own, so that only programs that read or write images load
+# Image and glTF files: a library of its own, so that only programs that read or write images load
 # OpenImageIO (which maps a few hundred shared libraries at start-up).
-add_library(gfxcore_io SHARED src/io/image.cpp)
+add_library(gfxcore_io SHARED src/io/image.cpp src/io/gltf.cpp src/io/gltf_accessor.cpp)
 add_library(gfxcore::io ALIAS gfxcore_io)
 set_target_properties(gfxcore_io PROPERTIES EXPORT_NAME io)
-target_link_libraries(gfxcore_io PUBLIC gfxcore PRIVATE PkgConfig::OIIO)
+target_link_libraries(gfxcore_io PUBLIC gfxcore PRIVATE PkgConfig::OIIO TinyGLTF::TinyGLTF)
 target_compile_options(gfxcore_io PRIVATE -Wall -Wextra)
 if(SKBUILD)
   set_target_properties(gfxcore_io PROPERTIES INSTALL_RPATH "$ORIGIN")

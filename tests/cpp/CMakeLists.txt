@@ -10,6 +10,9 @@ gfxcore_add_test(test_cpu)
 gfxcore_add_test(test_raster)
 gfxcore_add_test(test_shading)
 gfxcore_add_test(test_bvh)
+gfxcore_add_test(test_gltf)
+target_link_libraries(test_gltf PRIVATE gfxcore::io)
+target_compile_definitions(test_gltf PRIVATE GFXCORE_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data")
 
 # The C++ package as a user meets it: install this tree into a staging prefix, then
 # configure, build and run tests/consumer against it with find_package(gfxcore).

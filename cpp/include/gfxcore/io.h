@@ -1,4 +1,5 @@
-// gfxcore/io.h: reading and writing images through OpenImageIO (library gfxcore::io).
+// gfxcore/io.h: reading and writing images through OpenImageIO, and loading glTF 2.0
+// scenes through tinygltf (library gfxcore::io).
 //
 // A separate library (libgfxcore_io) so that programs that do not touch image files do
 // not load OpenImageIO and its dependencies. Pixels are row-major (height, width,
@@ -6,8 +7,10 @@
 #pragma once
 
 #include <gfxcore/export.h>
+#include <gfxcore/render.h>
 
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -32,5 +35,33 @@ GFXCORE_API Image read_image(const std::string& path);
 // std::invalid_argument for bad sizes, std::runtime_error naming the file on failure.
 GFXCORE_API void write_image(const std::string& path, const void* pixels, int width, int height, int channels,
                              PixelType type);
+
+// A file that could not be read (missing, unreadable, empty): the file itself or one it
+// references (a glTF buffer or image). Other bad data throws plain std::runtime_error.
+struct FileError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Loads a glTF 2.0 file (.gltf with external or data: URI buffers and images, or .glb) into
+// a RenderScene, through tinygltf; images are decoded once by OpenImageIO.
+// - Meshes: every triangle primitive (mode 4; strips 5 and fans 6 become triangle lists)
+//   is one Mesh with its material; points and lines are skipped with a warning. Indices
+//   of any width; strided, interleaved, normalized and sparse accessors. Positions,
+//   normals and tangents as stored (object space); missing normals stay empty.
+// - The default scene's nodes (scene, else scene 0, else every root node): each node with
+//   a mesh gives one Instance per Mesh of it, with the node's world transform (composed in
+//   double precision; a negative determinant is kept as is). EXT_mesh_gpu_instancing
+//   gives one Instance per instance and Mesh. Nodes with a camera or a KHR_lights_punctual
+//   light give a Camera or SceneLight (spot lights become point lights, with a warning).
+// - Materials: metallic-roughness with every texture slot, alpha mode, double-sidedness,
+//   KHR_materials_unlit / _transmission / _ior / _emissive_strength. One Texture per
+//   (image, sampler, color space); 16-bit images become float textures.
+// Errors name the file and what is wrong: FileError when a file cannot be read, otherwise
+// std::runtime_error (malformed JSON, an accessor out of its buffer, an index past the
+// vertex count, an attribute count mismatch, an unsupported extension in
+// extensionsRequired, an undecodable image). Malformed input never reads out of bounds.
+// Thread safety: calls may run concurrently. Cost: linear in the file size, plus decoding
+// and mip generation of the used images.
+GFXCORE_API RenderScene load_gltf(const std::string& path);
 
 }  // namespace gfxcore::io

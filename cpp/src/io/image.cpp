@@ -1,8 +1,12 @@
 // Image files through OpenImageIO (gfxcore/io.h).
 #include <gfxcore/io.h>
 
+#include "image_decode.h"
+
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
+#include <cstring>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -14,15 +18,15 @@ namespace {
   throw std::runtime_error(what + " '" + path + "': " + (why.empty() ? std::string("unknown error") : why));
 }
 
-}  // namespace
-
-Image read_image(const std::string& path) {
-  // Pixels as stored: no premultiplication by alpha (OpenImageIO's default for PNG).
+// Pixels as stored: no premultiplication by alpha (OpenImageIO's default for PNG).
+OIIO::ImageSpec read_config() {
   OIIO::ImageSpec config;
   config.attribute("oiio:UnassociatedAlpha", 1);
-  auto in = OIIO::ImageInput::open(path, &config);
-  if (!in) fail(path, "cannot read", OIIO::geterror());
-  const OIIO::ImageSpec& spec = in->spec();
+  return config;
+}
+
+Image read_pixels(OIIO::ImageInput& in, const std::string& path) {
+  const OIIO::ImageSpec& spec = in.spec();
   Image img;
   img.width = spec.width;
   img.height = spec.height;
@@ -32,9 +36,50 @@ Image read_image(const std::string& path) {
   img.type = u8 ? PixelType::u8 : PixelType::f32;
   const OIIO::TypeDesc out = u8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT;
   img.bytes.resize(std::size_t(img.width) * img.height * img.channels * (u8 ? 1 : 4));
-  if (!in->read_image(0, 0, 0, img.channels, out, img.bytes.data())) fail(path, "cannot read", in->geterror());
-  in->close();
+  if (!in.read_image(0, 0, 0, img.channels, out, img.bytes.data())) fail(path, "cannot read", in.geterror());
+  in.close();
   return img;
+}
+
+// The file name extension OpenImageIO picks its reader by, from the data's signature.
+const char* extension_of(const std::uint8_t* data, std::size_t size) {
+  auto starts = [&](const char* magic, std::size_t n) { return size >= n && std::memcmp(data, magic, n) == 0; };
+  if (starts("\x89PNG\r\n\x1a\n", 8)) return ".png";
+  if (starts("\xff\xd8\xff", 3)) return ".jpg";
+  if (size >= 12 && starts("RIFF", 4) && std::memcmp(data + 8, "WEBP", 4) == 0) return ".webp";
+  if (starts("BM", 2)) return ".bmp";
+  if (starts("GIF8", 4)) return ".gif";
+  return nullptr;
+}
+
+}  // namespace
+
+Image read_image(const std::string& path) {
+  const OIIO::ImageSpec config = read_config();
+  auto in = OIIO::ImageInput::open(path, &config);
+  if (!in) fail(path, "cannot read", OIIO::geterror());
+  return read_pixels(*in, path);
+}
+
+Image decode_image(const std::string& label, const std::uint8_t* data, std::size_t size) {
+  const char* ext = extension_of(data, size);
+  if (ext == nullptr) fail(label, "cannot decode", "not a PNG, JPEG, WebP, BMP or GIF image");
+  // OpenImageIO 2.4 takes the proxy from the open() configuration (it resets one given to
+  // create() alone).
+  OIIO::Filesystem::IOMemReader reader(data, size);
+  OIIO::ImageSpec config = read_config();
+  void* proxy = &reader;
+  config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy);
+  const std::string name = std::string("memory") + ext;
+  auto in = OIIO::ImageInput::create(name, false, &config, &reader);
+  if (!in) fail(label, "cannot decode", OIIO::geterror());
+  OIIO::ImageSpec opened;
+  if (!in->open(name, opened, config)) fail(label, "cannot decode", in->geterror());
+  const OIIO::ImageSpec& spec = in->spec();
+  if (spec.width > kMaxImageSize || spec.height > kMaxImageSize || spec.depth > 1)
+    fail(label, "cannot decode", "image of " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
+                                     " pixels is larger than " + std::to_string(kMaxImageSize) + " on a side");
+  return read_pixels(*in, label);
 }
 
 void write_image(const std::string& path, const void* pixels, int width, int height, int channels, PixelType type) {
