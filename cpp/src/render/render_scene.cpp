@@ -1,4 +1,4 @@
-// RenderScene's bounds and consistency checks (gfxcore/render.h).
+// RenderScene: world bounds and the consistency check (gfxcore/render.h).
 #include <gfxcore/render.h>
 
 #include <algorithm>
@@ -8,119 +8,146 @@
 #include <string>
 
 namespace gfxcore {
-
 namespace {
 
-bool finite(float v) { return std::isfinite(v); }
+[[noreturn]] void invalid(const std::string& what) { throw std::invalid_argument("RenderScene::validate: " + what); }
 
-std::string mesh_name(const RenderScene& s, std::size_t i) {
-  return "mesh " + std::to_string(i) + (s.meshes[i].name.empty() ? "" : " ('" + s.meshes[i].name + "')");
+bool finite(float x) { return std::isfinite(x); }
+template <std::size_t N>
+bool finite(const std::array<float, N>& a) {
+  return std::all_of(a.begin(), a.end(), [](float x) { return std::isfinite(x); });
+}
+bool finite(const Mat4& m) {
+  return std::all_of(m.m.begin(), m.m.end(), [](double x) { return std::isfinite(x); });
+}
+
+std::string mesh_label(std::size_t i, const Mesh& m) {
+  return "mesh " + std::to_string(i) + (m.name.empty() ? std::string() : " '" + m.name + "'");
 }
 
 template <class T>
-void check_size(const RenderScene& s, std::size_t i, const std::vector<T>& v, const char* what) {
-  const std::size_t n = s.meshes[i].positions.size();
-  if (!v.empty() && v.size() != n)
-    throw std::invalid_argument(mesh_name(s, i) + ": " + what + " has " + std::to_string(v.size()) +
-                                " entries for " + std::to_string(n) + " positions");
+void check_attribute(std::size_t i, const Mesh& m, const std::vector<T>& a, const char* name) {
+  if (!a.empty() && a.size() != m.positions.size())
+    invalid(mesh_label(i, m) + ": " + name + " has " + std::to_string(a.size()) + " entries for " +
+            std::to_string(m.positions.size()) + " positions");
 }
 
-void check_texture(const RenderScene& s, const TextureRef& r, std::size_t material, const char* what) {
-  if (r.texture < -1 || r.texture >= static_cast<std::int32_t>(s.textures.size()))
-    throw std::invalid_argument("material " + std::to_string(material) + ": " + what + " refers to texture " +
-                                std::to_string(r.texture) + " of " + std::to_string(s.textures.size()));
-  if (r.valid() && (r.texcoord < 0 || r.texcoord > 1))
-    throw std::invalid_argument("material " + std::to_string(material) + ": " + what + " reads texcoord " +
-                                std::to_string(r.texcoord) + " (0 or 1)");
+void check_mesh(std::size_t i, const Mesh& m, std::size_t materials) {
+  if (m.positions.empty() || m.triangles.empty()) invalid(mesh_label(i, m) + " has no positions or no triangles");
+  check_attribute(i, m, m.normals, "normals");
+  check_attribute(i, m, m.tangents, "tangents");
+  check_attribute(i, m, m.uv0, "uv0");
+  check_attribute(i, m, m.uv1, "uv1");
+  check_attribute(i, m, m.colors, "colors");
+  if (m.material < -1 || (m.material >= 0 && std::size_t(m.material) >= materials))
+    invalid(mesh_label(i, m) + ": material " + std::to_string(m.material) + " out of range (" +
+            std::to_string(materials) + " materials)");
+  for (std::size_t t = 0; t < m.triangles.size(); ++t)
+    for (std::uint32_t v : m.triangles[t])
+      if (v >= m.positions.size())
+        invalid(mesh_label(i, m) + ": triangle " + std::to_string(t) + " has index " + std::to_string(v) + " >= " +
+                std::to_string(m.positions.size()) + " positions");
+  for (const Point3f& p : m.positions)
+    if (!finite(p.x) || !finite(p.y) || !finite(p.z)) invalid(mesh_label(i, m) + ": non-finite position");
+  for (const Vector3f& n : m.normals)
+    if (!finite(n.x) || !finite(n.y) || !finite(n.z)) invalid(mesh_label(i, m) + ": non-finite normal");
+  for (const auto& t : m.tangents)
+    if (!finite(t)) invalid(mesh_label(i, m) + ": non-finite tangent");
+  for (const auto* uv : {&m.uv0, &m.uv1})
+    for (const Vec2f& p : *uv)
+      if (!finite(p.x) || !finite(p.y)) invalid(mesh_label(i, m) + ": non-finite texture coordinate");
+  for (const auto& c : m.colors)
+    if (!finite(c)) invalid(mesh_label(i, m) + ": non-finite color");
+}
+
+void check_ref(std::size_t i, const TextureRef& r, const char* slot, std::size_t textures) {
+  if (r.texture < -1 || (r.texture >= 0 && std::size_t(r.texture) >= textures))
+    invalid("material " + std::to_string(i) + ": " + slot + " texture " + std::to_string(r.texture) +
+            " out of range (" + std::to_string(textures) + " textures)");
+  if (r.texture >= 0 && r.texcoord != 0 && r.texcoord != 1)
+    invalid("material " + std::to_string(i) + ": " + slot + " texcoord must be 0 or 1, got " +
+            std::to_string(r.texcoord));
+}
+
+void check_material(std::size_t i, const SurfaceMaterial& m, std::size_t textures) {
+  check_ref(i, m.base_color_texture, "base color", textures);
+  check_ref(i, m.metallic_roughness_texture, "metallic-roughness", textures);
+  check_ref(i, m.emissive_texture, "emissive", textures);
+  check_ref(i, m.normal_texture, "normal", textures);
+  check_ref(i, m.occlusion_texture, "occlusion", textures);
+  const bool ok = finite(m.base_color) && finite(m.emissive) && finite(m.metallic) && finite(m.roughness) &&
+                  finite(m.normal_scale) && finite(m.occlusion_strength) && finite(m.alpha_cutoff) &&
+                  finite(m.transmission) && finite(m.ior);
+  if (!ok) invalid("material " + std::to_string(i) + " '" + m.name + "': non-finite factor");
+}
+
+void check_camera(std::size_t i, const Camera& c) {
+  const std::string label = "camera " + std::to_string(i) + " '" + c.name + "': ";
+  if (!finite(c.camera_to_world)) invalid(label + "non-finite camera_to_world");
+  if (!(c.znear < c.zfar) || std::isnan(c.znear) || !std::isfinite(c.aspect) || c.aspect < 0)
+    invalid(label + "needs znear < zfar and aspect >= 0, got znear " + std::to_string(c.znear) + ", zfar " +
+            std::to_string(c.zfar) + ", aspect " + std::to_string(c.aspect));
+  if (c.type == Camera::Type::perspective && (!(c.yfov_deg > 0 && c.yfov_deg < 180) || !(c.znear > 0)))
+    invalid(label + "perspective needs 0 < yfov < 180 degrees and znear > 0, got yfov " +
+            std::to_string(c.yfov_deg) + ", znear " + std::to_string(c.znear));
+  if (c.type == Camera::Type::orthographic &&
+      (!(c.xmag != 0 && std::isfinite(c.xmag)) || !(c.ymag != 0 && std::isfinite(c.ymag)) || !std::isfinite(c.zfar)))
+    invalid(label + "orthographic needs finite non-zero xmag, ymag and a finite zfar");
 }
 
 }  // namespace
 
 std::array<Point3f, 2> RenderScene::bounds() const {
-  constexpr float inf = std::numeric_limits<float>::infinity();
-  std::vector<std::array<float, 6>> object(meshes.size());
-  for (std::size_t i = 0; i < meshes.size(); ++i) {
-    std::array<float, 6> b{inf, inf, inf, -inf, -inf, -inf};
-    for (const Point3f& p : meshes[i].positions) {
-      b[0] = std::min(b[0], p.x), b[1] = std::min(b[1], p.y), b[2] = std::min(b[2], p.z);
-      b[3] = std::max(b[3], p.x), b[4] = std::max(b[4], p.y), b[5] = std::max(b[5], p.z);
-    }
-    object[i] = b;
-  }
-  std::array<Point3f, 2> r{Point3f{inf, inf, inf}, Point3f{-inf, -inf, -inf}};
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  double lo[3] = {kInf, kInf, kInf}, hi[3] = {-kInf, -kInf, -kInf};
   for (const Instance& inst : instances) {
-    const auto& b = object[inst.mesh];
-    if (!(b[0] <= b[3])) continue;
-    // The world box of the object box: per row, the center plus the absolute extents.
-    const double c[3] = {0.5 * (double(b[0]) + b[3]), 0.5 * (double(b[1]) + b[4]), 0.5 * (double(b[2]) + b[5])};
-    const double e[3] = {0.5 * (double(b[3]) - b[0]), 0.5 * (double(b[4]) - b[1]), 0.5 * (double(b[5]) - b[2])};
-    const Mat4& m = inst.transform;
-    for (int row = 0; row < 3; ++row) {
-      double center = m(row, 3), extent = 0.0;
-      for (int k = 0; k < 3; ++k) {
-        center += m(row, k) * c[k];
-        extent += std::abs(m(row, k)) * e[k];
+    if (inst.mesh >= meshes.size()) continue;  // validate() reports it
+    const Mat4& t = inst.transform;
+    for (const Point3f& p : meshes[inst.mesh].positions)
+      for (int r = 0; r < 3; ++r) {
+        const double w = t(r, 0) * p.x + t(r, 1) * p.y + t(r, 2) * p.z + t(r, 3);
+        lo[r] = std::min(lo[r], w);
+        hi[r] = std::max(hi[r], w);
       }
-      // Round outward so that the float box contains the double one.
-      const float lo = std::nextafter(static_cast<float>(center - extent), -inf);
-      const float hi = std::nextafter(static_cast<float>(center + extent), inf);
-      float* rmin = row == 0 ? &r[0].x : row == 1 ? &r[0].y : &r[0].z;
-      float* rmax = row == 0 ? &r[1].x : row == 1 ? &r[1].y : &r[1].z;
-      *rmin = std::min(*rmin, lo);
-      *rmax = std::max(*rmax, hi);
-    }
   }
-  return r;
+  // Rounded outwards, so the float box contains every double-precision world point.
+  auto down = [](double x) {
+    const float f = float(x);
+    return double(f) > x ? std::nextafter(f, -std::numeric_limits<float>::infinity()) : f;
+  };
+  auto up = [](double x) {
+    const float f = float(x);
+    return double(f) < x ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
+  };
+  return {Point3f{down(lo[0]), down(lo[1]), down(lo[2])}, Point3f{up(hi[0]), up(hi[1]), up(hi[2])}};
 }
 
 void RenderScene::validate() const {
-  for (std::size_t i = 0; i < meshes.size(); ++i) {
-    const Mesh& m = meshes[i];
-    if (m.positions.empty() || m.triangles.empty())
-      throw std::invalid_argument(mesh_name(*this, i) + " has no positions or no triangles");
-    for (const Point3f& p : m.positions)
-      if (!finite(p.x) || !finite(p.y) || !finite(p.z))
-        throw std::invalid_argument(mesh_name(*this, i) + " has a non-finite position");
-    check_size(*this, i, m.normals, "normals");
-    check_size(*this, i, m.tangents, "tangents");
-    check_size(*this, i, m.uv0, "uv0");
-    check_size(*this, i, m.uv1, "uv1");
-    check_size(*this, i, m.colors, "colors");
-    for (std::size_t t = 0; t < m.triangles.size(); ++t)
-      for (std::uint32_t v : m.triangles[t])
-        if (v >= m.positions.size())
-          throw std::invalid_argument(mesh_name(*this, i) + ": triangle " + std::to_string(t) + " uses vertex " +
-                                      std::to_string(v) + " of " + std::to_string(m.positions.size()));
-    if (m.material < -1 || m.material >= static_cast<std::int32_t>(materials.size()))
-      throw std::invalid_argument(mesh_name(*this, i) + " uses material " + std::to_string(m.material) + " of " +
-                                  std::to_string(materials.size()));
-  }
-  for (std::size_t i = 0; i < materials.size(); ++i) {
-    const SurfaceMaterial& m = materials[i];
-    check_texture(*this, m.base_color_texture, i, "base_color_texture");
-    check_texture(*this, m.metallic_roughness_texture, i, "metallic_roughness_texture");
-    check_texture(*this, m.emissive_texture, i, "emissive_texture");
-    check_texture(*this, m.normal_texture, i, "normal_texture");
-    check_texture(*this, m.occlusion_texture, i, "occlusion_texture");
-  }
+  for (std::size_t i = 0; i < meshes.size(); ++i) check_mesh(i, meshes[i], materials.size());
+  for (std::size_t i = 0; i < materials.size(); ++i) check_material(i, materials[i], textures.size());
   for (std::size_t i = 0; i < textures.size(); ++i)
-    if (!textures[i].texture) throw std::invalid_argument("texture " + std::to_string(i) + " is empty");
+    if (!textures[i].texture) invalid("texture " + std::to_string(i) + " '" + textures[i].name + "' is null");
   for (std::size_t i = 0; i < instances.size(); ++i) {
     const Instance& inst = instances[i];
     if (inst.mesh >= meshes.size())
-      throw std::invalid_argument("instance " + std::to_string(i) + " places mesh " + std::to_string(inst.mesh) +
-                                  " of " + std::to_string(meshes.size()));
+      invalid("instance " + std::to_string(i) + " '" + inst.name + "': mesh " + std::to_string(inst.mesh) +
+              " out of range (" + std::to_string(meshes.size()) + " meshes)");
+    if (!finite(inst.transform)) invalid("instance " + std::to_string(i) + " '" + inst.name + "': non-finite transform");
     const Mat4& t = inst.transform;
-    for (double v : t.m)
-      if (!std::isfinite(v)) throw std::invalid_argument("instance " + std::to_string(i) + " has a non-finite transform");
     if (t(3, 0) != 0.0 || t(3, 1) != 0.0 || t(3, 2) != 0.0 || t(3, 3) != 1.0)
-      throw std::invalid_argument("instance " + std::to_string(i) + ": the transform is not affine (last row must be 0 0 0 1)");
+      invalid("instance " + std::to_string(i) + " '" + inst.name + "': the transform is not affine (last row must be 0 0 0 1)");
     const double det = t(0, 0) * (t(1, 1) * t(2, 2) - t(1, 2) * t(2, 1)) -
                        t(0, 1) * (t(1, 0) * t(2, 2) - t(1, 2) * t(2, 0)) +
                        t(0, 2) * (t(1, 0) * t(2, 1) - t(1, 1) * t(2, 0));
-    if (det == 0.0 || !std::isfinite(det))
-      throw std::invalid_argument("instance " + std::to_string(i) + ": the transform is singular");
+    if (det == 0.0 || !std::isfinite(det)) invalid("instance " + std::to_string(i) + " '" + inst.name + "': the transform is singular");
   }
+  for (std::size_t i = 0; i < lights.size(); ++i) {
+    const SceneLight& l = lights[i];
+    const bool ok = finite(l.position.x) && finite(l.position.y) && finite(l.position.z) && finite(l.direction.x) &&
+                    finite(l.direction.y) && finite(l.direction.z) && finite(l.color) && finite(l.intensity);
+    if (!ok) invalid("light " + std::to_string(i) + " '" + l.name + "': non-finite data");
+  }
+  for (std::size_t i = 0; i < cameras.size(); ++i) check_camera(i, cameras[i]);
 }
 
 std::uint32_t RenderScene::append(const RenderScene& other, const Mat4& transform) {
