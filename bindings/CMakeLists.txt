@@ -29,6 +29,7 @@ endfunction()
 gfxcore_add_python_module(_core LINK gfxcore SOURCES
   module.cpp arrays.cpp core.cpp math.cpp raster.cpp render.cpp render_scene.cpp scene.cpp shading.cpp texture.cpp testing.cpp)
 
-# gfxcore._io: image files (OpenImageIO), a module of its own so that `import gfxcore`
-# does not load OpenImageIO; gfxcore.read_image / write_image import it on first use.
-gfxcore_add_python_module(_io LINK gfxcore_io SOURCES io.cpp arrays.cpp)
+# gfxcore._files: image files (OpenImageIO) and glTF (tinygltf), a module of its own so that
+# `import gfxcore` does not load OpenImageIO; gfxcore.read_image, write_image and load_gltf
+# import it on first use.
+gfxcore_add_python_module(_files LINK gfxcore_io SOURCES io.cpp arrays.cpp)

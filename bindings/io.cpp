@@ -1,9 +1,11 @@
-// gfxcore._io: read_image / write_image (gfxcore/io.h).
+// gfxcore._files: read_image, write_image and load_gltf (gfxcore/io.h). Not "_io": the stub
+// generator would import the standard library's builtin module of that name instead.
 #include "arrays.h"
 
 #include <nanobind/stl/string.h>
 
 #include <gfxcore/io.h>
+#include <gfxcore/render.h>
 
 #include <cstring>
 #include <stdexcept>
@@ -12,7 +14,7 @@
 namespace nb = nanobind;
 using namespace gfxcore;
 
-NB_MODULE(_io, m) {
+NB_MODULE(_files, m) {
   m.doc() = "gfxcore's image files (OpenImageIO); use gfxcore.read_image / gfxcore.write_image";
   nb::register_exception_translator([](const std::exception_ptr& p, void*) {
     try {
@@ -70,4 +72,24 @@ NB_MODULE(_io, m) {
       "Writes an (H, W, C) or (H, W) uint8 or float32 array (C in 1..4); the format follows the "
       "extension. float32 goes to 8-bit formats (PNG, JPEG) clamped to [0, 1] and rounded; EXR and "
       "HDR keep floats. Raises OSError naming the file on failure.");
+  m.def(
+      "load_gltf",
+      [](const std::string& path) {
+        try {
+          nb::gil_scoped_release release;
+          return io::load_gltf(path);
+        } catch (const io::FileError& e) {
+          PyErr_SetString(PyExc_OSError, e.what());
+        } catch (const std::runtime_error& e) {
+          PyErr_SetString(PyExc_ValueError, e.what());
+        } catch (const std::invalid_argument& e) {
+          PyErr_SetString(PyExc_ValueError, e.what());
+        }
+        throw nb::python_error();
+      },
+      nb::arg("path"),
+      // The RenderScene type lives in gfxcore._core (gfxcore.load_gltf carries the precise type).
+      nb::sig("def load_gltf(path: str) -> object"),
+      "Loads a glTF 2.0 file into a gfxcore.RenderScene (the GIL is released). Raises OSError when a file "
+      "cannot be read and ValueError naming the file and the problem for malformed or unsupported content.");
 }

@@ -78,7 +78,7 @@ __all__ = [
 def read_image(path: str) -> _typing.Any:
     """Reads an image file through OpenImageIO: (H, W, C) uint8 for 8-bit files (values as
     stored, e.g. sRGB-encoded), float32 otherwise. Raises OSError naming the file."""
-    from ._io import read_image as _read
+    from ._files import read_image as _read
 
     return _read(_os.fspath(path))
 
@@ -86,7 +86,7 @@ def read_image(path: str) -> _typing.Any:
 def write_image(path: str, array: _typing.Any) -> None:
     """Writes an (H, W, C) or (H, W) uint8 or float32 array; the format follows the file
     extension (float32 is clamped and rounded for PNG/JPEG, kept for EXR/HDR)."""
-    from ._io import write_image as _write
+    from ._files import write_image as _write
 
     _write(_os.fspath(path), array)
 
@@ -96,9 +96,9 @@ def load_gltf(path: str) -> RenderScene:
     into a RenderScene: meshes, metallic-roughness materials, textures, the node hierarchy as
     instances, KHR_lights_punctual lights and cameras. Raises OSError for a missing file and
     ValueError naming the file and the problem for a malformed or unsupported one."""
-    from ._io import load_gltf as _load
+    from ._files import load_gltf as _load
 
-    return _load(_os.fspath(path))
+    return _typing.cast(RenderScene, _load(_os.fspath(path)))
 
 
 def default_scene() -> tuple[RenderScene, Camera]:

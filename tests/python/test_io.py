@@ -76,6 +76,6 @@ def test_errors_name_the_file(tmp_path):
 
 def test_import_gfxcore_does_not_load_openimageio():
     code = ("import gfxcore, sys; maps = open('/proc/self/maps').read(); "
-            "print('gfxcore._io' in sys.modules, 'libOpenImageIO' in maps)")
+            "print('gfxcore._files' in sys.modules, 'libOpenImageIO' in maps)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     assert out == ["False", "False"]
