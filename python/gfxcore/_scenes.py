@@ -91,6 +91,10 @@ def _helmet(scene: _core.RenderScene, transform: np.ndarray) -> bool:
     return True
 
 
+# Radiance of rays that leave the default scene: a pale evening sky.
+BACKGROUND = (0.32, 0.36, 0.44)
+
+
 def default_scene() -> tuple[_core.RenderScene, _core.Camera]:
     """The scene `gfxcore render` draws without arguments, and its camera."""
     s = _core.RenderScene()
@@ -119,10 +123,10 @@ def default_scene() -> tuple[_core.RenderScene, _core.Camera]:
     glass = s.add_mesh(v, f, normals=v, material=glass_mat, name="glass sphere")
     s.add_instance(glass, _core.translate(1.45, 0.55, 0.7) @ _core.scale(0.55, 0.55, 0.55), name="glass sphere")
     # The textured PBR objects.
-    if _helmet(s, _core.translate(0.05, 0.0, -0.15) @ _core.scale(0.75, 0.75, 0.75)):
-        spot_at = _core.translate(-1.75, 0.0, 0.55) @ _core.rotate(35.0, (0.0, 1.0, 0.0))
+    if _helmet(s, _core.translate(0.05, 0.0, -0.2) @ _core.scale(0.9, 0.9, 0.9)):
+        spot_at = _core.translate(-1.75, 0.0, 0.55) @ _core.rotate(240.0, (0.0, 1.0, 0.0))
     else:
-        spot_at = _core.translate(0.0, 0.0, 0.0) @ _core.rotate(35.0, (0.0, 1.0, 0.0))
+        spot_at = _core.translate(0.0, 0.0, 0.0) @ _core.rotate(240.0, (0.0, 1.0, 0.0))
     _spot(s, spot_at)
     # Lights: a warm point light above right, a cool directional fill from the left.
     s.add_light("point", position=(2.8, 4.2, 3.2), color=(1.0, 0.92, 0.82), intensity=48.0, name="key")

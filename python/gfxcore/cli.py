@@ -22,6 +22,16 @@ def _size(text: str) -> tuple[int, int]:
     return w, h
 
 
+def _color(text: str) -> tuple[float, float, float]:
+    try:
+        r, g, b = (float(p) for p in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected R,G,B, e.g. 0.3,0.35,0.4; got {text!r}") from None
+    if min(r, g, b) < 0:
+        raise argparse.ArgumentTypeError(f"color components must be >= 0; got {text!r}")
+    return r, g, b
+
+
 def cmd_info(_: argparse.Namespace) -> int:
     info = _core.build_info()
     print(f"gfxcore {info['version']}")
@@ -79,9 +89,12 @@ def cmd_render(args: argparse.Namespace) -> int:
 
     width, height = args.size
     t0 = time.perf_counter()
+    background = args.background
     if args.scene is None:
         scene, camera = _scenes.default_scene()
         name = "the default scene"
+        if background is None:
+            background = _scenes.BACKGROUND
     else:
         try:
             scene = load_gltf(args.scene)
@@ -99,11 +112,13 @@ def cmd_render(args: argparse.Namespace) -> int:
                             name="fill")
         camera = _render.resolve_camera(scene, args.camera)
     t_load = time.perf_counter() - t0
+    if background is None:
+        background = (0.02, 0.02, 0.025)
     renderer = _core.Renderer(scene, backend=args.backend, threads=args.threads)
     progress = Progress(f"{args.mode} {width}x{height}")
     try:
         frame = renderer.render(camera, width=width, height=height, mode=args.mode, max_depth=args.max_depth,
-                                exposure=args.exposure, progress=progress)
+                                exposure=args.exposure, background=background, progress=progress)
     finally:
         progress.close()
     write_image(args.output, frame.color)
@@ -148,6 +163,8 @@ def main(argv: list[str] | None = None) -> int:
                         "else one framing the scene)")
     render.add_argument("--max-depth", type=int, default=6, help="reflection/refraction bounces (default 6)")
     render.add_argument("--exposure", type=float, default=0.0, help="exposure in EV (default 0)")
+    render.add_argument("--background", type=_color, default=None,
+                        help="linear R,G,B radiance where rays leave the scene (default: the scene's sky, or 0.02,0.02,0.025)")
     sub.add_parser("info", help="print the build: version, ISA, backends, dependency versions")
     demo = sub.add_parser("demo", help="rasterize and shade the bundled, textured Spot mesh (an image file)")
     demo.add_argument("-o", "--output", type=Path, default=Path("gfxcore-demo.png"))
