@@ -41,3 +41,14 @@ def test_readme_shading_example():
     scope: dict = {}
     exec(compile(block, str(README), "exec"), scope)
     assert f"{scope['f_r'][0]:.4g}" == "0.08594"
+
+
+def test_readme_render_example():
+    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), re.S)
+    block = next(b for b in blocks if "gc.render(" in b)
+    scope: dict = {}
+    exec(compile(block, str(README), "exec"), scope)
+    image = scope["image"]
+    assert image.shape == (48, 64, 3) and image.dtype.name == "uint8"
+    assert image[24, 32, 0] > image[24, 32, 1]  # the red quad at the center
+    assert image[0, 0].max() < 60 and image[24, 32, 0] > 150  # a dark background around a lit quad
