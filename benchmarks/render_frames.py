@@ -20,7 +20,7 @@ from pathlib import Path
 import gfxcore as gc
 
 ROOT = Path(__file__).resolve().parents[1]
-LARGE = ROOT / "tests" / "data" / "gltf" / "MetalRoughSpheresNoTextures" / "MetalRoughSpheresNoTextures.glb"
+LARGE = ROOT / "tests" / "data" / "gltf" / "MetalRoughSpheresNoTextures" / "glTF-Binary" / "MetalRoughSpheresNoTextures.glb"
 
 
 def size(text: str) -> tuple[int, int]:
