@@ -1,5 +1,5 @@
 // Links libgfxcore and libgfxcore_io through find_package(gfxcore): runs the seed's
-// Problem 1, then writes and reads back a PNG.
+// Problem 1, writes and reads back a PNG, and ray traces a one-quad RenderScene.
 #include <gfxcore/gfxcore.h>
 #include <gfxcore/io.h>
 
@@ -27,5 +27,26 @@ int main(int argc, char** argv) {
   const io::Image back = io::read_image(png);
   const bool io_ok = back.width == 4 && back.height == 3 && back.channels == 3 && back.bytes == pixels;
   std::printf("io: %s round trip %s\n", png.c_str(), io_ok ? "exact" : "FAILED");
-  return ok && io_ok ? 0 : 1;
+  // A red emissive quad in front of the camera: the center pixel sees it.
+  RenderScene scene;
+  SurfaceMaterial red;
+  red.base_color = {0, 0, 0, 1};
+  red.emissive = {1, 0, 0};
+  scene.materials.push_back(red);
+  Mesh quad;
+  quad.positions = {{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}};
+  quad.triangles = {{0, 1, 2}, {0, 2, 3}};
+  quad.material = 0;
+  scene.meshes.push_back(quad);
+  scene.instances.push_back({0, translate(0, 0, -2), "quad"});
+  Camera camera;  // at the origin, looking down -z
+  RenderOptions options;
+  options.width = options.height = 9;
+  options.mode = RenderMode::raytrace;
+  options.tone_map = ToneMap::none;
+  const Frame frame = Renderer(scene).render(camera, options);
+  const std::uint8_t* center = &frame.color[(4 * 9 + 4) * 3];
+  const bool render_ok = center[0] == 255 && center[1] == 0 && center[2] == 0 && frame.instance[4 * 9 + 4] == 0;
+  std::printf("render: center pixel (%d, %d, %d) %s\n", center[0], center[1], center[2], render_ok ? "ok" : "FAILED");
+  return ok && io_ok && render_ok ? 0 : 1;
 }

@@ -7,6 +7,7 @@
 #include <gfxcore/cpu.h>
 #include <gfxcore/math.h>
 #include <gfxcore/raster.h>
+#include <gfxcore/render.h>
 #include <gfxcore/scene.h>
 #include <gfxcore/shading.h>
 #include <gfxcore/texture.h>
