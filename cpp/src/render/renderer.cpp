@@ -305,15 +305,18 @@ Surface RendererImpl::surface(const FrameContext& f, const HitRecord& h, const P
 
   // Texture coordinates and their screen derivatives (per set).
   float uv[2][2] = {{0, 0}, {0, 0}}, duv[2][2][2] = {};
-  const float dist = h.t * length(path.d);
-  s.width = path.camera ? 0.0f : path.cone_width + f.camera->spread * dist;
+  // Ray cone width at the hit: a camera ray's pixel footprint, grown by the pixel's spread
+  // angle over every later segment (reflection and refraction keep the spread).
+  const float dist = length(s.p - path.o);
+  const CameraRays& cam = *f.camera;
+  s.width = path.camera && cam.ortho ? 2.0f * cam.ymag / float(cam.height) : path.cone_width + cam.spread * dist;
   if (textures) {
     // Barycentric differentials: a world offset D in the plane moves (b1, b2) by
     // (dot(D x e2, ngw), dot(e1 x D, ngw)) / |ngw|^2.
     float db[2][2] = {};
     bool have_db = false;
     if (path.camera && ngw2 > 0.0f) {
-      const CameraRays& c = *f.camera;
+      const CameraRays& c = cam;
       const V3 dpx = c.ortho ? c.right * (2.0f * c.xmag / float(c.width)) : V3();
       const V3 dpy = c.ortho ? c.up * (-2.0f * c.ymag / float(c.height)) : V3();
       const V3 ddx = c.ortho ? V3() : c.right * (2.0f * c.tan_x / float(c.width));
