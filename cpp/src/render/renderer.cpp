@@ -781,7 +781,7 @@ Frame RendererImpl::render(const Camera& camera, const RenderOptions& options) c
               for (int k = 0; k < 3; ++k) children[i * 3 + std::size_t(k)].pixel = -1;
               continue;
             }
-            coverage[i] = shade(f, paths[i], h, emitted[i], &shadows[i * std::size_t(L)], &children[i * 3]);
+            coverage[i] = shade(f, paths[i], h, emitted[i], shadows.data() + i * std::size_t(L), &children[i * 3]);
           }
         });
       });
