@@ -24,12 +24,12 @@ inline constexpr std::size_t kParallelThreshold = 4096;
 
 struct BuildState {
   const BuildOptions& options;
-  const std::vector<Aabb>& boxes;       // per primitive
-  std::vector<Point3f> centroids;       // per primitive
+  StridedView<const Aabb> boxes;        // per primitive (the caller's, validated)
   std::vector<BvhNode>& nodes;          // sized 2N - 1
   std::atomic<std::uint32_t> next_node{1};
 
-  BuildState(const BuildOptions& o, const std::vector<Aabb>& b, std::vector<BvhNode>& n);
+  BuildState(const BuildOptions& o, StridedView<const Aabb> b, std::vector<BvhNode>& n)
+      : options(o), boxes(b), nodes(n) {}
   std::uint32_t allocate_pair() { return next_node.fetch_add(2, std::memory_order_relaxed); }
 };
 

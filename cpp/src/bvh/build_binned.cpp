@@ -2,148 +2,390 @@
 // Hierarchies", IRT 2007): per node, the centroids are binned into `bins` equal
 // buckets along each axis of the centroid bounds, and the bins - 1 planes between
 // buckets are scored with the SAH from prefix and suffix sweeps over the bins.
+//
+// Layout for speed (the structure of Wald's builder and of Embree's): each primitive is
+// a 32-byte reference (its box, with its id in the box's fourth lane), and the
+// references are partitioned in place, so a node's primitives are one contiguous run
+// that every pass streams through; nothing is followed through an index. A node costs
+// two passes over its run: one bins every reference on all three axes at once (4-lane
+// vector arithmetic), one partitions the run at the chosen plane and accumulates the
+// children's boxes and centroid boxes on the way, so no child rescans its run. The top
+// levels bin in parallel chunks (merged exactly: min, max and counts do not depend on
+// the order), subtrees above kParallelThreshold run as parallel tasks, and nothing is
+// allocated per node. The tree is a function of the input alone: the split is chosen
+// exactly as a serial triangle-by-triangle binning would choose it.
 #include "bvh/aabb_ops.h"
 #include "bvh/build.h"
 
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <cstring>
 #include <limits>
+#include <memory>
 #include <vector>
 
 namespace gfxcore::detail {
 namespace {
 
+// Four float lanes in the GCC/Clang vector extension: SSE on x86-64 (part of its
+// baseline), NEON on ARM, plain code elsewhere. Lanes 0-2 are x, y, z.
+using V4 = float __attribute__((vector_size(16)));
+using V4i = std::int32_t __attribute__((vector_size(16)));
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+inline V4 splat(float x) { return V4{x, x, x, x}; }
+inline V4 vmin(V4 a, V4 b) { return a < b ? a : b; }  // minps: exact, order-independent
+inline V4 vmax(V4 a, V4 b) { return a > b ? a : b; }
+
+// A primitive's box; lane 3 of lo holds the primitive id's bits, lane 3 of hi is 0.
+struct alignas(32) PrimRef {
+  V4 lo, hi;
+  std::uint32_t id() const {
+    std::uint32_t i;
+    std::memcpy(&i, reinterpret_cast<const char*>(&lo) + 12, sizeof i);
+    return i;
+  }
+  // lo with lane 3 cleared, so no id bits ever enter arithmetic (no denormal operands).
+  V4 lo3() const { return reinterpret_cast<V4>(reinterpret_cast<V4i>(lo) & V4i{-1, -1, -1, 0}); }
+  // The box center as center() computes it, 0.5 (lo + hi) per axis; lane 3 is 0.
+  V4 centroid() const { return (lo3() + hi) * splat(0.5f); }
+};
+static_assert(sizeof(PrimRef) == 32, "a reference is half a cache line");
+
+// The largest bin count BuildOptions accepts (checked in bvh.cpp).
+constexpr int kMaxBins = 256;
+
+// A run's box and the box of its centroids.
+struct Bounds {
+  V4 lo = splat(kInf), hi = splat(-kInf), clo = splat(kInf), chi = splat(-kInf);
+  void add(V4 l, V4 h, V4 c) { lo = vmin(lo, l), hi = vmax(hi, h), clo = vmin(clo, c), chi = vmax(chi, c); }
+  void add(const PrimRef& r) { add(r.lo3(), r.hi, r.centroid()); }
+  void merge(const Bounds& o) { lo = vmin(lo, o.lo), hi = vmax(hi, o.hi), clo = vmin(clo, o.clo), chi = vmax(chi, o.chi); }
+  static Bounds of(const PrimRef& r) {
+    Bounds b;
+    b.add(r);
+    return b;
+  }
+  Aabb box() const { return {{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}}; }
+};
+
+// Half the surface area in double, as half_area(), of a non-empty box.
+inline double half_area(V4 lo, V4 hi) {
+  const double dx = double(hi[0]) - lo[0], dy = double(hi[1]) - lo[1], dz = double(hi[2]) - lo[2];
+  return dx * dy + dy * dz + dz * dx;
+}
+
+// bin = clamp(int((c - lo) * scale), 0, bins - 1) on each axis at once; an axis whose
+// centroids all coincide has scale 0 (every centroid in bin 0) and is not split.
+struct BinMap {
+  V4 lo, scale, top;
+  BinMap(const Bounds& b, int bins) : lo(b.clo), scale(splat(0.0f)), top(splat(float(bins - 1))) {
+    for (int a = 0; a < 3; ++a) {
+      const float extent = b.chi[a] - b.clo[a];
+      if (extent > 0) scale[a] = float(bins) / extent;
+    }
+    lo[3] = 0;
+  }
+  bool splits(int axis) const { return scale[axis] > 0; }
+  // Truncating the clamped float equals clamping the truncated integer (top is whole).
+  V4i bin(V4 c) const { return __builtin_convertvector(vmax(vmin((c - lo) * scale, top), splat(0.0f)), V4i); }
+};
+
+// Per axis, Cap bins (the first `bins` used) and the set of non-empty ones as a bit mask.
+template <int Cap>
+struct Bins {
+  static constexpr int kWords = Cap / 64;
+  V4 lo[3][Cap], hi[3][Cap];
+  std::uint32_t count[3][Cap];
+  std::uint64_t used[3][kWords];
+
+  void clear_bin(int a, int k) { lo[a][k] = splat(kInf), hi[a][k] = splat(-kInf), count[a][k] = 0; }
+  void clear(int bins) {
+    for (int a = 0; a < 3; ++a)
+      for (int k = 0; k < bins; ++k) clear_bin(a, k);
+  }
+  void add(V4i b, V4 l, V4 h) {
+    for (int a = 0; a < 3; ++a) {
+      lo[a][b[a]] = vmin(lo[a][b[a]], l), hi[a][b[a]] = vmax(hi[a][b[a]], h);
+      ++count[a][b[a]];
+    }
+  }
+  void add(const PrimRef* refs, std::size_t n, const BinMap& map) {
+    for (std::size_t i = 0; i < n; ++i) add(map.bin(refs[i].centroid()), refs[i].lo3(), refs[i].hi);
+  }
+  // Two sets taking alternate references, so that runs of neighbours falling into the
+  // same bins do not chain every update through the previous one's store.
+  void add_interleaved(const PrimRef* refs, std::size_t n, const BinMap& map, Bins& other, int bins) {
+    other.clear(bins);
+    std::size_t i = 0;
+    for (; i + 1 < n; i += 2) {
+      add(map.bin(refs[i].centroid()), refs[i].lo3(), refs[i].hi);
+      other.add(map.bin(refs[i + 1].centroid()), refs[i + 1].lo3(), refs[i + 1].hi);
+    }
+    if (i < n) add(map.bin(refs[i].centroid()), refs[i].lo3(), refs[i].hi);
+    merge(other, bins);
+  }
+  void merge(const Bins& o, int bins) {
+    for (int a = 0; a < 3; ++a)
+      for (int k = 0; k < bins; ++k)
+        lo[a][k] = vmin(lo[a][k], o.lo[a][k]), hi[a][k] = vmax(hi[a][k], o.hi[a][k]), count[a][k] += o.count[a][k];
+  }
+  void mark_used(int bins) {
+    std::memset(used, 0, sizeof used);
+    for (int a = 0; a < 3; ++a)
+      for (int k = 0; k < bins; ++k)
+        if (count[a][k] != 0) used[a][k / 64] |= std::uint64_t(1) << (k % 64);
+  }
+  // The non-empty bins of `axis`, ascending; returns how many.
+  int used_bins(int axis, std::uint8_t* out) const {
+    int m = 0;
+    for (int w = 0; w < kWords; ++w)
+      for (std::uint64_t bits = used[axis][w]; bits != 0; bits &= bits - 1) out[m++] = std::uint8_t(64 * w + __builtin_ctzll(bits));
+    return m;
+  }
+};
+
+// Nodes this small bin without clearing every bin first: only the bins they fall into.
+constexpr std::uint32_t kSmallNode = 32;
+
 struct Split {
   int axis = -1;
   int plane = 0;                                            // left: bin < plane
   double cost = std::numeric_limits<double>::infinity();   // scaled by the node's area
-  float lo = 0, scale = 0;                                  // bin mapping of the axis
 };
+
+// Runs at least this long are binned in parallel chunks of at least half of it.
+constexpr std::size_t kParallelBinning = std::size_t(1) << 16;
 
 class BinnedBuilder {
  public:
   BinnedBuilder(BuildState& s, std::vector<std::uint32_t>& prims) : m_s(s), m_prims(prims) {}
 
   void run() {
-    const std::uint32_t n = static_cast<std::uint32_t>(m_s.boxes.size());
+    const std::size_t n = m_s.boxes.size();
+    m_refs.reset(new PrimRef[n]);  // default-initialised: written once below, never zeroed
+    const Bounds root = make_refs();
+    recurse(0, 0, std::uint32_t(n), root, 1);
     m_prims.resize(n);
-    for (std::uint32_t i = 0; i < n; ++i) m_prims[i] = i;
-    recurse(0, 0, n, 1);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t i = r.begin(); i < r.end(); ++i) m_prims[i] = m_refs[i].id();
+    });
   }
 
  private:
-  int bin_of(float c, float lo, float scale, int bins) const {
-    const int b = static_cast<int>((c - lo) * scale);
-    return std::min(std::max(b, 0), bins - 1);
+  // The references in input order, and the root's bounds.
+  Bounds make_refs() {
+    return tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, m_s.boxes.size(), 4096), Bounds{},
+        [&](const tbb::blocked_range<std::size_t>& r, Bounds b) {
+          for (std::size_t i = r.begin(); i < r.end(); ++i) {
+            const Aabb& box = m_s.boxes[i];
+            PrimRef& ref = m_refs[i];
+            ref.lo = V4{box.lo.x, box.lo.y, box.lo.z, 0.0f};
+            ref.hi = V4{box.hi.x, box.hi.y, box.hi.z, 0.0f};
+            const std::uint32_t id = std::uint32_t(i);
+            std::memcpy(reinterpret_cast<char*>(&ref.lo) + 12, &id, sizeof id);
+            b.add(ref);
+          }
+          return b;
+        },
+        [](Bounds a, const Bounds& b) {
+          a.merge(b);
+          return a;
+        });
   }
 
-  // The best SAH plane over all axes; the cost is C_trav A + C_isect (A_L N_L + A_R N_R),
-  // the seed formula multiplied by the node's area A (no division by a zero area).
-  Split find_split(std::uint32_t begin, std::uint32_t end, const Aabb& node_box, const Aabb& cbox) const {
-    const BuildOptions& o = m_s.options;
-    const int bins = o.bins;
-    Split best;
-    struct Bin {
-      Aabb box;
-      std::uint32_t count = 0;
-    };
-    std::vector<Bin> bin(static_cast<std::size_t>(bins));
-    std::vector<double> right_area(static_cast<std::size_t>(bins));
-    std::vector<std::uint32_t> right_count(static_cast<std::size_t>(bins));
-    const double area = half_area(node_box);
-    for (int axis = 0; axis < 3; ++axis) {
-      const float lo = get(cbox.lo, axis), extent = get(cbox.hi, axis) - lo;
-      if (!(extent > 0)) continue;
-      const float scale = float(bins) / extent;
-      std::fill(bin.begin(), bin.end(), Bin{});
-      for (std::uint32_t i = begin; i < end; ++i) {
-        const std::uint32_t p = m_prims[i];
-        Bin& b = bin[static_cast<std::size_t>(bin_of(get(m_s.centroids[p], axis), lo, scale, bins))];
-        extend(b.box, m_s.boxes[p]);
-        ++b.count;
+  template <int Cap>
+  void bin(std::uint32_t begin, std::uint32_t end, const BinMap& map, Bins<Cap>& bins) const {
+    const int nb = m_s.options.bins;
+    const PrimRef* refs = m_refs.get() + begin;
+    const std::size_t n = end - begin;
+    if (Cap == 64 && n <= kSmallNode) {  // clear only the bins used, marking them
+      V4i ids[kSmallNode];
+      std::memset(bins.used, 0, sizeof bins.used);
+      for (std::size_t i = 0; i < n; ++i) {
+        ids[i] = map.bin(refs[i].centroid());
+        for (int a = 0; a < 3; ++a) bins.clear_bin(a, ids[i][a]), bins.used[a][0] |= std::uint64_t(1) << ids[i][a];
       }
-      Aabb acc;
-      std::uint32_t cnt = 0;
-      for (int k = bins - 1; k > 0; --k) {  // right side of plane k: bins k .. bins-1
-        extend(acc, bin[k].box);
-        cnt += bin[k].count;
-        right_area[k] = half_area(acc);
-        right_count[k] = cnt;
-      }
-      acc = Aabb{};
-      cnt = 0;
-      for (int k = 1; k < bins; ++k) {  // left side of plane k: bins 0 .. k-1
-        extend(acc, bin[k - 1].box);
-        cnt += bin[k - 1].count;
-        if (cnt == 0 || right_count[k] == 0) continue;
-        const double cost = o.traversal_cost * area +
-                            o.intersection_cost * (half_area(acc) * cnt + right_area[k] * right_count[k]);
-        if (cost < best.cost) best = {axis, k, cost, lo, scale};
-      }
+      for (std::size_t i = 0; i < n; ++i) bins.add(ids[i], refs[i].lo3(), refs[i].hi);
+      return;
     }
+    bins.clear(nb);
+    if (n < kParallelBinning) {
+      Bins<Cap> odd;
+      bins.add_interleaved(refs, n, map, odd, nb);
+    } else {
+      const std::size_t chunks = std::min<std::size_t>(n / (kParallelBinning / 2),
+                                                       4 * std::size_t(tbb::this_task_arena::max_concurrency()));
+      std::vector<Bins<Cap>> part(chunks);
+      tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+        part[c].clear(nb);
+        const std::size_t first = n * c / chunks, last = n * (c + 1) / chunks;
+        part[c].add(refs + first, last - first, map);
+      });
+      for (const Bins<Cap>& p : part) bins.merge(p, nb);
+    }
+    bins.mark_used(nb);
+  }
+
+  // The best plane of one axis: the cost is C_trav A + C_isect (A_L N_L + A_R N_R), the
+  // seed formula multiplied by the node's area A (no division by a zero area). Planes
+  // are only scored after a non-empty bin: a plane after an empty one splits the run
+  // as its predecessor does, at the same cost, and the first of equal costs wins.
+  template <int Cap>
+  void sweep_axis(const Bins<Cap>& bins, int axis, double area, Split& best) const {
+    const BuildOptions& o = m_s.options;
+    std::uint8_t e[Cap];
+    const int m = bins.used_bins(axis, e);
+    double right_area[Cap];
+    std::uint32_t right_count[Cap];
+    V4 lo = splat(kInf), hi = splat(-kInf);
+    std::uint32_t cnt = 0;
+    for (int j = m - 1; j > 0; --j) {  // right side: bins e[j] ..
+      lo = vmin(lo, bins.lo[axis][e[j]]), hi = vmax(hi, bins.hi[axis][e[j]]);
+      cnt += bins.count[axis][e[j]];
+      right_area[j] = half_area(lo, hi), right_count[j] = cnt;
+    }
+    lo = splat(kInf), hi = splat(-kInf), cnt = 0;
+    for (int j = 0; j + 1 < m; ++j) {  // left side: bins .. e[j], the plane e[j] + 1
+      lo = vmin(lo, bins.lo[axis][e[j]]), hi = vmax(hi, bins.hi[axis][e[j]]);
+      cnt += bins.count[axis][e[j]];
+      const double cost = o.traversal_cost * area +
+                          o.intersection_cost * (half_area(lo, hi) * cnt + right_area[j + 1] * right_count[j + 1]);
+      if (cost < best.cost) best = {axis, e[j] + 1, cost};
+    }
+  }
+
+  template <int Cap>
+  Split find_split_in(Bins<Cap>& bins, std::uint32_t begin, std::uint32_t end, const Bounds& b,
+                      const BinMap& map) const {
+    bin(begin, end, map, bins);
+    Split best;
+    const double area = half_area(b.lo, b.hi);
+    for (int axis = 0; axis < 3; ++axis)
+      if (map.splits(axis)) sweep_axis(bins, axis, area, best);
     return best;
   }
 
-  void make_leaf(std::uint32_t node, std::uint32_t begin, std::uint32_t end, const Aabb& box) {
-    m_s.nodes[node] = BvhNode{box, begin, end - begin};
+  // The best SAH plane over all axes (not inlined: the bins live in this frame only, not
+  // in every level of the recursion; more than 64 bins are rare and go to the heap).
+  __attribute__((noinline)) Split find_split(std::uint32_t begin, std::uint32_t end, const Bounds& b,
+                                             const BinMap& map) const {
+    if (m_s.options.bins > 64) {
+      const auto bins = std::make_unique<Bins<kMaxBins>>();
+      return find_split_in(*bins, begin, end, b, map);
+    }
+    Bins<64> bins;
+    return find_split_in(bins, begin, end, b, map);
+  }
+
+  // Moves the references left of the plane to the front (Hoare's scheme: each one is
+  // classified once) and accumulates both sides' bounds. Returns the first on the right.
+  std::uint32_t partition(std::uint32_t begin, std::uint32_t end, const BinMap& map, const Split& s,
+                          Bounds& left, Bounds& right) {
+    PrimRef* l = m_refs.get() + begin;
+    PrimRef* r = m_refs.get() + end;
+    auto goes_left = [&](const PrimRef& p) { return map.bin(p.centroid())[s.axis] < s.plane; };
+    for (;;) {
+      while (l < r && goes_left(*l)) left.add(*l++);
+      while (l < r && !goes_left(r[-1])) right.add(*--r);
+      if (l == r) break;
+      std::swap(*l, *--r);  // *l belonged right, *r left
+      left.add(*l++);
+      right.add(*r);
+    }
+    return std::uint32_t(l - m_refs.get());
+  }
+
+  Bounds scan(std::uint32_t begin, std::uint32_t end) const {
+    Bounds b;
+    for (std::uint32_t i = begin; i < end; ++i) b.add(m_refs[i]);
+    return b;
   }
 
   // Object median of the widest centroid axis (ties broken by primitive index).
-  std::uint32_t median_split(std::uint32_t begin, std::uint32_t end, const Aabb& cbox) {
+  std::uint32_t median_split(std::uint32_t begin, std::uint32_t end, const Bounds& b) {
     int axis = 0;
     float w = -1;
     for (int a = 0; a < 3; ++a)
-      if (get(cbox.hi, a) - get(cbox.lo, a) > w) w = get(cbox.hi, a) - get(cbox.lo, a), axis = a;
+      if (b.chi[a] - b.clo[a] > w) w = b.chi[a] - b.clo[a], axis = a;
     const std::uint32_t mid = begin + (end - begin) / 2;
-    std::nth_element(m_prims.begin() + begin, m_prims.begin() + mid, m_prims.begin() + end,
-                     [&](std::uint32_t a, std::uint32_t b) {
-                       const float ca = get(m_s.centroids[a], axis), cb = get(m_s.centroids[b], axis);
-                       return ca < cb || (ca == cb && a < b);
+    std::nth_element(m_refs.get() + begin, m_refs.get() + mid, m_refs.get() + end,
+                     [axis](const PrimRef& p, const PrimRef& q) {
+                       const float cp = p.centroid()[axis], cq = q.centroid()[axis];
+                       return cp < cq || (cp == cq && p.id() < q.id());
                      });
     return mid;
   }
 
-  void recurse(std::uint32_t node, std::uint32_t begin, std::uint32_t end, int depth) {
-    Aabb box, cbox;
-    for (std::uint32_t i = begin; i < end; ++i) {
-      extend(box, m_s.boxes[m_prims[i]]);
-      extend(cbox, m_s.centroids[m_prims[i]]);
-    }
+  void recurse(std::uint32_t node, std::uint32_t begin, std::uint32_t end, const Bounds& b, int depth) {
     const std::uint32_t n = end - begin;
     const BuildOptions& o = m_s.options;
-    if (n == 1) return make_leaf(node, begin, end, box);
-    std::uint32_t mid = begin;
+    if (n == 1) return make_leaf(node, begin, end, b);
+    if (n == 2 && depth < kMaxSahDepth) return split_pair(node, begin, b);
+    Bounds left, right;
+    std::uint32_t mid = 0;
     if (depth < kMaxSahDepth) {
-      const Split split = find_split(begin, end, box, cbox);
-      const double leaf_cost = o.intersection_cost * double(n) * half_area(box);
+      const BinMap map(b, o.bins);
+      const Split split = find_split(begin, end, b, map);
+      const double leaf_cost = o.intersection_cost * double(n) * half_area(b.lo, b.hi);
       const bool fits = n <= static_cast<std::uint32_t>(o.max_leaf_size);
-      if (split.axis < 0 || (fits && !(split.cost < leaf_cost))) {
-        if (fits) return make_leaf(node, begin, end, box);
-        mid = begin + n / 2;  // every centroid equal: any halving is as good
+      if (split.axis >= 0 && (!fits || split.cost < leaf_cost)) {
+        mid = partition(begin, end, map, split, left, right);
       } else {
-        const auto first_right = std::partition(
-            m_prims.begin() + begin, m_prims.begin() + end, [&](std::uint32_t p) {
-              return bin_of(get(m_s.centroids[p], split.axis), split.lo, split.scale, o.bins) < split.plane;
-            });
-        mid = static_cast<std::uint32_t>(first_right - m_prims.begin());
+        if (fits) return make_leaf(node, begin, end, b);
+        mid = begin + n / 2;  // every centroid equal: any halving is as good
       }
     } else {
-      mid = median_split(begin, end, cbox);
+      mid = median_split(begin, end, b);
+    }
+    if (left.lo[0] > left.hi[0]) left = scan(begin, mid), right = scan(mid, end);  // not partitioned
+    const std::uint32_t child = m_s.allocate_pair();
+    m_s.nodes[node] = BvhNode{b.box(), child, 0};
+    if (n > kParallelThreshold) {
+      tbb::parallel_invoke([&] { recurse(child, begin, mid, left, depth + 1); },
+                           [&] { recurse(child + 1, mid, end, right, depth + 1); });
+    } else {
+      recurse(child, begin, mid, left, depth + 1);
+      recurse(child + 1, mid, end, right, depth + 1);
+    }
+  }
+
+  // A node of two, as find_split and partition would treat it without binning: the
+  // bins of two centroids that differ on an axis are 0 and bins - 1 (the extent times
+  // bins / extent rounds to within an ulp of bins), so every axis that separates them
+  // offers the same split, and the first one is taken with the lower centroid left.
+  void split_pair(std::uint32_t node, std::uint32_t begin, const Bounds& b) {
+    const BuildOptions& o = m_s.options;
+    PrimRef* p = m_refs.get() + begin;
+    int axis = 0;
+    while (axis < 3 && !(b.chi[axis] - b.clo[axis] > 0)) ++axis;
+    const bool fits = o.max_leaf_size >= 2;
+    if (axis < 3) {
+      const double cost = o.traversal_cost * half_area(b.lo, b.hi) +
+                          o.intersection_cost * (half_area(p[0].lo3(), p[0].hi) + half_area(p[1].lo3(), p[1].hi));
+      if (fits && !(cost < o.intersection_cost * 2.0 * half_area(b.lo, b.hi))) return make_leaf(node, begin, begin + 2, b);
+      if (p[1].centroid()[axis] < p[0].centroid()[axis]) std::swap(p[0], p[1]);
+    } else if (fits) {
+      return make_leaf(node, begin, begin + 2, b);
     }
     const std::uint32_t child = m_s.allocate_pair();
-    m_s.nodes[node] = BvhNode{box, child, 0};
-    if (n > kParallelThreshold) {
-      tbb::parallel_invoke([&] { recurse(child, begin, mid, depth + 1); },
-                           [&] { recurse(child + 1, mid, end, depth + 1); });
-    } else {
-      recurse(child, begin, mid, depth + 1);
-      recurse(child + 1, mid, end, depth + 1);
-    }
+    m_s.nodes[node] = BvhNode{b.box(), child, 0};
+    m_s.nodes[child] = BvhNode{Bounds::of(p[0]).box(), begin, 1};
+    m_s.nodes[child + 1] = BvhNode{Bounds::of(p[1]).box(), begin + 1, 1};
+  }
+
+  void make_leaf(std::uint32_t node, std::uint32_t begin, std::uint32_t end, const Bounds& b) {
+    m_s.nodes[node] = BvhNode{b.box(), begin, end - begin};
   }
 
   BuildState& m_s;
   std::vector<std::uint32_t>& m_prims;
+  std::unique_ptr<PrimRef[]> m_refs;
 };
 
 }  // namespace

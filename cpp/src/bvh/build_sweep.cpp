@@ -22,19 +22,21 @@ class SweepBuilder {
 
   void run() {
     const std::uint32_t n = static_cast<std::uint32_t>(m_s.boxes.size());
+    m_centroids.resize(n);
+    for (std::uint32_t i = 0; i < n; ++i) m_centroids[i] = center(m_s.boxes[i]);
     for (int axis = 0; axis < 3; ++axis) {
       auto& order = m_order[axis];
       order.resize(n);
       for (std::uint32_t i = 0; i < n; ++i) order[i] = i;
       tbb::parallel_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-        const float ca = get(m_s.centroids[a], axis), cb = get(m_s.centroids[b], axis);
+        const float ca = get(m_centroids[a], axis), cb = get(m_centroids[b], axis);
         return ca < cb || (ca == cb && a < b);
       });
     }
     m_left.assign(n, 0);
     m_tmp.resize(n);
     Aabb box;
-    for (const Aabb& b : m_s.boxes) extend(box, b);
+    for (std::uint32_t i = 0; i < n; ++i) extend(box, m_s.boxes[i]);
     recurse(0, 0, n, box, 1);
     m_prims = std::move(m_order[0]);
   }
@@ -102,7 +104,7 @@ class SweepBuilder {
       }
     } else {  // object median of the widest centroid axis
       Aabb cbox;
-      for (std::uint32_t i = begin; i < end; ++i) extend(cbox, m_s.centroids[m_order[0][i]]);
+      for (std::uint32_t i = begin; i < end; ++i) extend(cbox, m_centroids[m_order[0][i]]);
       float w = -1;
       for (int a = 0; a < 3; ++a)
         if (get(cbox.hi, a) - get(cbox.lo, a) > w) w = get(cbox.hi, a) - get(cbox.lo, a), split.axis = a;
@@ -132,6 +134,7 @@ class SweepBuilder {
 
   BuildState& m_s;
   std::vector<std::uint32_t>& m_prims;
+  std::vector<Point3f> m_centroids;  // per primitive
   std::array<std::vector<std::uint32_t>, 3> m_order;
   std::vector<std::uint8_t> m_left;
   std::vector<std::uint32_t> m_tmp;

@@ -56,26 +56,17 @@ void check_boxes(StridedView<const Aabb> boxes, const char* fn) {
 
 }  // namespace
 
-namespace detail {
-BuildState::BuildState(const BuildOptions& o, const std::vector<Aabb>& b, std::vector<BvhNode>& n)
-    : options(o), boxes(b), centroids(b.size()), nodes(n) {
-  for (std::size_t i = 0; i < b.size(); ++i) centroids[i] = center(b[i]);
-}
-}  // namespace detail
-
 Bvh Bvh::build(StridedView<const Aabb> prim_bounds, const BuildOptions& options) {
   check_options(options);
   const std::size_t n = prim_bounds.size();
   if (n == 0) throw std::invalid_argument("Bvh::build: no primitives");
   if (n > 0x7fffffffu) throw std::invalid_argument("Bvh::build: too many primitives (" + std::to_string(n) + ")");
   check_boxes(prim_bounds, "Bvh::build");
-  std::vector<Aabb> boxes(n);
-  for (std::size_t i = 0; i < n; ++i) boxes[i] = prim_bounds[i];
 
   Bvh bvh;
   bvh.m_options = options;
   bvh.m_nodes.resize(2 * n - 1);
-  detail::BuildState state(options, boxes, bvh.m_nodes);
+  detail::BuildState state(options, prim_bounds, bvh.m_nodes);
   if (options.method == BuildMethod::sweep) detail::build_sweep(state, bvh.m_prims);
   else detail::build_binned(state, bvh.m_prims);
   bvh.m_nodes.resize(state.next_node.load());
