@@ -146,11 +146,17 @@ void BM_build(benchmark::State& state, Backend b, BuildMethod m) {
   if (b == Backend::embree && !have_embree()) return state.SkipWithError("built without Embree");
   const int threads = int(state.range(0));
   const auto& mesh = s1();
+  double sah = 0;
   for (auto _ : state) {
     Scene s(options(b, threads, m));
     s.add_mesh({mesh.vertices.data(), mesh.vertices.size()}, {mesh.triangles.data(), mesh.triangles.size()});
     s.commit();
+    state.PauseTiming();
+    sah = s.stats().bottom[0].bvh.sah_cost;  // 0 under Embree (no stats)
+    state.ResumeTiming();
   }
+  // The binary tree's SAH cost (C_trav = C_isect = 1, normalised by the root's area).
+  if (b == Backend::native) state.counters["sah_cost"] = sah;
   state.SetItemsProcessed(std::int64_t(state.iterations()) * std::int64_t(mesh.triangles.size()));
   label(state, b);
 }

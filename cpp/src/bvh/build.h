@@ -1,5 +1,5 @@
 // The two SAH builders behind Bvh::build (build_binned.cpp, build_sweep.cpp) and what
-// they share. Both write nodes into a vector sized for the worst case (2N - 1) through
+// they share. Both write nodes into storage sized for the worst case (2N - 1) through
 // an atomic pair allocator: children always get larger indices than their parent, so
 // a reverse pass over the nodes visits children before parents (Bvh::refit relies on
 // it). Which indices a subtree gets depends on scheduling; the tree itself does not.
@@ -25,10 +25,10 @@ inline constexpr std::size_t kParallelThreshold = 4096;
 struct BuildState {
   const BuildOptions& options;
   StridedView<const Aabb> boxes;        // per primitive (the caller's, validated)
-  std::vector<BvhNode>& nodes;          // sized 2N - 1
+  BvhNode* nodes;                       // room for 2N - 1
   std::atomic<std::uint32_t> next_node{1};
 
-  BuildState(const BuildOptions& o, StridedView<const Aabb> b, std::vector<BvhNode>& n)
+  BuildState(const BuildOptions& o, StridedView<const Aabb> b, BvhNode* n)
       : options(o), boxes(b), nodes(n) {}
   std::uint32_t allocate_pair() { return next_node.fetch_add(2, std::memory_order_relaxed); }
 };

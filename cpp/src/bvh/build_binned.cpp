@@ -73,6 +73,14 @@ struct Bounds {
   Aabb box() const { return {{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}}; }
 };
 
+// Half the surface area of a non-empty box in float, for comparing the planes of one
+// node (lane 3 of both corners is 0).
+inline float half_area_f(V4 lo, V4 hi) {
+  const V4 d = hi - lo;
+  const V4 p = d * __builtin_shufflevector(d, d, 1, 2, 0, 3);  // dx dy, dy dz, dz dx, 0
+  return p[0] + p[1] + p[2];
+}
+
 // Half the surface area in double, as half_area(), of a non-empty box.
 inline double half_area(V4 lo, V4 hi) {
   const double dx = double(hi[0]) - lo[0], dy = double(hi[1]) - lo[1], dz = double(hi[2]) - lo[2];
@@ -114,9 +122,6 @@ struct Bins {
       ++count[a][b[a]];
     }
   }
-  void add(const PrimRef* refs, std::size_t n, const BinMap& map) {
-    for (std::size_t i = 0; i < n; ++i) add(map.bin(refs[i].centroid()), refs[i].lo3(), refs[i].hi);
-  }
   // Two sets taking alternate references, so that runs of neighbours falling into the
   // same bins do not chain every update through the previous one's store.
   void add_interleaved(const PrimRef* refs, std::size_t n, const BinMap& map, Bins& other, int bins) {
@@ -154,8 +159,11 @@ constexpr std::uint32_t kSmallNode = 32;
 
 struct Split {
   int axis = -1;
-  int plane = 0;                                            // left: bin < plane
-  double cost = std::numeric_limits<double>::infinity();   // scaled by the node's area
+  int plane = 0;                                    // left: bin < plane
+  float metric = kInf;                              // A_L N_L + A_R N_R
+  // C_trav A + C_isect (A_L N_L + A_R N_R): the seed formula multiplied by the node's
+  // area A (no division by a zero area).
+  double cost = std::numeric_limits<double>::infinity();
 };
 
 // Runs at least this long are binned in parallel chunks of at least half of it.
@@ -225,38 +233,36 @@ class BinnedBuilder {
       tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
         part[c].clear(nb);
         const std::size_t first = n * c / chunks, last = n * (c + 1) / chunks;
-        part[c].add(refs + first, last - first, map);
+        Bins<Cap> odd;
+        part[c].add_interleaved(refs + first, last - first, map, odd, nb);
       });
       for (const Bins<Cap>& p : part) bins.merge(p, nb);
     }
     bins.mark_used(nb);
   }
 
-  // The best plane of one axis: the cost is C_trav A + C_isect (A_L N_L + A_R N_R), the
-  // seed formula multiplied by the node's area A (no division by a zero area). Planes
-  // are only scored after a non-empty bin: a plane after an empty one splits the run
-  // as its predecessor does, at the same cost, and the first of equal costs wins.
+  // The best plane of one axis by A_L N_L + A_R N_R (in float: it only ranks the planes
+  // of one node; find_split_in turns the winner into the seed's cost). Planes are only
+  // scored after a non-empty bin: a plane after an empty one splits the run as its
+  // predecessor does, at the same cost, and the first of equal costs wins.
   template <int Cap>
-  void sweep_axis(const Bins<Cap>& bins, int axis, double area, Split& best) const {
-    const BuildOptions& o = m_s.options;
+  void sweep_axis(const Bins<Cap>& bins, int axis, Split& best) const {
     std::uint8_t e[Cap];
     const int m = bins.used_bins(axis, e);
-    double right_area[Cap];
-    std::uint32_t right_count[Cap];
+    float right_area[Cap], right_count[Cap];
     V4 lo = splat(kInf), hi = splat(-kInf);
     std::uint32_t cnt = 0;
     for (int j = m - 1; j > 0; --j) {  // right side: bins e[j] ..
       lo = vmin(lo, bins.lo[axis][e[j]]), hi = vmax(hi, bins.hi[axis][e[j]]);
       cnt += bins.count[axis][e[j]];
-      right_area[j] = half_area(lo, hi), right_count[j] = cnt;
+      right_area[j] = half_area_f(lo, hi), right_count[j] = float(cnt);
     }
     lo = splat(kInf), hi = splat(-kInf), cnt = 0;
     for (int j = 0; j + 1 < m; ++j) {  // left side: bins .. e[j], the plane e[j] + 1
       lo = vmin(lo, bins.lo[axis][e[j]]), hi = vmax(hi, bins.hi[axis][e[j]]);
       cnt += bins.count[axis][e[j]];
-      const double cost = o.traversal_cost * area +
-                          o.intersection_cost * (half_area(lo, hi) * cnt + right_area[j + 1] * right_count[j + 1]);
-      if (cost < best.cost) best = {axis, e[j] + 1, cost};
+      const float metric = half_area_f(lo, hi) * float(cnt) + right_area[j + 1] * right_count[j + 1];
+      if (metric < best.metric) best = {axis, e[j] + 1, metric};
     }
   }
 
@@ -265,9 +271,10 @@ class BinnedBuilder {
                       const BinMap& map) const {
     bin(begin, end, map, bins);
     Split best;
-    const double area = half_area(b.lo, b.hi);
     for (int axis = 0; axis < 3; ++axis)
-      if (map.splits(axis)) sweep_axis(bins, axis, area, best);
+      if (map.splits(axis)) sweep_axis(bins, axis, best);
+    const BuildOptions& o = m_s.options;
+    best.cost = o.traversal_cost * half_area(b.lo, b.hi) + o.intersection_cost * double(best.metric);
     return best;
   }
 

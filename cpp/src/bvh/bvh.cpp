@@ -4,6 +4,12 @@
 #include "bvh/aabb_ops.h"
 #include "bvh/build.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
+
+#include <algorithm>
+#include <functional>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -45,13 +51,19 @@ std::string box_text(const Aabb& b) {
          std::to_string(b.hi.x) + ", " + std::to_string(b.hi.y) + ", " + std::to_string(b.hi.z) + ")]";
 }
 
+// In parallel; the first bad box (lowest index) is the one reported.
 void check_boxes(StridedView<const Aabb> boxes, const char* fn) {
-  for (std::size_t i = 0; i < boxes.size(); ++i) {
-    const Aabb& b = boxes[i];
-    if (!detail::is_finite(b) || detail::is_empty(b))
-      throw std::invalid_argument(std::string(fn) + ": primitive " + std::to_string(i) +
-                                  " has an empty or non-finite box " + box_text(b));
-  }
+  const std::size_t bad = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, boxes.size(), 8192), boxes.size(),
+      [&](const tbb::blocked_range<std::size_t>& r, std::size_t first) {
+        for (std::size_t i = r.begin(); i < r.end() && i < first; ++i)
+          if (!detail::is_finite(boxes[i]) || detail::is_empty(boxes[i])) return i;
+        return first;
+      },
+      [](std::size_t a, std::size_t b) { return std::min(a, b); });
+  if (bad < boxes.size())
+    throw std::invalid_argument(std::string(fn) + ": primitive " + std::to_string(bad) +
+                                " has an empty or non-finite box " + box_text(boxes[bad]));
 }
 
 }  // namespace
@@ -65,12 +77,15 @@ Bvh Bvh::build(StridedView<const Aabb> prim_bounds, const BuildOptions& options)
 
   Bvh bvh;
   bvh.m_options = options;
-  bvh.m_nodes.resize(2 * n - 1);
-  detail::BuildState state(options, prim_bounds, bvh.m_nodes);
+  // The worst case, 2N - 1 nodes, as raw storage: only the nodes built are ever
+  // written (pages never touched are never paid for), then copied out once.
+  std::allocator<BvhNode> alloc;
+  const std::unique_ptr<BvhNode, std::function<void(BvhNode*)>> nodes(
+      alloc.allocate(2 * n - 1), [&](BvhNode* p) { alloc.deallocate(p, 2 * n - 1); });
+  detail::BuildState state(options, prim_bounds, nodes.get());
   if (options.method == BuildMethod::sweep) detail::build_sweep(state, bvh.m_prims);
   else detail::build_binned(state, bvh.m_prims);
-  bvh.m_nodes.resize(state.next_node.load());
-  bvh.m_nodes.shrink_to_fit();
+  bvh.m_nodes.assign(nodes.get(), nodes.get() + state.next_node.load());
   return bvh;
 }
 

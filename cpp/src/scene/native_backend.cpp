@@ -10,6 +10,7 @@
 #include "scene/scene_data.h"
 #include "scene/trace.h"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <cmath>
@@ -95,7 +96,10 @@ class NativeBackend final : public SceneBackend {
     Bottom& b = m_bottom[g];
     if (geom.change == Change::none && !b.bvh.empty()) return;
     std::vector<Aabb> boxes(geom.prim_count);
-    for (std::size_t p = 0; p < geom.prim_count; ++p) boxes[p] = geom.prim_bounds(p);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, geom.prim_count, 4096),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t p = r.begin(); p < r.end(); ++p) boxes[p] = geom.prim_bounds(p);
+                      });
     if (geom.change == Change::refit && !b.bvh.empty()) {
       b.bvh.refit({boxes.data(), boxes.size()});
       b.wide.refit(b.bvh);
@@ -107,20 +111,26 @@ class NativeBackend final : public SceneBackend {
     if (geom.kind == GeomKind::mesh) copy_leaf_triangles(geom, b);
   }
 
-  // Each wide leaf's triangles as runs of `count` words (TraceGeometry::triangles).
+  // Each wide leaf's triangles as runs of `count` words (TraceGeometry::triangles), in
+  // parallel over the wide nodes (each leaf position belongs to one slot).
   static void copy_leaf_triangles(const GeometryData& geom, Bottom& b) {
     const std::vector<std::uint32_t>& order = b.bvh.prim_indices();
     b.triangles.resize(kLeafWords * order.size());
-    for (std::size_t w = 0; w < b.wide.node_count(); ++w) {
-      const WideNode& n = b.wide.nodes()[w];
-      for (int i = 0; i < kWide; ++i) {
-        if (n.count[i] == 0) continue;
-        float* out = b.triangles.data() + kLeafWords * std::size_t(n.child[i]);
-        for (std::uint32_t j = 0; j < n.count[i]; ++j) {
-          const std::uint32_t prim = order[n.child[i] + j];
-          for (int c = 0; c < 9; ++c) out[std::size_t(c) * n.count[i] + j] = geom.triangle_vertex(prim, c / 3)[c % 3];
-          std::memcpy(out + 9 * std::size_t(n.count[i]) + j, &prim, sizeof prim);
-        }
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, b.wide.node_count(), 256),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t w = r.begin(); w < r.end(); ++w) copy_node_triangles(geom, b, w);
+                      });
+  }
+  static void copy_node_triangles(const GeometryData& geom, Bottom& b, std::size_t w) {
+    const std::vector<std::uint32_t>& order = b.bvh.prim_indices();
+    const WideNode& n = b.wide.nodes()[w];
+    for (int i = 0; i < kWide; ++i) {
+      if (n.count[i] == 0) continue;
+      float* out = b.triangles.data() + kLeafWords * std::size_t(n.child[i]);
+      for (std::uint32_t j = 0; j < n.count[i]; ++j) {
+        const std::uint32_t prim = order[n.child[i] + j];
+        for (int c = 0; c < 9; ++c) out[std::size_t(c) * n.count[i] + j] = geom.triangle_vertex(prim, c / 3)[c % 3];
+        std::memcpy(out + 9 * std::size_t(n.count[i]) + j, &prim, sizeof prim);
       }
     }
   }
