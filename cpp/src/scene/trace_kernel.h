@@ -79,10 +79,12 @@ inline void prefetch(const void* p, std::size_t bytes) {
   for (std::size_t line = 0; line < bytes; line += 64) __builtin_prefetch(c + line);
 }
 
-// Ordered traversal from the root of `nodes`. `leaf(first, count, tfar)` tests a leaf,
-// shrinks tfar on a hit and returns true to stop (any-hit queries). `leaf_data`, when
-// not null, holds `leaf_bytes` per leaf position (prefetched when a leaf is pushed).
-template <int W, class Leaf>
+// Traversal from the root of `nodes`, nearest child first when Ordered. `leaf(first,
+// count, tfar)` tests a leaf, shrinks tfar on a hit and returns true to stop (any-hit
+// queries, which need no order: any hit in [tnear, tfar] answers them, so they skip the
+// sort). `leaf_data`, when not null, holds `leaf_bytes` per leaf position (prefetched
+// when a leaf is pushed).
+template <int W, bool Ordered = true, class Leaf>
 bool traverse(const WideNode* nodes, const float o[3], const float d[3], float tnear, float& tfar,
               const char* leaf_data, std::size_t leaf_bytes, Leaf&& leaf) {
   const WideBoxRay<W> r = make_wide_box_ray<W>(o, d);
@@ -103,6 +105,10 @@ bool traverse(const WideNode* nodes, const float o[3], const float d[3], float t
         for (; mask != 0; mask &= mask - 1) {
           const int i = __builtin_ctz(mask);
           if (n.empty_slot(i)) continue;  // entered only by a ray with an infinite origin
+          if (!Ordered) {
+            order[hits++] = i;
+            continue;
+          }
           int j = hits++;
           for (; j > 0 && dist[order[j - 1]] <= dist[i]; --j) order[j] = order[j - 1];
           order[j] = i;
@@ -212,7 +218,8 @@ bool trace_geometry(const detail::TraceGeometry& g, std::int32_t geom_id, std::i
       return AnyHit;
     };
     const char* data = reinterpret_cast<const char*>(g.triangles);
-    return traverse<W>(g.nodes, o, d, tnear, tfar, data, detail::kLeafWords * sizeof(float), triangles) || found;
+    return traverse<W, !AnyHit>(g.nodes, o, d, tnear, tfar, data, detail::kLeafWords * sizeof(float), triangles) ||
+           found;
   }
   auto spheres = [&](std::uint32_t first, std::uint32_t count, float& tmax) {
     for (std::uint32_t k = first; k < first + count; ++k) {
@@ -226,7 +233,7 @@ bool trace_geometry(const detail::TraceGeometry& g, std::int32_t geom_id, std::i
     }
     return false;
   };
-  return traverse<W>(g.nodes, o, d, tnear, tfar, nullptr, 0, spheres) || found;
+  return traverse<W, !AnyHit>(g.nodes, o, d, tnear, tfar, nullptr, 0, spheres) || found;
 }
 
 // The top level over the traced instances; rays of transformed instances are carried
@@ -251,7 +258,7 @@ bool trace_ray(const detail::TraceScene& s, const detail::Ray& ray, detail::Hit&
     }
     return false;
   };
-  return traverse<W>(s.top, ray.o, ray.d, ray.tnear, tfar, nullptr, 0, instances) || best.geom_id >= 0;
+  return traverse<W, !AnyHit>(s.top, ray.o, ray.d, ray.tnear, tfar, nullptr, 0, instances) || best.geom_id >= 0;
 }
 
 template <int W>
