@@ -206,9 +206,36 @@ class RendererImpl {
     }
     if (instances.empty()) throw std::invalid_argument("Renderer: the scene has no instance (nothing to draw)");
     accel.commit();
+    // Shadow rays: when some materials let light through, they are traced against the
+    // opaque instances (any hit) and then through the clear ones (layered closest hits),
+    // each in its own acceleration structure.
+    auto clear = [&](const Instance& inst) {
+      const std::int32_t mi = scene.meshes[inst.mesh].material;
+      const SurfaceMaterial& m = mi >= 0 ? scene.materials[std::size_t(mi)] : default_material;
+      return m.alpha_mode != AlphaMode::opaque || m.transmission > 0.0f;
+    };
+    std::vector<std::int32_t> opaque_geom(scene.meshes.size(), -1), clear_geom(scene.meshes.size(), -1);
+    bool any_clear = false, any_opaque = false;
+    for (const Instance& inst : scene.instances) (clear(inst) ? any_clear : any_opaque) = true;
+    if (any_clear) {
+      clear_accel = std::make_unique<Scene>(make_options(backend, threads));
+      if (any_opaque) opaque_accel = std::make_unique<Scene>(make_options(backend, threads));
+      for (std::size_t i = 0; i < scene.instances.size(); ++i) {
+        const Instance& inst = scene.instances[i];
+        const Mesh& mesh = scene.meshes[inst.mesh];
+        const bool c = clear(inst);
+        Scene& target = c ? *clear_accel : *opaque_accel;
+        std::vector<std::int32_t>& g = c ? clear_geom : opaque_geom;
+        if (g[inst.mesh] < 0)
+          g[inst.mesh] = std::int32_t(target.add_mesh({mesh.positions.data(), mesh.positions.size()},
+                                                      {mesh.triangles.data(), mesh.triangles.size()}));
+        target.add_instance(std::uint32_t(g[inst.mesh]), inst.transform);
+        if (c) clear_instance.push_back(std::int32_t(i));
+      }
+      clear_accel->commit();
+      if (opaque_accel) opaque_accel->commit();
+    }
     build_seconds = now() - t0;
-    for (const SurfaceMaterial& m : scene.materials)
-      if (m.alpha_mode != AlphaMode::opaque || m.transmission > 0.0f) transparent_shadows = true;
   }
 
   static SceneOptions make_options(Backend backend, int threads) {
@@ -226,7 +253,8 @@ class RendererImpl {
   std::vector<InstanceInfo> instances;
   std::uint64_t triangles = 0;
   double build_seconds = 0;
-  bool transparent_shadows = false;
+  std::unique_ptr<Scene> opaque_accel, clear_accel;  // only when some material lets light through
+  std::vector<std::int32_t> clear_instance;           // clear_accel's instance -> render instance
   SurfaceMaterial default_material;
   mutable std::unique_ptr<Rasterizer> raster;
   mutable int max_anisotropy = 8;  // of the frame being rendered (render() is serialized)
@@ -240,6 +268,7 @@ class RendererImpl {
   float shade(const FrameContext& f, const Path& path, const HitRecord& h, V3& emitted, ShadowRay* shadows,
               Path* children) const;
   void transmit_shadows(const FrameContext& f, std::vector<ShadowRay>& rays, RenderStats& st) const;
+  void occlude(const Scene& s, std::vector<ShadowRay>& rays, RenderStats& st) const;
 };
 
 struct RendererImpl::FrameContext {
@@ -566,12 +595,14 @@ float RendererImpl::shade(const FrameContext& f, const Path& path, const HitReco
   return coverage;
 }
 
-// Shadow rays through alpha-masked, blended and transmissive surfaces: closest hits, layer
-// by layer, each attenuating the ray's radiance by what the surface lets through (clear
-// coverage, and transmission times base color, without bending). Opaque hits block.
+// Shadow rays (those with pixel >= 0) through the alpha-masked, blended and transmissive
+// instances: closest hits, layer by layer, each attenuating the ray's radiance by what the
+// surface lets through (clear coverage, and transmission times base color, without
+// bending). Blocked rays get pixel -1.
 void RendererImpl::transmit_shadows(const FrameContext& f, std::vector<ShadowRay>& rays, RenderStats& st) const {
-  std::vector<std::size_t> active(rays.size());
-  for (std::size_t i = 0; i < rays.size(); ++i) active[i] = i;
+  std::vector<std::size_t> active;
+  for (std::size_t i = 0; i < rays.size(); ++i)
+    if (rays[i].pixel >= 0) active.push_back(i);
   std::vector<ShadowRay> work;
   std::vector<std::uint8_t> done;
   Hits hits;
@@ -588,7 +619,7 @@ void RendererImpl::transmit_shadows(const FrameContext& f, std::vector<ShadowRay
     }
     batch.tnear = RayBatch::uniform(zero, n);
     batch.tfar = StridedView<const float>(&work[0].tfar, n, sizeof(ShadowRay));
-    accel.intersect(batch, hits);
+    clear_accel->intersect(batch, hits);
     st.trace_seconds += now() - tt;
     st.shadow_rays += n;
     // done: 0 continue, 1 visible, 2 blocked
@@ -601,7 +632,8 @@ void RendererImpl::transmit_shadows(const FrameContext& f, std::vector<ShadowRay
             done[j] = 1;
             continue;
           }
-          const HitRecord h{hits.inst_id[j], hits.prim_id[j], hits.u[j], hits.v[j], hits.t[j], false};
+          const HitRecord h{clear_instance[std::size_t(hits.inst_id[j])], hits.prim_id[j], hits.u[j], hits.v[j],
+                            hits.t[j], false};
           Path probe{};
           probe.o = work[j].o, probe.d = work[j].d;
           const Surface s = surface(f, h, probe, true);
@@ -629,6 +661,27 @@ void RendererImpl::transmit_shadows(const FrameContext& f, std::vector<ShadowRay
     }
     active.resize(keep);
   }
+}
+
+// Any-hit shadow rays against `s`: blocked rays get pixel -1.
+void RendererImpl::occlude(const Scene& s, std::vector<ShadowRay>& rays, RenderStats& st) const {
+  const std::size_t n = rays.size();
+  if (n == 0) return;
+  const double tt = now();
+  std::unique_ptr<bool[]> blocked(new bool[n]);
+  RayBatch batch;
+  for (int k = 0; k < 3; ++k) {
+    batch.org[k] = StridedView<const float>(&rays[0].o.x + k, n, sizeof(ShadowRay));
+    batch.dir[k] = StridedView<const float>(&rays[0].d.x + k, n, sizeof(ShadowRay));
+  }
+  static const float zero = 0.0f;
+  batch.tnear = RayBatch::uniform(zero, n);
+  batch.tfar = StridedView<const float>(&rays[0].tfar, n, sizeof(ShadowRay));
+  s.occluded(batch, {blocked.get(), n});
+  st.trace_seconds += now() - tt;
+  st.shadow_rays += n;
+  for (std::size_t i = 0; i < n; ++i)
+    if (blocked[i]) rays[i].pixel = -1;
 }
 
 Frame RendererImpl::render(const Camera& camera, const RenderOptions& options) const {
@@ -705,8 +758,6 @@ Frame RendererImpl::render(const Camera& camera, const RenderOptions& options) c
   std::vector<ShadowRay> shadows;
   std::vector<Path> children;
   Hits hits;
-  std::unique_ptr<bool[]> occluded;
-  std::size_t occluded_capacity = 0;
 
   for (int y0 = 0; y0 < H; y0 += band_rows) {
     const int y1 = std::min(H, y0 + band_rows);
@@ -815,33 +866,15 @@ Frame RendererImpl::render(const Camera& camera, const RenderOptions& options) c
             float* px = &hdr[std::size_t(s.pixel) * 3];
             px[0] += s.radiance.x, px[1] += s.radiance.y, px[2] += s.radiance.z;
           }
-        } else if (transparent_shadows) {
-          transmit_shadows(f, shadows, st);
+        } else {
+          if (!clear_accel) {
+            occlude(accel, shadows, st);
+          } else {
+            if (opaque_accel) occlude(*opaque_accel, shadows, st);
+            transmit_shadows(f, shadows, st);
+          }
           for (const ShadowRay& s : shadows) {
             if (s.pixel < 0) continue;
-            float* px = &hdr[std::size_t(s.pixel) * 3];
-            px[0] += s.radiance.x, px[1] += s.radiance.y, px[2] += s.radiance.z;
-          }
-        } else {
-          const double tt = now();
-          if (occluded_capacity < shadow_count) {
-            occluded.reset(new bool[shadow_count]);
-            occluded_capacity = shadow_count;
-          }
-          RayBatch batch;
-          for (int k = 0; k < 3; ++k) {
-            batch.org[k] = StridedView<const float>(&shadows[0].o.x + k, shadow_count, sizeof(ShadowRay));
-            batch.dir[k] = StridedView<const float>(&shadows[0].d.x + k, shadow_count, sizeof(ShadowRay));
-          }
-          static const float zero = 0.0f;
-          batch.tnear = RayBatch::uniform(zero, shadow_count);
-          batch.tfar = StridedView<const float>(&shadows[0].tfar, shadow_count, sizeof(ShadowRay));
-          accel.occluded(batch, {occluded.get(), shadow_count});
-          st.trace_seconds += now() - tt;
-          st.shadow_rays += shadow_count;
-          for (std::size_t i = 0; i < shadow_count; ++i) {
-            if (occluded[i]) continue;
-            const ShadowRay& s = shadows[i];
             float* px = &hdr[std::size_t(s.pixel) * 3];
             px[0] += s.radiance.x, px[1] += s.radiance.y, px[2] += s.radiance.z;
           }
