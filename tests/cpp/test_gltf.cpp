@@ -424,6 +424,67 @@ TEST_F(GltfMalformed, CountMismatch) {
   expect_error(p, "NORMAL has 2 elements, POSITION has 3");
 }
 
+// Interleaved (byteStride) positions and normalized uint16 uv, normalized uint8 colors,
+// uint8 indices, and a sparse substitution into the positions.
+TEST_F(GltfMalformed, StridedNormalizedSparseAccessors) {
+  std::vector<unsigned char> bin(80, 0);
+  auto put = [&](std::size_t at, const void* p, std::size_t n) { std::memcpy(bin.data() + at, p, n); };
+  const float pos[3][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  const std::uint16_t uv[3][2] = {{0, 0}, {65535, 0}, {32768, 65535}};
+  for (int v = 0; v < 3; ++v) {
+    put(std::size_t(16 * v), pos[v], 12);
+    put(std::size_t(16 * v + 12), uv[v], 4);
+  }
+  const std::uint8_t color[12] = {255, 0, 0, 255, 0, 255, 0, 128, 0, 0, 255, 0};
+  put(48, color, 12);
+  const std::uint8_t idx[3] = {0, 1, 2}, sparse_index = 1;
+  put(60, idx, 3);
+  put(64, &sparse_index, 1);
+  const float sparse_value[3] = {7, 8, 9};
+  put(68, sparse_value, 12);
+  std::ofstream(m_dir / "rich.bin", std::ios::binary).write(reinterpret_cast<const char*>(bin.data()), 80);
+  write_raw("rich.gltf", R"({"asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}],
+    "nodes": [{"mesh": 0}],
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1, "COLOR_0": 2}, "indices": 3}]}],
+    "buffers": [{"uri": "rich.bin", "byteLength": 80}],
+    "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48, "byteStride": 16},
+                    {"buffer": 0, "byteOffset": 48, "byteLength": 12},
+                    {"buffer": 0, "byteOffset": 60, "byteLength": 3},
+                    {"buffer": 0, "byteOffset": 64, "byteLength": 1},
+                    {"buffer": 0, "byteOffset": 68, "byteLength": 12}],
+    "accessors": [
+      {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+       "sparse": {"count": 1, "indices": {"bufferView": 3, "componentType": 5121}, "values": {"bufferView": 4}}},
+      {"bufferView": 0, "byteOffset": 12, "componentType": 5123, "normalized": true, "count": 3, "type": "VEC2"},
+      {"bufferView": 1, "componentType": 5121, "normalized": true, "count": 3, "type": "VEC4"},
+      {"bufferView": 2, "componentType": 5121, "count": 3, "type": "SCALAR"}]})");
+  const RenderScene s = io::load_gltf((m_dir / "rich.gltf").string());
+  ASSERT_EQ(s.meshes.size(), 1u);
+  const Mesh& m = s.meshes[0];
+  ASSERT_EQ(m.positions.size(), 3u);
+  EXPECT_EQ(m.positions[0].x, 0.0f);
+  EXPECT_EQ(m.positions[1].x, 7.0f);  // the sparse substitution
+  EXPECT_EQ(m.positions[1].y, 8.0f);
+  EXPECT_EQ(m.positions[1].z, 9.0f);
+  EXPECT_EQ(m.positions[2].y, 1.0f);
+  ASSERT_EQ(m.uv0.size(), 3u);
+  EXPECT_EQ(m.uv0[1].x, 1.0f);
+  EXPECT_FLOAT_EQ(m.uv0[2].x, 32768.0f / 65535.0f);
+  EXPECT_EQ(m.uv0[2].y, 1.0f);
+  ASSERT_EQ(m.colors.size(), 3u);
+  EXPECT_EQ(m.colors[0], (std::array<float, 4>{1, 0, 0, 1}));
+  EXPECT_FLOAT_EQ(m.colors[1][3], 128.0f / 255.0f);
+  EXPECT_EQ(m.colors[2][3], 0.0f);
+  EXPECT_EQ(m.triangles.size(), 1u);
+  // A stride shorter than the element is an error, not an overlapping read.
+  std::ifstream in(m_dir / "rich.gltf");
+  std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  json.replace(json.find("\"byteStride\": 16"), 16, "\"byteStride\": 8");
+  std::ofstream(m_dir / "stride.gltf") << json;
+  expect_error((m_dir / "stride.gltf").string(), "byteStride 8");
+}
+
 // Every prefix of a .glb (and of a .gltf) fails cleanly or loads; byte flips too.
 TEST(GltfFuzz, TruncatedAndFlippedInputs) {
   const fs::path dir = fs::temp_directory_path() / ("gfxcore_fuzz_gltf_" + std::to_string(::getpid()));

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstring>
 #include <stdexcept>
+#include <type_traits>
 
 namespace gfxcore::io::gltf {
 namespace {
@@ -85,6 +86,13 @@ void decode(const std::uint8_t* data, std::size_t stride, std::size_t count, int
   }
 }
 
+// Sparse byte offsets are int in tinygltf 2.7 and size_t in newer versions.
+template <class T>
+bool negative(T v) {
+  if constexpr (std::is_signed_v<T>) return v < 0;
+  return false;
+}
+
 std::string accessor_label(int index, const tinygltf::Accessor& a, const std::string& what) {
   return what + " (accessor " + std::to_string(index) + (a.name.empty() ? "" : " '" + a.name + "'") + ")";
 }
@@ -99,7 +107,7 @@ void apply_sparse(const tinygltf::Model& model, const tinygltf::Accessor& a, con
   if (isize == 0 || s.indices.componentType == TINYGLTF_COMPONENT_TYPE_BYTE ||
       s.indices.componentType == TINYGLTF_COMPONENT_TYPE_SHORT || s.indices.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT)
     fail(file, label + ": sparse indices must be unsigned byte, short or int");
-  if (s.indices.byteOffset < 0 || s.values.byteOffset < 0) fail(file, label + ": negative sparse byteOffset");
+  if (negative(s.indices.byteOffset) || negative(s.values.byteOffset)) fail(file, label + ": negative sparse byteOffset");
   const ByteRange iv = buffer_view_bytes(model, s.indices.bufferView, file, label + " sparse indices");
   const ByteRange vv = buffer_view_bytes(model, s.values.bufferView, file, label + " sparse values");
   const std::size_t element = std::size_t(component_size(a.componentType)) * out.components;

@@ -6,6 +6,8 @@
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
+#include <array>
+#include <cstdint>
 #include <cstring>
 #include <memory>
 #include <stdexcept>
@@ -52,6 +54,42 @@ const char* extension_of(const std::uint8_t* data, std::size_t size) {
   return nullptr;
 }
 
+// CRC-32 of PNG chunks (ISO 3309, the polynomial reflected: 0xEDB88320).
+std::uint32_t crc32(const std::uint8_t* p, std::size_t n) {
+  static const auto table = [] {
+    std::array<std::uint32_t, 256> t{};
+    for (std::uint32_t i = 0; i < 256; ++i) {
+      std::uint32_t c = i;
+      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+      t[i] = c;
+    }
+    return t;
+  }();
+  std::uint32_t c = 0xFFFFFFFFu;
+  for (std::size_t i = 0; i < n; ++i) c = table[(c ^ p[i]) & 0xFF] ^ (c >> 8);
+  return c ^ 0xFFFFFFFFu;
+}
+
+std::uint32_t big_endian(const std::uint8_t* p) {
+  return std::uint32_t(p[0]) << 24 | std::uint32_t(p[1]) << 16 | std::uint32_t(p[2]) << 8 | p[3];
+}
+
+// The chunk structure of a PNG: every chunk inside the data with a correct CRC, up to IEND.
+// OpenImageIO 2.4 reports a read past the end or a bad CRC through libpng, which prints to
+// stderr and longjmps over C++ objects (leaking them); checked here first, that does not
+// happen for truncated or corrupted chunk structure. Returns what is wrong, or "".
+std::string png_structure_error(const std::uint8_t* data, std::size_t size) {
+  for (std::size_t at = 8;;) {
+    if (size - at < 12) return "truncated PNG (no IEND chunk)";
+    const std::uint32_t length = big_endian(data + at);
+    if (length > 0x7FFFFFFFu || size - at - 12 < length) return "truncated PNG (a chunk runs past the end)";
+    if (crc32(data + at + 4, std::size_t(length) + 4) != big_endian(data + at + 8 + length))
+      return "corrupt PNG (chunk CRC mismatch)";
+    if (std::memcmp(data + at + 4, "IEND", 4) == 0) return "";
+    at += 12 + std::size_t(length);
+  }
+}
+
 }  // namespace
 
 Image read_image(const std::string& path) {
@@ -64,6 +102,8 @@ Image read_image(const std::string& path) {
 Image decode_image(const std::string& label, const std::uint8_t* data, std::size_t size) {
   const char* ext = extension_of(data, size);
   if (ext == nullptr) fail(label, "cannot decode", "not a PNG, JPEG, WebP, BMP or GIF image");
+  if (std::strcmp(ext, ".png") == 0)
+    if (const std::string why = png_structure_error(data, size); !why.empty()) fail(label, "cannot decode", why);
   // OpenImageIO 2.4 takes the proxy from the open() configuration (it resets one given to
   // create() alone).
   OIIO::Filesystem::IOMemReader reader(data, size);
