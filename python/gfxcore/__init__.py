@@ -12,13 +12,18 @@ import os as _os
 import typing as _typing
 
 from ._core import (
+    Camera,
+    Frame,
     Hits,
     Rasterizer,
+    Renderer,
+    RenderScene,
     Scene,
     Texture,
     __version__,
     active_isa,
     build_info,
+    default_camera,
     embree_runtime_version,
     frustum,
     intersect_triangle,
@@ -33,24 +38,33 @@ from ._core import (
     supported_isa,
     translate,
 )
+from ._render import render
 
 __all__ = [
+    "Camera",
+    "Frame",
     "Hits",
     "Rasterizer",
+    "RenderScene",
+    "Renderer",
     "Scene",
     "Texture",
     "__version__",
     "active_isa",
     "build_info",
     "cmake_dir",
+    "default_camera",
+    "default_scene",
     "embree_runtime_version",
     "frustum",
     "intersect_triangle",
+    "load_gltf",
     "look_at",
     "orthographic",
     "perspective",
     "project",
     "read_image",
+    "render",
     "rotate",
     "scale",
     "set_max_isa",
@@ -64,7 +78,7 @@ __all__ = [
 def read_image(path: str) -> _typing.Any:
     """Reads an image file through OpenImageIO: (H, W, C) uint8 for 8-bit files (values as
     stored, e.g. sRGB-encoded), float32 otherwise. Raises OSError naming the file."""
-    from ._io import read_image as _read
+    from ._files import read_image as _read
 
     return _read(_os.fspath(path))
 
@@ -72,9 +86,27 @@ def read_image(path: str) -> _typing.Any:
 def write_image(path: str, array: _typing.Any) -> None:
     """Writes an (H, W, C) or (H, W) uint8 or float32 array; the format follows the file
     extension (float32 is clamped and rounded for PNG/JPEG, kept for EXR/HDR)."""
-    from ._io import write_image as _write
+    from ._files import write_image as _write
 
     _write(_os.fspath(path), array)
+
+
+def load_gltf(path: str) -> RenderScene:
+    """Loads a glTF 2.0 file (.gltf with its .bin and images, embedded data URIs, or .glb)
+    into a RenderScene: meshes, metallic-roughness materials, textures, the node hierarchy as
+    instances, KHR_lights_punctual lights and cameras. Raises OSError for a missing file and
+    ValueError naming the file and the problem for a malformed or unsupported one."""
+    from ._files import load_gltf as _load
+
+    return _typing.cast(RenderScene, _load(_os.fspath(path)))
+
+
+def default_scene() -> tuple[RenderScene, Camera]:
+    """The bundled scene `gfxcore render` draws without arguments, and its camera: the
+    Damaged Helmet and Spot on a checkered floor, a mirror, a glass sphere and two lights."""
+    from ._scenes import default_scene as _default
+
+    return _default()
 
 
 def cmake_dir() -> str:

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -32,6 +33,7 @@ void check_attribute(std::size_t i, const Mesh& m, const std::vector<T>& a, cons
 }
 
 void check_mesh(std::size_t i, const Mesh& m, std::size_t materials) {
+  if (m.positions.empty() || m.triangles.empty()) invalid(mesh_label(i, m) + " has no positions or no triangles");
   check_attribute(i, m, m.normals, "normals");
   check_attribute(i, m, m.tangents, "tangents");
   check_attribute(i, m, m.uv0, "uv0");
@@ -131,6 +133,13 @@ void RenderScene::validate() const {
       invalid("instance " + std::to_string(i) + " '" + inst.name + "': mesh " + std::to_string(inst.mesh) +
               " out of range (" + std::to_string(meshes.size()) + " meshes)");
     if (!finite(inst.transform)) invalid("instance " + std::to_string(i) + " '" + inst.name + "': non-finite transform");
+    const Mat4& t = inst.transform;
+    if (t(3, 0) != 0.0 || t(3, 1) != 0.0 || t(3, 2) != 0.0 || t(3, 3) != 1.0)
+      invalid("instance " + std::to_string(i) + " '" + inst.name + "': the transform is not affine (last row must be 0 0 0 1)");
+    const double det = t(0, 0) * (t(1, 1) * t(2, 2) - t(1, 2) * t(2, 1)) -
+                       t(0, 1) * (t(1, 0) * t(2, 2) - t(1, 2) * t(2, 0)) +
+                       t(0, 2) * (t(1, 0) * t(2, 1) - t(1, 1) * t(2, 0));
+    if (det == 0.0 || !std::isfinite(det)) invalid("instance " + std::to_string(i) + " '" + inst.name + "': the transform is singular");
   }
   for (std::size_t i = 0; i < lights.size(); ++i) {
     const SceneLight& l = lights[i];
@@ -139,6 +148,53 @@ void RenderScene::validate() const {
     if (!ok) invalid("light " + std::to_string(i) + " '" + l.name + "': non-finite data");
   }
   for (std::size_t i = 0; i < cameras.size(); ++i) check_camera(i, cameras[i]);
+}
+
+std::uint32_t RenderScene::append(const RenderScene& other, const Mat4& transform) {
+  const auto mesh0 = static_cast<std::uint32_t>(meshes.size());
+  const auto material0 = static_cast<std::int32_t>(materials.size());
+  const auto texture0 = static_cast<std::int32_t>(textures.size());
+  const auto instance0 = static_cast<std::uint32_t>(instances.size());
+  auto shift = [&](TextureRef r) {
+    if (r.valid()) r.texture += texture0;
+    return r;
+  };
+  for (const SceneTexture& t : other.textures) textures.push_back(t);
+  for (SurfaceMaterial m : other.materials) {
+    m.base_color_texture = shift(m.base_color_texture);
+    m.metallic_roughness_texture = shift(m.metallic_roughness_texture);
+    m.emissive_texture = shift(m.emissive_texture);
+    m.normal_texture = shift(m.normal_texture);
+    m.occlusion_texture = shift(m.occlusion_texture);
+    materials.push_back(std::move(m));
+  }
+  for (Mesh m : other.meshes) {
+    if (m.material >= 0) m.material += material0;
+    meshes.push_back(std::move(m));
+  }
+  for (Instance inst : other.instances) {
+    inst.mesh += mesh0;
+    inst.transform = transform * inst.transform;
+    instances.push_back(std::move(inst));
+  }
+  for (SceneLight l : other.lights) {
+    const Mat4& t = transform;
+    const double p[3] = {l.position.x, l.position.y, l.position.z}, d[3] = {l.direction.x, l.direction.y, l.direction.z};
+    float pw[3], dw[3];
+    for (int r = 0; r < 3; ++r) {
+      pw[r] = static_cast<float>(t(r, 0) * p[0] + t(r, 1) * p[1] + t(r, 2) * p[2] + t(r, 3));
+      dw[r] = static_cast<float>(t(r, 0) * d[0] + t(r, 1) * d[1] + t(r, 2) * d[2]);
+    }
+    l.position = {pw[0], pw[1], pw[2]};
+    const float len = std::sqrt(dw[0] * dw[0] + dw[1] * dw[1] + dw[2] * dw[2]);
+    if (len > 0.0f) l.direction = {dw[0] / len, dw[1] / len, dw[2] / len};
+    lights.push_back(std::move(l));
+  }
+  for (Camera c : other.cameras) {
+    c.camera_to_world = transform * c.camera_to_world;
+    cameras.push_back(std::move(c));
+  }
+  return instance0;
 }
 
 }  // namespace gfxcore
