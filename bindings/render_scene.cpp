@@ -270,7 +270,8 @@ void bind_render_scene(nb::module_& m) {
       .def_prop_ro("type", [](const Camera& c) {
         return std::string(c.type == Camera::Type::perspective ? "perspective" : "orthographic");
       })
-      .def_prop_ro("camera_to_world", [](const Camera& c) { return to_numpy(c.camera_to_world); },
+      // A copy with its own owner: the getter's default reference_internal policy would throw.
+      .def_prop_ro("camera_to_world", [](const Camera& c) { return to_numpy(c.camera_to_world); }, nb::rv_policy::move,
                    "(4, 4) float64 copy of the camera-to-world matrix.")
       .def_prop_ro("eye", [](const Camera& c) {
         return nb::make_tuple(c.camera_to_world(0, 3), c.camera_to_world(1, 3), c.camera_to_world(2, 3));
