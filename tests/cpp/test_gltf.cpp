@@ -424,6 +424,21 @@ TEST_F(GltfMalformed, CountMismatch) {
   expect_error(p, "NORMAL has 2 elements, POSITION has 3");
 }
 
+TEST_F(GltfMalformed, ZeroScaleNodeIsNotDrawn) {
+  const std::string p = write("zero.gltf");
+  std::ifstream in(p);
+  std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  const std::string node = R"({"mesh": 0})";
+  json.replace(json.find(node), node.size(), R"({"mesh": 0, "scale": [0, 0, 0]})");
+  std::ofstream(p) << json;
+  const RenderScene s = io::load_gltf(p);
+  EXPECT_EQ(s.meshes.size(), 1u);
+  EXPECT_TRUE(s.instances.empty());
+  ASSERT_FALSE(s.warnings.empty());
+  EXPECT_NE(s.warnings.back().find("zero scale"), std::string::npos);
+}
+
 // Interleaved (byteStride) positions and normalized uint16 uv, normalized uint8 colors,
 // uint8 indices, and a sparse substitution into the positions.
 TEST_F(GltfMalformed, StridedNormalizedSparseAccessors) {

@@ -506,8 +506,16 @@ void Loader::add_instances(const tinygltf::Node& node, const Mat4& world, const 
   } else {
     placements.push_back(world);
   }
-  for (const Mat4& p : placements)
+  for (const Mat4& p : placements) {
+    // A zero scale hides a node (animations use it); such a placement draws nothing.
+    const double det = p(0, 0) * (p(1, 1) * p(2, 2) - p(1, 2) * p(2, 1)) -
+                       p(0, 1) * (p(1, 0) * p(2, 2) - p(1, 2) * p(2, 0)) + p(0, 2) * (p(1, 0) * p(2, 1) - p(1, 1) * p(2, 0));
+    if (det == 0.0) {
+      m_scene.warnings.push_back(where + ": singular transform (zero scale); not drawn");
+      continue;
+    }
     for (std::uint32_t m : meshes) m_scene.instances.push_back({m, p, node.name});
+  }
 }
 
 void Loader::add_camera(const tinygltf::Node& node, const Mat4& world, const std::string& where) {
