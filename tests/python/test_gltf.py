@@ -1,0 +1,260 @@
+"""gc.load_gltf: accessor values against an independent NumPy reading of the files (json +
+numpy.frombuffer), the sample models' documented content, 16-bit images, and errors."""
+
+import base64
+import json
+import math
+import struct
+import threading
+import zlib
+from pathlib import Path
+
+import gfxcore as gc
+import numpy as np
+import pytest
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "gltf"
+
+COMPONENT = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
+WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}
+
+
+def read_gltf(path):
+    """(json, [buffer bytes]) for a .gltf (external or data: buffers) or a .glb."""
+    path = Path(path)
+    raw = path.read_bytes()
+    if raw[:4] == b"glTF":
+        (json_len,) = struct.unpack_from("<I", raw, 12)
+        doc = json.loads(raw[20:20 + json_len])
+        rest = 20 + json_len
+        bin_chunk = b""
+        if rest < len(raw):
+            (bin_len,) = struct.unpack_from("<I", raw, rest)
+            bin_chunk = raw[rest + 8:rest + 8 + bin_len]
+        buffers = [bin_chunk if "uri" not in b else (path.parent / b["uri"]).read_bytes() for b in doc["buffers"]]
+        return doc, buffers
+    doc = json.loads(raw)
+    buffers = []
+    for b in doc["buffers"]:
+        uri = b["uri"]
+        if uri.startswith("data:"):
+            buffers.append(base64.b64decode(uri.split(",", 1)[1]))
+        else:
+            buffers.append((path.parent / uri).read_bytes())
+    return doc, buffers
+
+
+def np_accessor(doc, buffers, index):
+    """An accessor as an (count, width) array of its stored type (no sparse, not normalized)."""
+    a = doc["accessors"][index]
+    view = doc["bufferViews"][a["bufferView"]]
+    dtype = np.dtype(COMPONENT[a["componentType"]]).newbyteorder("<")
+    width = WIDTH[a["type"]]
+    element = dtype.itemsize * width
+    stride = view.get("byteStride", element)
+    start = view.get("byteOffset", 0) + a.get("byteOffset", 0)
+    data = buffers[view["buffer"]]
+    rows = [np.frombuffer(data, dtype, width, start + i * stride) for i in range(a["count"])]
+    return np.array(rows).reshape(a["count"], width)
+
+
+def primitives_in_order(doc):
+    """(mesh index, primitive) of each triangle primitive, in the loader's mesh order
+    (meshes as first reached from the default scene's nodes, depth first)."""
+    seen, out = set(), []
+    scene = doc["scenes"][doc.get("scene", 0)]
+    stack = list(reversed(scene["nodes"]))
+    while stack:
+        n = doc["nodes"][stack.pop()]
+        m = n.get("mesh")
+        if m is not None and m not in seen:
+            seen.add(m)
+            out += [(m, p) for p in doc["meshes"][m]["primitives"] if p.get("mode", 4) in (4, 5, 6)]
+        stack += list(reversed(n.get("children", [])))
+    return out
+
+
+@pytest.mark.parametrize("rel", ["Box/glTF/Box.gltf", "Box/glTF-Embedded/Box.gltf", "Box/glTF-Binary/Box.glb",
+                                 "BoxTextured/glTF-Binary/BoxTextured.glb", "OrientationTest/glTF-Binary/OrientationTest.glb",
+                                 "AlphaBlendModeTest/glTF-Binary/AlphaBlendModeTest.glb"])
+def test_accessors_match_numpy(rel):
+    doc, buffers = read_gltf(DATA / rel)
+    scene = gc.load_gltf(str(DATA / rel))
+    prims = primitives_in_order(doc)
+    assert len(scene.meshes) == len(prims)
+    for mesh, (_, p) in zip(scene.meshes, prims):
+        pos = np_accessor(doc, buffers, p["attributes"]["POSITION"])
+        assert mesh["positions"].dtype == np.float32 and mesh["positions"].shape == pos.shape
+        np.testing.assert_array_equal(mesh["positions"], pos)
+        if "NORMAL" in p["attributes"]:
+            np.testing.assert_array_equal(mesh["normals"], np_accessor(doc, buffers, p["attributes"]["NORMAL"]))
+        else:
+            assert mesh["normals"] is None
+        if "TEXCOORD_0" in p["attributes"]:
+            np.testing.assert_array_equal(mesh["uv0"], np_accessor(doc, buffers, p["attributes"]["TEXCOORD_0"]))
+        idx = np_accessor(doc, buffers, p["indices"]).astype(np.uint32).reshape(-1, 3)
+        assert mesh["triangles"].dtype == np.uint32
+        np.testing.assert_array_equal(mesh["triangles"], idx)
+        assert not mesh["positions"].flags.writeable
+
+
+def test_box_containers_identical_and_bounds():
+    scenes = [gc.load_gltf(str(DATA / r)) for r in ("Box/glTF/Box.gltf", "Box/glTF-Embedded/Box.gltf", "Box/glTF-Binary/Box.glb")]
+    for s in scenes:
+        assert len(s.meshes) == 1 and s.meshes[0]["triangles"].shape == (12, 3)
+        np.testing.assert_array_equal(s.meshes[0]["positions"], scenes[0].meshes[0]["positions"])
+        np.testing.assert_allclose(s.bounds(), [[-0.5] * 3, [0.5] * 3], atol=1e-6)
+    assert scenes[2].source.endswith("Box.glb")
+
+
+def test_orientation_matches_json_trs():
+    doc, _ = read_gltf(DATA / "OrientationTest/glTF-Binary/OrientationTest.glb")
+    scene = gc.load_gltf(str(DATA / "OrientationTest/glTF-Binary/OrientationTest.glb"))
+    by_name = {i["name"]: i for i in scene.instances}
+    for node in doc["nodes"]:
+        m = by_name[node["name"]]["transform"]
+        if "matrix" in node:
+            np.testing.assert_array_equal(m, np.array(node["matrix"]).reshape(4, 4).T)
+            continue
+        # Rotation by angle about axis (Rodrigues), independent of the quaternion formula.
+        x, y, z, w = node.get("rotation", [0, 0, 0, 1])
+        s = math.sqrt(x * x + y * y + z * z)
+        angle = 2 * math.atan2(s, w)
+        k = np.array([x, y, z]) / s if s > 0 else np.zeros(3)
+        K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+        R = np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K
+        ref = np.eye(4)
+        ref[:3, :3] = R * np.array(node.get("scale", [1, 1, 1]))
+        ref[:3, 3] = node.get("translation", [0, 0, 0])
+        np.testing.assert_allclose(m, ref, atol=1e-7)
+        assert np.linalg.det(m[:3, :3]) > 0
+
+
+def test_materials_textures_and_cameras():
+    s = gc.load_gltf(str(DATA / "AlphaBlendModeTest/glTF-Binary/AlphaBlendModeTest.glb"))
+    mats = {m["name"]: m for m in s.materials}
+    assert mats["MatBlend"]["alpha_mode"] == "blend"
+    assert mats["MatCutoff25"]["alpha_mode"] == "mask"
+    assert mats["MatCutoff25"]["alpha_cutoff"] == pytest.approx(0.25)
+    assert mats["MatOpaque"]["alpha_mode"] == "opaque"
+    bed = mats["MatBed"]
+    assert bed["normal_texture"]["texcoord"] == 0
+    tex = s.textures[bed["base_color_texture"]["texture"]]["texture"]
+    assert isinstance(tex, gc.Texture) and len(tex.levels) > 1
+
+    s = gc.load_gltf(str(DATA / "TextureSettingsTest/glTF-Binary/TextureSettingsTest.glb"))
+    mats = {m["name"]: m for m in s.materials}
+    t = s.textures[mats["TextureMirrorMaterialT"]["base_color_texture"]["texture"]]["texture"]
+    assert t.wrap == ("repeat", "mirror")
+
+    s = gc.load_gltf(str(DATA / "Cameras/glTF/Cameras.gltf"))
+    persp, ortho = s.cameras
+    assert persp.yfov == pytest.approx(math.degrees(0.7)) and persp.zfar == 100 and persp.znear == 0.01
+    assert ortho.xmag == 1 and ortho.ymag == 1 and ortho.zfar == 100
+    np.testing.assert_array_equal(np.asarray(persp.camera_to_world)[:3, 3], [0.5, 0.5, 3.0])
+
+
+def test_instancing_and_negative_scale():
+    s = gc.load_gltf(str(DATA / "SimpleInstancing/glTF-Binary/SimpleInstancing.glb"))
+    assert len(s.instances) == 125 and len(s.meshes) == 1
+    s = gc.load_gltf(str(DATA / "NegativeScaleTest/glTF-Binary/NegativeScaleTest.glb"))
+    dets = {i["name"]: np.linalg.det(i["transform"][:3, :3]) for i in s.instances}
+    assert dets["NegativeScaleFront"] < 0 and dets["ShinyMinus1"] > 0
+
+
+def png16(path, pixels):
+    """Writes an (H, W, C) uint16 array as a 16-bit PNG (C = 1, 2, 3, 4)."""
+    h, w, c = pixels.shape
+    kind = {1: 0, 2: 4, 3: 2, 4: 6}[c]
+    rows = b"".join(b"\x00" + pixels[j].astype(">u2").tobytes() for j in range(h))
+
+    def chunk(tag, body):
+        return struct.pack(">I", len(body)) + tag + body + struct.pack(">I", zlib.crc32(tag + body) & 0xFFFFFFFF)
+
+    ihdr = struct.pack(">IIBBBBB", w, h, 16, kind, 0, 0, 0)
+    Path(path).write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(rows)) + chunk(b"IEND", b""))
+
+
+def triangle_gltf(tmp_path, name, extra="", image_uri=None):
+    """A one-triangle .gltf with an external .bin; optionally a base color + normal texture."""
+    pos = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32).tobytes()
+    uv = np.array([[0, 0], [1, 0], [0, 1]], np.float32).tobytes()
+    (tmp_path / f"{name}.bin").write_bytes(pos + uv)
+    doc = {
+        "asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}}]}],
+        "buffers": [{"uri": f"{name}.bin", "byteLength": 60}],
+        "bufferViews": [{"buffer": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 24}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"},
+                      {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"}],
+    }
+    if image_uri:
+        doc["meshes"][0]["primitives"][0]["material"] = 0
+        doc["images"] = [{"uri": image_uri}]
+        doc["samplers"] = [{"magFilter": 9728, "minFilter": 9729, "wrapS": 33071, "wrapT": 33648}]
+        doc["textures"] = [{"source": 0, "sampler": 0}]
+        doc["materials"] = [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}, "normalTexture": {"index": 0}}]
+    text = json.dumps(doc)
+    if extra:
+        text = text[:-1] + ", " + extra + "}"
+    p = tmp_path / f"{name}.gltf"
+    p.write_text(text)
+    return p
+
+
+def test_sixteen_bit_png_gives_a_float_texture(tmp_path):
+    rng = np.random.default_rng(3)
+    px = rng.integers(0, 65536, (5, 6, 3), dtype=np.uint16)
+    png16(tmp_path / "deep.png", px)
+    s = gc.load_gltf(str(triangle_gltf(tmp_path, "deep", image_uri="deep.png")))
+    assert len(s.textures) == 2  # one image, one sampler, two color spaces
+    mat = s.materials[0]
+    srgb = s.textures[mat["base_color_texture"]["texture"]]
+    linear = s.textures[mat["normal_texture"]["texture"]]
+    assert srgb["nearest"] and linear["nearest"]  # magFilter NEAREST
+    for t in (srgb, linear):
+        tex = t["texture"]
+        assert (tex.width, tex.height, tex.channels) == (6, 5, 3)
+        assert tex.wrap == ("clamp", "mirror")
+        assert len(tex.levels) == 1  # minFilter LINEAR: no mipmaps
+    v = px.astype(np.float64) / 65535
+    np.testing.assert_allclose(linear["texture"].levels[0], v, atol=1e-6)
+    decoded = np.where(v <= 0.04045, v / 12.92, ((v + 0.055) / 1.055) ** 2.4)
+    np.testing.assert_allclose(srgb["texture"].levels[0], decoded, atol=1e-5)
+
+
+def test_errors_name_the_file(tmp_path):
+    missing = tmp_path / "missing.gltf"
+    with pytest.raises(OSError, match="missing.gltf"):
+        gc.load_gltf(str(missing))
+    bad = tmp_path / "bad.gltf"
+    bad.write_text('{"asset": {"version": "2.0"}, "nodes": [')
+    with pytest.raises(ValueError, match="bad.gltf"):
+        gc.load_gltf(str(bad))
+    p = triangle_gltf(tmp_path, "tri")
+    (tmp_path / "tri.bin").unlink()
+    with pytest.raises(OSError, match="tri.bin"):
+        gc.load_gltf(str(p))
+    p = triangle_gltf(tmp_path, "req", extra='"extensionsUsed": ["KHR_texture_transform"], '
+                                            '"extensionsRequired": ["KHR_texture_transform"]')
+    with pytest.raises(ValueError, match="KHR_texture_transform"):
+        gc.load_gltf(str(p))
+    p = triangle_gltf(tmp_path, "noimg", image_uri="absent.png")
+    with pytest.raises(OSError, match="absent.png"):
+        gc.load_gltf(str(p))
+    assert gc.load_gltf(str(triangle_gltf(tmp_path, "fine"))).meshes[0]["triangles"].shape == (1, 3)
+
+
+def test_concurrent_loads():
+    rel = str(DATA / "BoxTextured/glTF-Binary/BoxTextured.glb")
+    results = []
+
+    def work():
+        results.append(len(gc.load_gltf(rel).meshes))
+
+    threads = [threading.Thread(target=work) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert results == [1, 1, 1, 1]
