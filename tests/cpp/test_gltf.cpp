@@ -424,6 +424,12 @@ TEST_F(GltfMalformed, CountMismatch) {
   expect_error(p, "NORMAL has 2 elements, POSITION has 3");
 }
 
+TEST_F(GltfMalformed, CameraOutOfRange) {
+  write_raw("cam.gltf", R"({"asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}], "nodes": [{"camera": 0}],
+    "cameras": [{"type": "perspective", "perspective": {"yfov": -1.0, "znear": 0.1}}]})");
+  expect_error((m_dir / "cam.gltf").string(), "out-of-range parameters");
+}
+
 TEST_F(GltfMalformed, ZeroScaleNodeIsNotDrawn) {
   const std::string p = write("zero.gltf");
   std::ifstream in(p);

@@ -540,6 +540,13 @@ void Loader::add_camera(const tinygltf::Node& node, const Mat4& world, const std
   } else {
     fail(m_file, where + ": camera type '" + g.type + "' is neither perspective nor orthographic");
   }
+  // The glTF schema's ranges (RenderScene::validate does not check cameras).
+  const bool ok = c.type == Camera::Type::perspective
+                      ? g.perspective.yfov > 0 && g.perspective.yfov < kPi && c.znear > 0 && c.zfar > c.znear &&
+                            c.aspect >= 0 && std::isfinite(c.aspect)
+                      : c.xmag != 0 && c.ymag != 0 && std::isfinite(c.xmag) && std::isfinite(c.ymag) && c.znear >= 0 &&
+                            c.zfar > c.znear && std::isfinite(c.zfar);
+  if (!ok) fail(m_file, where + ": camera " + std::to_string(node.camera) + quoted(g.name) + " has out-of-range parameters");
   m_scene.cameras.push_back(std::move(c));
 }
 
