@@ -3,6 +3,7 @@
 
 #include <nanobind/stl/shared_ptr.h>
 #include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
 
 #include <gfxcore/render.h>
 
@@ -527,6 +528,9 @@ void bind_render_scene(nb::module_& m) {
                    },
                    nb::sig("def cameras(self) -> list[Camera]"))
       .def_ro("source", &RenderScene::source)
+      .def_prop_ro("warnings", [](const RenderScene& s) { return s.warnings; },
+                   "What the loader skipped or approximated (points and lines, spot lights as point "
+                   "lights, unsupported optional extensions, ...): a list of messages (a copy).")
       .def(
           "bounds",
           [](const RenderScene& s) {

@@ -154,6 +154,13 @@ def test_materials_textures_and_cameras():
     np.testing.assert_array_equal(np.asarray(persp.camera_to_world)[:3, 3], [0.5, 0.5, 3.0])
 
 
+def test_primitive_modes_and_warnings():
+    s = gc.load_gltf(str(DATA / "MeshPrimitiveModes/glTF/MeshPrimitiveModes.gltf"))
+    assert [m["triangles"].shape[0] for m in s.meshes] == [6, 4, 6]  # 18 / 3, strip of 6, fan of 8
+    assert sum("skipped" in w for w in s.warnings) == 4  # points, lines, line loop, line strip
+    assert gc.load_gltf(str(DATA / "Box/glTF-Binary/Box.glb")).warnings == []
+
+
 def test_instancing_and_negative_scale():
     s = gc.load_gltf(str(DATA / "SimpleInstancing/glTF-Binary/SimpleInstancing.glb"))
     assert len(s.instances) == 125 and len(s.meshes) == 1
