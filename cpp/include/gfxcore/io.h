@@ -51,8 +51,11 @@ struct FileError : std::runtime_error {
 // - The default scene's nodes (scene, else scene 0, else every root node): each node with
 //   a mesh gives one Instance per Mesh of it, with the node's world transform (composed in
 //   double precision; a negative determinant is kept as is). EXT_mesh_gpu_instancing
-//   gives one Instance per instance and Mesh. Nodes with a camera or a KHR_lights_punctual
-//   light give a Camera or SceneLight (spot lights become point lights, with a warning).
+//   gives one Instance per instance and Mesh; a placement with a zero determinant (a
+//   zero scale hides a node) gives none. Nodes with a camera or a KHR_lights_punctual
+//   light give a Camera or SceneLight (spot lights become point lights, light ranges are
+//   ignored). Skins, morph targets, animations and KHR_texture_transform are not read.
+// - What was skipped or approximated goes to RenderScene::warnings.
 // - Materials: metallic-roughness with every texture slot, alpha mode, double-sidedness,
 //   KHR_materials_unlit / _transmission / _ior / _emissive_strength. One Texture per
 //   (image, sampler, color space); 16-bit images become float textures.
