@@ -3,6 +3,7 @@
 
 #include <nanobind/stl/shared_ptr.h>
 #include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
 
 #include <gfxcore/render.h>
 
@@ -270,7 +271,8 @@ void bind_render_scene(nb::module_& m) {
       .def_prop_ro("type", [](const Camera& c) {
         return std::string(c.type == Camera::Type::perspective ? "perspective" : "orthographic");
       })
-      .def_prop_ro("camera_to_world", [](const Camera& c) { return to_numpy(c.camera_to_world); },
+      // A copy with its own owner: the getter's default reference_internal policy would throw.
+      .def_prop_ro("camera_to_world", [](const Camera& c) { return to_numpy(c.camera_to_world); }, nb::rv_policy::move,
                    "(4, 4) float64 copy of the camera-to-world matrix.")
       .def_prop_ro("eye", [](const Camera& c) {
         return nb::make_tuple(c.camera_to_world(0, 3), c.camera_to_world(1, 3), c.camera_to_world(2, 3));
@@ -526,6 +528,9 @@ void bind_render_scene(nb::module_& m) {
                    },
                    nb::sig("def cameras(self) -> list[Camera]"))
       .def_ro("source", &RenderScene::source)
+      .def_prop_ro("warnings", [](const RenderScene& s) { return s.warnings; },
+                   "What the loader skipped or approximated (points and lines, spot lights as point "
+                   "lights, unsupported optional extensions, ...): a list of messages (a copy).")
       .def(
           "bounds",
           [](const RenderScene& s) {
