@@ -102,15 +102,9 @@ def cmd_render(args: argparse.Namespace) -> int:
             print(f"gfxcore render: {e}", file=sys.stderr)
             return 2
         name = str(args.scene)
-        if not scene.lights:  # glTF files often carry none: a key and a fill light
-            lo, hi = scene.bounds()
-            size = float(max(hi - lo))
-            center = 0.5 * (lo + hi)
-            scene.add_light("point", position=center + size * _core_vec(1.2, 1.8, 1.5), color=(1.0, 0.95, 0.9),
-                            intensity=12.0 * size * size, name="key")
-            scene.add_light("directional", direction=(0.4, -0.5, -0.7), color=(0.8, 0.85, 1.0), intensity=1.0,
-                            name="fill")
         camera = _render.resolve_camera(scene, args.camera)
+        if not scene.lights:  # glTF files often carry none: a key and a fill light
+            add_camera_lights(scene, camera)
     t_load = time.perf_counter() - t0
     if background is None:
         background = (0.02, 0.02, 0.025)
@@ -140,10 +134,22 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
-def _core_vec(x: float, y: float, z: float) -> typing.Any:
+def add_camera_lights(scene: _core.RenderScene, camera: _core.Camera) -> None:
+    """Lights for a scene that has none, placed from the camera: a warm point light above
+    and to the right of it, bright enough for an irradiance of about 3 at the scene's
+    center, and a cool directional fill from the left."""
     import numpy as np
 
-    return np.array([x, y, z], np.float32)
+    m = np.asarray(camera.camera_to_world)
+    right, up, back, eye = m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3]
+    lo, hi = scene.bounds()
+    center = 0.5 * (lo + hi).astype(np.float64)
+    dist = float(np.linalg.norm(center - eye)) or 1.0
+    key = eye + dist * (0.6 * right + 0.8 * up + 0.2 * back)
+    scene.add_light("point", position=key, color=(1.0, 0.95, 0.9),
+                    intensity=3.0 * float(np.sum((key - center) ** 2)), name="key")
+    fill = -back + 0.7 * right - 0.3 * up  # travels from the camera's left toward the scene
+    scene.add_light("directional", direction=fill, color=(0.8, 0.85, 1.0), intensity=0.8, name="fill")
 
 
 def main(argv: list[str] | None = None) -> int:
