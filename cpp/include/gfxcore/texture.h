@@ -82,7 +82,11 @@ class GFXCORE_API Texture {
     const float* data;   // = m_texels->data() + offset, set when the pyramid is complete
   };
   Texture() = default;
-  void build(bool mipmaps);
+  // Lays out the levels (level 0 only without mipmaps) and allocates their storage once;
+  // returns level 0's texels for the caller to fill before build().
+  float* allocate(int width, int height, int channels, Wrap wrap_u, Wrap wrap_v, bool mipmaps);
+  // Box-filters levels 1.. from level 0 in place and sets the level pointers.
+  void build();
   friend struct TextureSampler;
   int m_channels = 0;
   Wrap m_wrap_u = Wrap::repeat, m_wrap_v = Wrap::repeat;

@@ -65,23 +65,14 @@ Texture::Texture(const float* texels, int width, int height, int channels, Wrap 
     : Texture(texels, width, height, channels, wrap, wrap, mipmaps) {}
 
 Texture::Texture(const float* texels, int width, int height, int channels, Wrap wrap_u, Wrap wrap_v, bool mipmaps) {
-  if (width < 1 || height < 1 || width > kMaxSize || height > kMaxSize)
-    throw std::invalid_argument("Texture: width and height must be in 1.." + std::to_string(kMaxSize) + ", got " +
-                                std::to_string(width) + "x" + std::to_string(height));
-  if (channels < 1 || channels > 4)
-    throw std::invalid_argument("Texture: channels must be 1 to 4, got " + std::to_string(channels));
   if (texels == nullptr) throw std::invalid_argument("Texture: texels is null");
-  m_channels = channels;
-  m_wrap_u = wrap_u;
-  m_wrap_v = wrap_v;
+  float* level0 = allocate(width, height, channels, wrap_u, wrap_v, mipmaps);
   const std::size_t n = std::size_t(width) * height * channels;
-  m_texels = std::make_shared<std::vector<float>>(texels, texels + n);
-  for (float t : *m_texels)
-    if (!std::isfinite(t)) throw std::invalid_argument("Texture: texels must be finite");
-  m_levels.clear();
-  m_levels.push_back({width, height, 0, nullptr});  // (not `= {{...}}`: GCC 14 warns falsely)
-  build(mipmaps);
-  for (Level& l : m_levels) l.data = m_texels->data() + l.offset;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(texels[i])) throw std::invalid_argument("Texture: texels must be finite");
+    level0[i] = texels[i];
+  }
+  build();
 }
 
 Texture Texture::from_u8(const std::uint8_t* texels, int width, int height, int channels, bool srgb, Wrap wrap,
@@ -92,31 +83,46 @@ Texture Texture::from_u8(const std::uint8_t* texels, int width, int height, int 
 Texture Texture::from_u8(const std::uint8_t* texels, int width, int height, int channels, bool srgb, Wrap wrap_u,
                          Wrap wrap_v, bool mipmaps) {
   if (texels == nullptr) throw std::invalid_argument("Texture: texels is null");
-  if (width < 1 || height < 1 || width > kMaxSize || height > kMaxSize || channels < 1 || channels > 4)
-    throw std::invalid_argument("Texture: bad size " + std::to_string(width) + "x" + std::to_string(height) + "x" +
-                                std::to_string(channels));
+  Texture t;
+  float* out = t.allocate(width, height, channels, wrap_u, wrap_v, mipmaps);
   float lut[2][256];
   for (int i = 0; i < 256; ++i) {
     lut[0][i] = float(i) / 255.0f;
     lut[1][i] = srgb ? shading::srgb_decode(float(i) / 255.0f) : lut[0][i];
   }
-  const std::size_t n = std::size_t(width) * height * channels;
-  std::vector<float> linear(n);
-  for (std::size_t i = 0; i < n; ++i) linear[i] = lut[(i % std::size_t(channels)) == 3 ? 0 : 1][texels[i]];
-  return Texture(linear.data(), width, height, channels, wrap_u, wrap_v, mipmaps);
+  // Per channel: color channels through the transfer function, a fourth (alpha) linear.
+  const float* table[4] = {lut[1], lut[1], lut[1], lut[0]};
+  const std::size_t pixels = std::size_t(width) * height;
+  for (std::size_t p = 0; p < pixels; ++p)
+    for (int c = 0; c < channels; ++c) out[p * channels + c] = table[c][texels[p * channels + c]];
+  t.build();
+  return t;
 }
 
-void Texture::build(bool mipmaps) {
-  if (!mipmaps) return;
-  // Sizes first, so the storage is allocated once.
-  std::size_t total = m_texels->size();
-  for (int w = m_levels[0].width, h = m_levels[0].height; w > 1 || h > 1;) {
-    w = std::max(1, w / 2);
-    h = std::max(1, h / 2);
-    m_levels.push_back({w, h, total, nullptr});
-    total += std::size_t(w) * h * m_channels;
-  }
-  m_texels->resize(total);
+float* Texture::allocate(int width, int height, int channels, Wrap wrap_u, Wrap wrap_v, bool mipmaps) {
+  if (width < 1 || height < 1 || width > kMaxSize || height > kMaxSize)
+    throw std::invalid_argument("Texture: width and height must be in 1.." + std::to_string(kMaxSize) + ", got " +
+                                std::to_string(width) + "x" + std::to_string(height));
+  if (channels < 1 || channels > 4)
+    throw std::invalid_argument("Texture: channels must be 1 to 4, got " + std::to_string(channels));
+  m_channels = channels;
+  m_wrap_u = wrap_u;
+  m_wrap_v = wrap_v;
+  m_levels.clear();
+  m_levels.push_back({width, height, 0, nullptr});  // (not `= {{...}}`: GCC 14 warns falsely)
+  std::size_t total = std::size_t(width) * height * channels;
+  if (mipmaps)
+    for (int w = width, h = height; w > 1 || h > 1;) {
+      w = std::max(1, w / 2);
+      h = std::max(1, h / 2);
+      m_levels.push_back({w, h, total, nullptr});
+      total += std::size_t(w) * h * channels;
+    }
+  m_texels = std::make_shared<std::vector<float>>(total);
+  return m_texels->data();
+}
+
+void Texture::build() {
   float* data = m_texels->data();
   const int c = m_channels;
   for (std::size_t k = 1; k < m_levels.size(); ++k) {
@@ -139,6 +145,7 @@ void Texture::build(bool mipmaps) {
       }
     }
   }
+  for (Level& l : m_levels) l.data = data + l.offset;
 }
 
 int Texture::width() const { return m_levels[0].width; }
