@@ -119,3 +119,22 @@ def test_the_large_sample_renders_in_every_mode():
     for frame in frames.values():
         assert np.isfinite(frame.hdr).all() and frame.color.std() > 10
     assert np.array_equal(frames["raster"].instance, frames["hybrid"].instance)
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_texture_settings_match_the_sample_column(mode):
+    # README: each row's "Test" cell (wrap modes per axis, single- and double-sided) must
+    # look like its "Sample pass" cell; a failing setting shows a red X instead. (The ray
+    # traced modes also shade the single-sided cell's check darker: the culled quad in front
+    # of it still casts a shadow, as all geometry does; hence a test of hue, not brightness.)
+    scene = load("TextureSettingsTest")
+    frame = gc.Renderer(scene).render(gc.default_camera(scene), width=640, height=480, mode=mode, **LIT)
+    img = frame.color
+    assert red_marks(img).sum() == 0
+    a = img.astype(int)
+    green = (a[..., 1] > 60) & (a[..., 1] > 1.4 * a[..., 0]) & (a[..., 1] > 1.4 * a[..., 2])
+    rows = [143, 175, 207, 239, 269, 299, 328, 356]
+    for y in rows:
+        test = green[y - 10:y + 10, 325:345].mean()
+        sample = green[y - 10:y + 10, 391:411].mean()
+        assert test > 0.15 and abs(test - sample) < 0.15, f"row at y={y}: {test:.2f} vs {sample:.2f}"

@@ -149,8 +149,9 @@ struct RenderScene {
 //   for smooth surfaces (roughness <= kMirrorRoughness), weighted by Fresnel-Schlick; a
 //   refraction for transmissive ones (Snell's law, total internal reflection, the exact
 //   dielectric Fresnel weight); alpha MASK and BLEND continue the ray; up to max_depth
-//   bounces, and paths whose throughput falls below kMinPathWeight are not traced. Camera rays skip back faces of single-sided materials, as rasterization culls
-//   them; secondary rays see both sides.
+//   bounces, and paths whose throughput falls below kMinPathWeight are not traced.
+//   Camera rays skip back faces of single-sided materials, as rasterization culls them;
+//   secondary and shadow rays see both sides (a culled surface still casts shadows).
 // - hybrid: primary visibility rasterized, then everything else ray traced from the hit
 //   points reconstructed from the visibility buffer (triangle, barycentrics).
 // Secondary ray origins are offset along the geometric normal by a few float ulps of the
