@@ -93,7 +93,7 @@ void bind_render(nb::module_& m) {
       .def(
           "render",
           [](const Renderer& r, const Camera& camera, int width, int height, const std::string& mode, int max_depth,
-             bool shadows, int anisotropy, nb::handle background, nb::handle ambient, float exposure,
+             bool shadows, int anisotropy, int supersample, nb::handle background, nb::handle ambient, float exposure,
              const std::string& tone_map, const std::string& transfer, nb::object progress) {
             RenderOptions o;
             o.width = width;
@@ -102,6 +102,7 @@ void bind_render(nb::module_& m) {
             o.max_depth = max_depth;
             o.shadows = shadows;
             o.anisotropy = anisotropy;
+            o.supersample = supersample;
             o.background = color_arg<3>(background, "background");
             o.ambient = color_arg<3>(ambient, "ambient");
             o.exposure = exposure;
@@ -128,16 +129,18 @@ void bind_render(nb::module_& m) {
           },
           nb::arg("camera"), nb::kw_only(), nb::arg("width") = 1280, nb::arg("height") = 720,
           nb::arg("mode") = "hybrid", nb::arg("max_depth") = 6, nb::arg("shadows") = true, nb::arg("anisotropy") = 8,
+          nb::arg("supersample") = 1,
           nb::arg("background") = nb::make_tuple(0.02, 0.02, 0.025), nb::arg("ambient") = nb::make_tuple(0.03, 0.03, 0.03),
           nb::arg("exposure") = 0.0f, nb::arg("tone_map") = "reinhard", nb::arg("transfer") = "srgb",
           nb::arg("progress") = nb::none(),
           nb::sig("def render(self, camera: Camera, *, width: int = 1280, height: int = 720, mode: str = 'hybrid', "
-                  "max_depth: int = 6, shadows: bool = True, anisotropy: int = 8, "
+                  "max_depth: int = 6, shadows: bool = True, anisotropy: int = 8, supersample: int = 1, "
                   "background: numpy.typing.ArrayLike = (0.02, 0.02, 0.025), "
                   "ambient: numpy.typing.ArrayLike = (0.03, 0.03, 0.03), exposure: float = 0.0, "
                   "tone_map: str = 'reinhard', transfer: str = 'srgb', "
                   "progress: collections.abc.Callable[[float], None] | None = None) -> Frame"),
-          "Renders one frame (the GIL is released). progress(fraction) is called between bands of rows.")
+          "Renders one frame (the GIL is released). supersample s: s x s samples per pixel, averaged. "
+          "progress(fraction) is called between bands of rows.")
       .def_prop_ro("build_seconds", &Renderer::build_seconds)
       .def_prop_ro("triangle_count", &Renderer::triangle_count)
       .def_prop_ro("backend", [](const Renderer& r) { return std::string(backend_name(r.backend())); })

@@ -112,13 +112,16 @@ def cmd_render(args: argparse.Namespace) -> int:
     progress = Progress(f"{args.mode} {width}x{height}")
     try:
         frame = renderer.render(camera, width=width, height=height, mode=args.mode, max_depth=args.max_depth,
-                                exposure=args.exposure, background=background, progress=progress)
+                                exposure=args.exposure, background=background, supersample=args.supersample,
+                                progress=progress)
     finally:
         progress.close()
     write_image(args.output, frame.color)
     st = frame.stats
     tris = renderer.triangle_count
-    print(f"wrote {args.output} ({width}x{height}, {args.mode}, {renderer.backend} backend, {renderer.threads} threads): {name}")
+    samples = f", {args.supersample}x{args.supersample} samples per pixel" if args.supersample > 1 else ""
+    print(f"wrote {args.output} ({width}x{height}{samples}, {args.mode}, {renderer.backend} backend, "
+          f"{renderer.threads} threads): {name}")
     print(f"  scene: {tris} triangles in {len(scene.instances)} instances, loaded in {t_load * 1e3:.0f} ms, "
           f"acceleration structure built in {renderer.build_seconds * 1e3:.1f} ms "
           f"({tris / max(renderer.build_seconds, 1e-9) / 1e6:.2f} M triangles/s)")
@@ -169,6 +172,8 @@ def main(argv: list[str] | None = None) -> int:
                         "else one framing the scene)")
     render.add_argument("--max-depth", type=int, default=6, help="reflection/refraction bounces (default 6)")
     render.add_argument("--exposure", type=float, default=0.0, help="exposure in EV (default 0)")
+    render.add_argument("--supersample", type=int, default=1, choices=(1, 2, 3, 4),
+                        help="S: S x S samples per pixel, averaged (anti-aliasing; default 1)")
     render.add_argument("--background", type=_color, default=None,
                         help="linear R,G,B radiance where rays leave the scene (default: the scene's sky, or 0.02,0.02,0.025)")
     sub.add_parser("info", help="print the build: version, ISA, backends, dependency versions")

@@ -91,6 +91,17 @@ def test_embree_backend_renders_the_same_scene(default):
     assert np.abs(native.color.astype(int) - embree.color.astype(int)).max(axis=2).mean() < 0.5
 
 
+def test_supersampling_averages_a_finer_frame(default):
+    _, camera, renderer = default
+    fine = renderer.render(camera, width=2 * W, height=2 * H, mode="hybrid")
+    aa = renderer.render(camera, width=W, height=H, mode="hybrid", supersample=2)
+    boxed = fine.hdr.reshape(H, 2, W, 2, 3).sum(axis=(1, 3), dtype=np.float32) * np.float32(0.25)
+    np.testing.assert_allclose(aa.hdr, boxed, rtol=1e-6, atol=1e-7)
+    assert np.array_equal(aa.instance, fine.instance[1::2, 1::2])
+    with pytest.raises(ValueError, match="supersample"):
+        renderer.render(camera, width=8, height=8, supersample=5)
+
+
 def test_render_function_and_stats(default):
     scene, camera, _ = default
     stats: dict = {}

@@ -172,6 +172,7 @@ struct RenderOptions {
   int max_depth = 6;                      // secondary bounces (reflection, refraction) per path
   bool shadows = true;                    // ray-traced modes
   int anisotropy = 8;                     // texture filtering: 1 trilinear, up to 16 anisotropic
+  int supersample = 1;                    // 1..4: s x s samples per pixel (box-filtered)
   std::array<float, 3> background{0.02f, 0.02f, 0.025f};  // radiance of rays leaving the scene
   std::array<float, 3> ambient{0.03f, 0.03f, 0.03f};      // irradiance-like term times base color
   float exposure = 0.0f;                  // EV

@@ -246,6 +246,7 @@ class RendererImpl {
   }
 
   Frame render(const Camera& camera, const RenderOptions& options) const;
+  Frame render_samples(const Camera& camera, const RenderOptions& options) const;
 
   RenderScene scene;
   Scene accel;
@@ -684,8 +685,67 @@ void RendererImpl::occlude(const Scene& s, std::vector<ShadowRay>& rays, RenderS
     if (blocked[i]) rays[i].pixel = -1;
 }
 
+// Supersampling renders s x s samples per pixel as a frame s times larger and averages
+// them (box filter, in linear light after exposure), then encodes; the ids are those of
+// each pixel's sample nearest to its center.
 Frame RendererImpl::render(const Camera& camera, const RenderOptions& options) const {
   std::lock_guard<std::mutex> lock(mutex);
+  const int s = options.supersample;
+  if (s < 1 || s > 4) throw std::invalid_argument("render: supersample must be in 1..4, got " + std::to_string(s));
+  if (s == 1) return render_samples(camera, options);
+  if (options.width < 1 || options.height < 1 || options.width * s > kMaxFramebufferSize ||
+      options.height * s > kMaxFramebufferSize)
+    throw std::invalid_argument("render: width and height times supersample must be in 1.." +
+                                std::to_string(kMaxFramebufferSize) + ", got " + std::to_string(options.width) + "x" +
+                                std::to_string(options.height) + " times " + std::to_string(s));
+  RenderOptions big = options;
+  big.width *= s;
+  big.height *= s;
+  big.supersample = 1;
+  Frame fine = render_samples(camera, big);
+  const double t0 = now();
+  const int W = options.width, H = options.height, BW = big.width;
+  Frame frame;
+  frame.width = W, frame.height = H;
+  const std::size_t npix = std::size_t(W) * H;
+  frame.hdr.assign(npix * 3, 0.0f);
+  frame.color.resize(npix * 3);
+  frame.instance.resize(npix);
+  frame.triangle.resize(npix);
+  ShadeParams sp;
+  sp.tone_map = options.tone_map;
+  sp.transfer = options.transfer;
+  const shading::detail::Encoder encoder(sp);
+  const float weight = 1.0f / float(s * s);
+  pool.execute([&] {
+    tbb::parallel_for(0, H, [&](int y) {
+      for (int x = 0; x < W; ++x) {
+        const std::size_t p = std::size_t(y) * W + x;
+        float acc[3] = {0, 0, 0};
+        for (int j = 0; j < s; ++j)
+          for (int i = 0; i < s; ++i) {
+            const float* h = &fine.hdr[(std::size_t(y * s + j) * BW + std::size_t(x * s + i)) * 3];
+            for (int c = 0; c < 3; ++c) acc[c] += h[c];
+          }
+        for (int c = 0; c < 3; ++c) {
+          frame.hdr[p * 3 + std::size_t(c)] = acc[c] * weight;
+          frame.color[p * 3 + std::size_t(c)] = encoder(acc[c] * weight);
+        }
+        const std::size_t center = std::size_t(y * s + s / 2) * BW + std::size_t(x * s + s / 2);
+        frame.instance[p] = fine.instance[center];
+        frame.triangle[p] = fine.triangle[center];
+      }
+    });
+  });
+  frame.stats = fine.stats;
+  frame.stats.pixels_covered = 0;
+  for (std::int32_t id : frame.instance) frame.stats.pixels_covered += id >= 0;
+  frame.stats.shade_seconds += now() - t0;
+  frame.stats.seconds += now() - t0;
+  return frame;
+}
+
+Frame RendererImpl::render_samples(const Camera& camera, const RenderOptions& options) const {
   const double t_start = now();
   if (options.width < 1 || options.height < 1 || options.width > kMaxFramebufferSize ||
       options.height > kMaxFramebufferSize)
