@@ -437,3 +437,23 @@ def test_cli_render_writes_an_image_and_reports_speed(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "gfxcore", "render", str(tmp_path / "missing.glb")],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "missing.glb" in bad.stderr
+
+
+def test_progress_bar_appears_only_after_a_moment():
+    import io
+
+    from gfxcore.cli import Progress
+
+    quick = io.StringIO()
+    p = Progress("hybrid 64x64", delay=60.0, stream=quick)
+    for f in (0.1, 0.5, 1.0):
+        p(f)
+    p.close()
+    assert quick.getvalue() == ""  # a render shorter than the delay prints nothing
+    slow = io.StringIO()
+    p = Progress("hybrid 64x64", delay=0.0, stream=slow)
+    for f in (0.25, 1.0):
+        p(f)
+    p.close()
+    out = slow.getvalue()
+    assert "hybrid 64x64 [" in out and "100.0%" in out and out.endswith("\n")
