@@ -5,7 +5,9 @@
 // hit are visited nearest first (sorted by entry distance, on an explicit stack), and
 // entries farther than the closest hit found when they pop are skipped. The lane
 // operations round identically in every width, so both variants visit the same nodes
-// in the same order and return bit-identical hits.
+// in the same order and return bit-identical hits. Among hits at equal t the least
+// (inst_id, geom_id, prim_id) wins (`better`), whatever the visiting order, so the
+// packet traversal (trace_packet_kernel.h) returns the same hits as this one.
 #pragma once
 
 #include "bvh/build.h"
@@ -68,6 +70,16 @@ inline unsigned intersect_children(const WideNode& n, const WideBoxRay<W>& r, fl
   return mask;
 }
 
+// The distance up to which boxes are entered once the closest hit so far is at t:
+// slightly beyond t, so that a hit whose computed t rounds below the computed entry of
+// its own box (a triangle lying in a box face, as in axis-aligned floors) is still
+// tested after an equally near hit elsewhere; otherwise the result of such a tie
+// would depend on which leaf came first. 2^-16 relative is far above the few ulps by
+// which the two computations differ; it only admits boxes whose entry is within
+// 0.0015% of the hit.
+inline constexpr float kCullMargin = 0x1p-16f;
+inline float cull_far(float t) { return t + __builtin_fabsf(t) * kCullMargin; }
+
 struct StackEntry {
   std::uint32_t child, count;  // as in WideNode: count > 0 is a leaf
   float entry;
@@ -92,13 +104,13 @@ bool traverse(const WideNode* nodes, const float o[3], const float d[3], float t
   int top = 0;
   StackEntry e{0, 0, tnear};
   for (;;) {
-    if (e.entry <= tfar) {
+    if (e.entry <= cull_far(tfar)) {
       if (e.count != 0) {
         if (leaf(e.child, e.count, tfar)) return true;
       } else {
         const WideNode& n = nodes[e.child];
         alignas(32) float dist[kWide];
-        unsigned mask = intersect_children<W>(n, r, tnear, tfar, dist);
+        unsigned mask = intersect_children<W>(n, r, tnear, cull_far(tfar), dist);
         // Children hit, farthest first; among equal distances the lower slot is nearer.
         int order[kWide];
         int hits = 0;
@@ -134,17 +146,23 @@ bool traverse(const WideNode* nodes, const float o[3], const float d[3], float t
 
 // The watertight test (intersect_watertight, the same operations in the same order) on
 // the triangles of one leaf, W at a time. The leaf's `count` triangles are stored as
-// nine runs of `count` floats (v0.x, v0.y, v0.z, v1.x, ... v2.z; TraceGeometry). A
-// triangle is accepted when tnear <= t <= tmax, and t < tmax once a hit is known
-// (`strict`); returns the accepted one with the least t (the first among equal t, as
-// a triangle-by-triangle loop would) in index, t, u, v.
+// nine runs of `count` floats (v0.x, v0.y, v0.z, v1.x, ... v2.z; TraceGeometry), then
+// the run of primitive ids. A triangle is accepted when tnear <= t <= tmax; returns the
+// accepted one with the least t, and among equal t the least primitive id, in index,
+// t, u, v (the caller compares it with hits in other leaves, `better`).
 template <int W>
 bool intersect_leaf(const WatertightRay& r, const float* leaf, std::uint32_t count, float tnear, float tmax,
-                    bool strict, std::uint32_t& index, float& t_out, float& u_out, float& v_out) {
+                    std::uint32_t& index, float& t_out, float& u_out, float& v_out) {
   using vf = simd::vfloat<W>;
   const vf o[3] = {vf::broadcast(r.o[0]), vf::broadcast(r.o[1]), vf::broadcast(r.o[2])};
   const vf sx = vf::broadcast(r.sx), sy = vf::broadcast(r.sy), sz = vf::broadcast(r.sz);
   const vf zero = vf::broadcast(0.0f), vnear = vf::broadcast(tnear);
+  const float* ids = leaf + 9 * std::size_t(count);
+  auto id = [ids](std::uint32_t k) {
+    std::uint32_t p;
+    __builtin_memcpy(&p, ids + k, sizeof p);
+    return p;
+  };
   bool found = false;
   for (std::uint32_t c = 0; c < count; c += W) {
     const simd::vmask<W> valid = simd::lanes_below<W>(std::int32_t(c), std::int32_t(count));
@@ -176,27 +194,34 @@ bool intersect_leaf(const WatertightRay& r, const float* leaf, std::uint32_t cou
     const vf rcp = vf::broadcast(1.0f) / det;
     const vf t = T * rcp;
     const vf vfar = vf::broadcast(tmax);
-    simd::vmask<W> hit = valid & !outside & (det != zero) & (vnear <= t) & (t <= vfar);
-    if (strict) hit = hit & (t < vfar);
+    const simd::vmask<W> hit = valid & !outside & (det != zero) & (vnear <= t) & (t <= vfar);
     if (!simd::any(hit)) continue;
     float ts[W];
     simd::store(ts, t);
     int lane = -1;
     for (unsigned m = simd::bits(hit); m != 0; m &= m - 1) {
       const int i = __builtin_ctz(m);
-      if (lane < 0 || ts[i] < ts[lane]) lane = i;
+      if (lane < 0 || ts[i] < ts[lane] || (ts[i] == ts[lane] && id(c + i) < id(c + lane))) lane = i;
     }
+    if (found && (ts[lane] > t_out || (ts[lane] == t_out && id(c + lane) > id(index)))) continue;
     float us[W], vs[W];
     simd::store(us, V * rcp), simd::store(vs, Wf * rcp);
     index = c + std::uint32_t(lane), t_out = ts[lane], u_out = us[lane], v_out = vs[lane];
-    tmax = t_out, strict = true, found = true;
+    tmax = t_out, found = true;
   }
   return found;
 }
 
-// Among hits at the same t the first one found is kept, so that the result depends
-// only on the (deterministic) traversal order.
-inline bool closer(const detail::Hit& best, float t) { return best.geom_id < 0 || t < best.t; }
+// Whether a hit at t on (inst, geom, prim) replaces `best`: a nearer t, or the same t
+// and a lexicographically smaller (inst_id, geom_id, prim_id) (inst_id -1, in place,
+// first). A total order, so the closest hit does not depend on the visiting order.
+inline bool better(const detail::Hit& best, float t, std::int32_t inst, std::int32_t geom, std::int32_t prim) {
+  if (best.geom_id < 0 || t < best.t) return true;
+  if (t > best.t) return false;
+  if (inst != best.inst_id) return inst < best.inst_id;
+  if (geom != best.geom_id) return geom < best.geom_id;
+  return prim < best.prim_id;
+}
 
 // One geometry in object space; true when it was hit (meaningful for AnyHit).
 template <int W, bool AnyHit>
@@ -209,9 +234,10 @@ bool trace_geometry(const detail::TraceGeometry& g, std::int32_t geom_id, std::i
       std::uint32_t k;
       float t, u, v;
       const float* leaf = g.triangles + detail::kLeafWords * std::size_t(first);
-      if (!intersect_leaf<W>(wr, leaf, count, tnear, tmax, best.geom_id >= 0, k, t, u, v)) return false;
+      if (!intersect_leaf<W>(wr, leaf, count, tnear, tmax, k, t, u, v)) return false;
       std::int32_t prim;
       __builtin_memcpy(&prim, leaf + 9 * std::size_t(count) + k, sizeof prim);  // the id run
+      if (!AnyHit && !better(best, t, inst_id, geom_id, prim)) return false;
       best = {t, u, v, prim, geom_id, inst_id};
       tmax = t;
       found = true;
@@ -225,7 +251,9 @@ bool trace_geometry(const detail::TraceGeometry& g, std::int32_t geom_id, std::i
     for (std::uint32_t k = first; k < first + count; ++k) {
       const std::uint32_t p = g.prims[k];
       float t;
-      if (!intersect_sphere(o, d, g.spheres + 4 * std::size_t(p), tnear, tmax, t) || !closer(best, t)) continue;
+      if (!intersect_sphere(o, d, g.spheres + 4 * std::size_t(p), tnear, tmax, t) ||
+          !better(best, t, inst_id, geom_id, std::int32_t(p)))
+        continue;
       best = {t, 0, 0, std::int32_t(p), geom_id, inst_id};
       tmax = t;
       found = true;
