@@ -150,6 +150,29 @@ void Affine::apply_vector(const float v[3], float out[3]) const {
   for (int r = 0; r < 3; ++r) out[r] = m[4 * r] * v[0] + m[4 * r + 1] * v[1] + m[4 * r + 2] * v[2];
 }
 
+namespace {
+int dominant_axis(const float d[3]) {  // as make_watertight_ray picks kz
+  const float ax = std::fabs(d[0]), ay = std::fabs(d[1]), az = std::fabs(d[2]);
+  return ax > ay ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2);
+}
+}  // namespace
+
+bool coherent_packet(const Ray* rays, std::size_t n) {
+  const float* d0 = rays[0].d;
+  const int axis = dominant_axis(d0);
+  const float len0 = d0[0] * d0[0] + d0[1] * d0[1] + d0[2] * d0[2];
+  for (std::size_t i = 1; i < n; ++i) {
+    const float* d = rays[i].d;
+    for (int k = 0; k < 3; ++k)
+      if (std::signbit(d[k]) != std::signbit(d0[k])) return false;
+    if (dominant_axis(d) != axis) return false;
+    // Same signs: every term of the dot product is >= 0, so compare squares.
+    const float dot = d[0] * d0[0] + d[1] * d0[1] + d[2] * d0[2];
+    if (!(dot * dot >= kCoherentCos * kCoherentCos * len0 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]))) return false;
+  }
+  return true;
+}
+
 }  // namespace detail
 
 // ---- the scene -------------------------------------------------------------------

@@ -74,6 +74,15 @@ struct Hit {
   std::int32_t prim_id, geom_id, inst_id;
 };
 
+// Whether rays[0 .. n) (prepared, valid) are coherent enough to be traced together (the
+// native packet path, Embree's coherent flag): every direction has the same sign in
+// each component and the same dominant axis as the first, and lies within about 8
+// degrees of it (cos >= kCoherentCos). Identical or nearby origins are not required
+// (orthographic cameras); rays that leave one point in similar directions, camera and
+// shadow rays towards one light, pass. O(n), a few operations per ray.
+inline constexpr float kCoherentCos = 0.99f;
+bool coherent_packet(const Ray* rays, std::size_t n);
+
 class SceneBackend {
  public:
   virtual ~SceneBackend() = default;

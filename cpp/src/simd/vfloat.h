@@ -102,6 +102,13 @@ inline vfloat<1> min(vfloat<1> a, vfloat<1> b) { return {b.v < a.v ? b.v : a.v};
 inline vfloat<1> max(vfloat<1> a, vfloat<1> b) { return {b.v > a.v ? b.v : a.v}; }
 inline vfloat<1> sqrt(vfloat<1> a) { return {std::sqrt(a.v)}; }
 inline float reduce_min(vfloat<1> a) { return a.v; }
+// The mask whose lane i is bit i of `b`.
+template <int W>
+vmask<W> from_bits(unsigned b);
+template <>
+inline vmask<1> from_bits<1>(unsigned b) { return {(b & 1u) != 0}; }
+// Bit i set when lane i has its sign bit set (-0.0 and -inf included).
+inline unsigned sign_bits(vfloat<1> a) { return std::signbit(a.v) ? 1u : 0u; }
 inline float reduce_max(vfloat<1> a) { return a.v; }
 
 inline vfloat<1> madd(vfloat<1> a, vfloat<1> b, vfloat<1> c) { return a * b + c; }
@@ -248,6 +255,13 @@ inline vint<8> bit_unless(vmask<8> m, std::int32_t bit) {
 inline vfloat<8> min(vfloat<8> a, vfloat<8> b) { return {_mm256_min_ps(b.v, a.v)}; }
 inline vfloat<8> max(vfloat<8> a, vfloat<8> b) { return {_mm256_max_ps(b.v, a.v)}; }
 inline vfloat<8> sqrt(vfloat<8> a) { return {_mm256_sqrt_ps(a.v)}; }
+template <>
+inline vmask<8> from_bits<8>(unsigned b) {
+  const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+  const __m256i m = _mm256_and_si256(_mm256_set1_epi32(static_cast<int>(b)), bit);
+  return {_mm256_castsi256_ps(_mm256_cmpeq_epi32(m, bit))};
+}
+inline unsigned sign_bits(vfloat<8> a) { return static_cast<unsigned>(_mm256_movemask_ps(a.v)); }
 inline float reduce_min(vfloat<8> a) {
   __m128 m = _mm_min_ps(_mm256_castps256_ps128(a.v), _mm256_extractf128_ps(a.v, 1));
   m = _mm_min_ps(m, _mm_movehl_ps(m, m));
