@@ -21,6 +21,21 @@
 //   8-wide BVH for the traversal (AVX2 where the CPU has it; set_max_isa caps it, with
 //   identical results). The Embree backend
 //   builds the same scene in Embree (robust mode); both fill the same Hits.
+// - Ties: among hits at the same t the one with the least (inst_id, geom_id, prim_id)
+//   is reported (inst_id -1, a geometry traced in place, first), whatever order the
+//   traversal visits them in (native backend; Embree reports one of them).
+// - Coherent rays: intersect and occluded look at each group of 8 consecutive valid
+//   rays of a batch (invalid rays are skipped, so groups follow the order of the valid
+//   ones; a tail of fewer than 8 is traced ray by ray). A group is coherent when all
+//   its directions have the signs of the first ray's direction in every component
+//   (-0 counts as negative), the same largest |component| axis, and lie within about
+//   8 degrees of it (dot >= 0.99 |d0| |d|); origins may differ. Camera rays in pixel
+//   order (pinhole or orthographic) pass except across the image's axis crossings;
+//   random rays do not. The native backend traces a coherent group as one packet
+//   (AVX2 only; the scalar kernel traces every ray alone), the Embree backend passes its
+//   coherent flag for a chunk of 64 rays whose groups all pass. The packet path returns
+//   bit-identical hits (t, u, v, ids, normal) to the single-ray path, so the rule only
+//   changes speed: order camera rays so that neighbours are consecutive.
 // Thread safety: intersect, occluded and stats are const and may run concurrently
 // from any threads once the scene is committed. add_*, set_transform, update_vertices
 // and commit must not race with anything. Each query runs on the scene's oneTBB arena

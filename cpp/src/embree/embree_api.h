@@ -38,22 +38,32 @@ inline void occluded1(RTCScene scene, RTCRay& ray) {
 #endif
 }
 
-inline void intersect8(const int* valid, RTCScene scene, RTCRayHit8& packet) {
+// `coherent`: the rays are flagged coherent (RTC_INTERSECT_CONTEXT_FLAG_COHERENT in 3,
+// RTC_RAY_QUERY_FLAG_COHERENT in 4), else incoherent (the default of both).
+inline void intersect8(const int* valid, RTCScene scene, RTCRayHit8& packet, bool coherent) {
 #if GFXCORE_EMBREE_MAJOR == 4
-  rtcIntersect8(valid, scene, &packet, nullptr);
+  RTCIntersectArguments args;
+  rtcInitIntersectArguments(&args);
+  if (coherent) args.flags = RTC_RAY_QUERY_FLAG_COHERENT;
+  rtcIntersect8(valid, scene, &packet, &args);
 #else
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
+  if (coherent) context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   rtcIntersect8(valid, scene, &context, &packet);
 #endif
 }
 
-inline void occluded8(const int* valid, RTCScene scene, RTCRay8& packet) {
+inline void occluded8(const int* valid, RTCScene scene, RTCRay8& packet, bool coherent) {
 #if GFXCORE_EMBREE_MAJOR == 4
-  rtcOccluded8(valid, scene, &packet, nullptr);
+  RTCOccludedArguments args;
+  rtcInitOccludedArguments(&args);
+  if (coherent) args.flags = RTC_RAY_QUERY_FLAG_COHERENT;
+  rtcOccluded8(valid, scene, &packet, &args);
 #else
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
+  if (coherent) context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   rtcOccluded8(valid, scene, &context, &packet);
 #endif
 }
@@ -67,7 +77,7 @@ inline void put_ray(Packet& p, int i, const RTCRay& r) {
 }
 
 // Packets of 8 over rays[0 .. n); lanes past n are invalid.
-inline void intersect_packets(RTCScene scene, RTCRayHit* rays, unsigned n) {
+inline void intersect_packets(RTCScene scene, RTCRayHit* rays, unsigned n, bool coherent) {
   for (unsigned first = 0; first < n; first += 8) {
     RTCRayHit8 p;
     alignas(32) int valid[8];  // Embree wants the mask aligned like the packet
@@ -78,7 +88,7 @@ inline void intersect_packets(RTCScene scene, RTCRayHit* rays, unsigned n) {
       p.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
       p.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
     }
-    intersect8(valid, scene, p);
+    intersect8(valid, scene, p, coherent);
     for (unsigned i = 0; i < 8 && first + i < n; ++i) {
       RTCRayHit& r = rays[first + i];
       r.ray.tfar = p.ray.tfar[i];
@@ -88,7 +98,7 @@ inline void intersect_packets(RTCScene scene, RTCRayHit* rays, unsigned n) {
   }
 }
 
-inline void occluded_packets(RTCScene scene, RTCRay* rays, unsigned n) {
+inline void occluded_packets(RTCScene scene, RTCRay* rays, unsigned n, bool coherent) {
   for (unsigned first = 0; first < n; first += 8) {
     RTCRay8 p;
     alignas(32) int valid[8];  // Embree wants the mask aligned like the packet
@@ -96,30 +106,32 @@ inline void occluded_packets(RTCScene scene, RTCRay* rays, unsigned n) {
       valid[i] = first + unsigned(i) < n ? -1 : 0;
       put_ray(p, i, rays[valid[i] ? first + unsigned(i) : first]);
     }
-    occluded8(valid, scene, p);
+    occluded8(valid, scene, p, coherent);
     for (unsigned i = 0; i < 8 && first + i < n; ++i) rays[first + i].tfar = p.tfar[i];
   }
 }
 
 // Closest hits of rays[0 .. n) in one call: the stream API where it exists (Embree 3),
 // else packets of 8. Rays come in with geomID = instID[0] = RTC_INVALID_GEOMETRY_ID.
-inline void intersect_batch(RTCScene scene, RTCRayHit* rays, unsigned n) {
+inline void intersect_batch(RTCScene scene, RTCRayHit* rays, unsigned n, bool coherent) {
 #if GFXCORE_EMBREE_MAJOR == 4
-  intersect_packets(scene, rays, n);
+  intersect_packets(scene, rays, n, coherent);
 #else
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
+  if (coherent) context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   rtcIntersect1M(scene, &context, rays, n, sizeof(RTCRayHit));
 #endif
 }
 
 // Any hit of rays[0 .. n): tfar becomes -inf for an occluded ray.
-inline void occluded_batch(RTCScene scene, RTCRay* rays, unsigned n) {
+inline void occluded_batch(RTCScene scene, RTCRay* rays, unsigned n, bool coherent) {
 #if GFXCORE_EMBREE_MAJOR == 4
-  occluded_packets(scene, rays, n);
+  occluded_packets(scene, rays, n, coherent);
 #else
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
+  if (coherent) context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   rtcOccluded1M(scene, &context, rays, n, sizeof(RTCRay));
 #endif
 }
