@@ -117,7 +117,9 @@ nb::object texture_ref_object(const TextureRef& r) {
   nb::dict d;
   d["texture"] = r.texture;
   d["texcoord"] = r.texcoord;
-  return std::move(d);
+  // Converted explicitly: GCC 12 copies a bare `return d;` (a base-class conversion), GCC 14
+  // moves it and warns that `return std::move(d);` is redundant.
+  return nb::object(std::move(d));
 }
 
 AlphaMode parse_alpha_mode(const std::string& s) {
