@@ -20,7 +20,7 @@ add_library(gfxcore SHARED
   src/scene/scene.cpp
   src/scene/native_backend.cpp)
 add_library(gfxcore::gfxcore ALIAS gfxcore)
-gfxcore_add_isa_kernels(gfxcore src/math/project src/raster/tile src/raster/vertex src/shading/brdf src/shading/shade
+gfxcore_add_isa_kernels(gfxcore src/math/project src/raster/setup src/raster/tile src/raster/vertex src/shading/brdf src/shading/shade
   src/scene/trace)
 if(GFXCORE_WITH_EMBREE)
   target_sources(gfxcore PRIVATE src/embree/embree_device.cpp src/embree/embree_backend.cpp)

@@ -223,7 +223,7 @@ void Rasterizer::Impl::setup(const DrawCall& c) {
   const std::size_t count = (m + per - 1) / per;
   const std::size_t tiles = std::size_t(tiles_x) * tiles_y;
   if (chunks.size() < count) chunks.resize(count);
-  const raster::SetupParams params{width, height, c.cull};
+  const raster::SetupParams params{width, height, c.cull, active_isa()};
   // Setup runs in small batches whose pieces stay in cache until they are binned.
   constexpr std::size_t kBatch = 256;
   tbb::parallel_for(std::size_t(0), count, [&](std::size_t k) {
@@ -237,10 +237,10 @@ void Rasterizer::Impl::setup(const DrawCall& c) {
       const std::size_t b1 = std::min(end, b0 + kBatch);
       ch.pieces.clear();
       if (c.triangles.packed()) {
-        raster::setup_triangles(verts.data(), snaps.data(), c.triangles.data(), b0, b1, params, ch.pieces, ch.counts);
+        raster::setup_triangles(verts.data(), snaps.data(), verts.size(), c.triangles.data(), b0, b1, params, ch.pieces, ch.counts);
       } else {
         for (std::size_t t = b0; t < b1; ++t) local[t - b0] = c.triangles[t];
-        raster::setup_triangles(verts.data(), snaps.data(), local, 0, b1 - b0, params, ch.pieces, ch.counts);
+        raster::setup_triangles(verts.data(), snaps.data(), verts.size(), local, 0, b1 - b0, params, ch.pieces, ch.counts);
         for (RasterTriangle& t : ch.pieces) t.triangle_id += static_cast<std::int32_t>(b0);
       }
       for (const RasterTriangle& t : ch.pieces)

@@ -1,6 +1,8 @@
 // Triangle setup (see setup.h for the fixed-point derivation).
 #include "raster/setup.h"
 
+#include "build_config.h"
+
 #include <gfxcore/clip.h>
 
 #include <algorithm>
@@ -178,33 +180,49 @@ bool clip_and_emit(const Xydw v[3], unsigned code, const ScreenPlanes& plane, st
 
 std::int32_t snap(float pixels) { return static_cast<std::int32_t>(std::nearbyint(pixels * float(kUnit))); }
 
-void setup_triangles(const Xydw* verts, const VertexSnap* snaps, const Triangle* tris, std::size_t begin,
-                     std::size_t end, const SetupParams& params, std::vector<RasterTriangle>& out,
-                     SetupCounts& counts) {
-  for (std::size_t t = begin; t < end; ++t) {
-    const std::uint32_t i0 = tris[t].v[0], i1 = tris[t].v[1], i2 = tris[t].v[2];
-    const VertexSnap& s0 = snaps[i0];
-    const VertexSnap& s1 = snaps[i1];
-    const VertexSnap& s2 = snaps[i2];
-    const std::uint32_t all = s0.code & s1.code & s2.code & ~kBehindEye, any = s0.code | s1.code | s2.code;
-    if (all != 0 || any == kBehindEye) {  // outside one plane, or the degenerate w = 0 point
-      ++counts.culled;
-      continue;
+namespace {
+
+void cull_batch(const VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris, std::size_t n,
+                const SetupParams& p, CullBatch& out) {
+#if GFXCORE_HAVE_AVX2
+  if (p.isa == Isa::avx2) return avx2::cull_batch(snaps, vertex_count, tris, n, p, out);
+#endif
+  scalar::cull_batch(snaps, vertex_count, tris, n, p, out);
+}
+
+}  // namespace
+
+void setup_triangles(const Xydw* verts, const VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris,
+                     std::size_t begin, std::size_t end, const SetupParams& params,
+                     std::vector<RasterTriangle>& out, SetupCounts& counts) {
+  CullBatch batch;
+  for (std::size_t b0 = begin; b0 < end; b0 += kSetupBatch) {
+    const std::size_t n = std::min(end - b0, kSetupBatch);
+    cull_batch(snaps, vertex_count, tris + b0, n, params, batch);
+    std::size_t kept = 0;
+    for (std::size_t w = 0; w < kSetupBatch / 64; ++w) {
+      for (std::uint64_t m = batch.draw[w] | batch.clip[w]; m != 0; m &= m - 1) {
+        const std::size_t i = w * 64 + std::size_t(__builtin_ctzll(m));
+        const Triangle& tri = tris[b0 + i];
+        const auto id = static_cast<std::int32_t>(b0 + i);
+        const Xydw v[3] = {verts[tri.v[0]], verts[tri.v[1]], verts[tri.v[2]]};
+        ScreenPlanes plane;
+        bool drawn;
+        if (batch.clip[w] >> (i % 64) & 1) {
+          ++counts.clipped;
+          drawn = screen_planes(v[0], v[1], v[2], plane) &&
+                  clip_and_emit(v, std::uint32_t(batch.code[i]) & ~kBehindEye, plane, id, params, out);
+        } else {
+          // Unclipped and kept by the first pass: the planes only for these.
+          const Snapped sn{{batch.x[0][i], batch.x[1][i], batch.x[2][i]},
+                           {batch.y[0][i], batch.y[1][i], batch.y[2][i]},
+                           batch.min_x[i], batch.min_y[i], batch.max_x[i], batch.max_y[i]};
+          drawn = screen_planes(v[0], v[1], v[2], plane) && finish(sn, plane, id, out);
+        }
+        kept += drawn;
+      }
     }
-    const auto id = static_cast<std::int32_t>(t);
-    const Xydw v[3] = {verts[i0], verts[i1], verts[i2]};
-    ScreenPlanes plane;
-    bool drawn = false;
-    if (any == 0) {
-      // Unclipped: cull with the snapped integers first; the planes only for survivors.
-      const std::int32_t x[3] = {s0.x, s1.x, s2.x}, y[3] = {s0.y, s1.y, s2.y};
-      Snapped sn;
-      drawn = prepare(x, y, params, sn) && screen_planes(v[0], v[1], v[2], plane) && finish(sn, plane, id, out);
-    } else {
-      ++counts.clipped;
-      drawn = screen_planes(v[0], v[1], v[2], plane) && clip_and_emit(v, any & ~kBehindEye, plane, id, params, out);
-    }
-    if (!drawn) ++counts.culled;
+    counts.culled += n - kept;
   }
 }
 

@@ -17,6 +17,7 @@
 // cross are accepted or rejected whole from int64 corner values.
 #pragma once
 
+#include <gfxcore/cpu.h>
 #include <gfxcore/raster.h>
 
 #include <cstdint>
@@ -73,6 +74,20 @@ struct RasterTriangle {
 struct SetupParams {
   int width = 0, height = 0;
   CullMode cull = CullMode::back;
+  Isa isa = Isa::scalar;  // of the first pass (cull_batch)
+};
+
+// Setup's first pass (setup_kernel.h) over up to kSetupBatch triangles, what it leaves
+// for the rest: bit i of `draw` marks triangle i as unclipped, kept by culling and
+// covering a pixel-center range of the viewport, with its oriented snapped vertices
+// (x, y) and that range; bit i of `clip` marks one for the clipper, `code` holding the
+// union of its vertices' outcodes. Triangles in neither set are dropped.
+inline constexpr std::size_t kSetupBatch = 256;
+struct CullBatch {
+  std::uint64_t draw[kSetupBatch / 64], clip[kSetupBatch / 64];
+  std::int32_t x[3][kSetupBatch], y[3][kSetupBatch];
+  std::int32_t min_x[kSetupBatch], min_y[kSetupBatch], max_x[kSetupBatch], max_y[kSetupBatch];
+  std::int32_t code[kSetupBatch];
 };
 
 struct SetupCounts {
@@ -82,11 +97,23 @@ struct SetupCounts {
 
 // Sets up triangles [begin, end) of `tris` (vertex indices into `verts`), appending the
 // pieces to `out` in triangle order.
-void setup_triangles(const Xydw* verts, const VertexSnap* snaps, const Triangle* tris, std::size_t begin,
-                     std::size_t end, const SetupParams& params, std::vector<RasterTriangle>& out,
-                     SetupCounts& counts);
+// `vertex_count` is the number of vertices (of verts and snaps).
+void setup_triangles(const Xydw* verts, const VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris,
+                     std::size_t begin, std::size_t end, const SetupParams& params,
+                     std::vector<RasterTriangle>& out, SetupCounts& counts);
 
 // Snapping: pixels to 1/256 px, round to nearest, ties to even.
 std::int32_t snap(float pixels);
 
 }  // namespace gfxcore::raster
+
+namespace gfxcore {
+namespace scalar {
+void cull_batch(const raster::VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris, std::size_t n,
+                const raster::SetupParams& p, raster::CullBatch& out);
+}
+namespace avx2 {
+void cull_batch(const raster::VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris, std::size_t n,
+                const raster::SetupParams& p, raster::CullBatch& out);
+}
+}  // namespace gfxcore

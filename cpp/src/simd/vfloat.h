@@ -59,9 +59,28 @@ struct vint<1> {
   friend vint operator+(vint a, vint b) { return {a.v + b.v}; }
   friend vint operator*(vint a, vint b) { return {a.v * b.v}; }
   friend vint operator|(vint a, vint b) { return {a.v | b.v}; }
+  friend vint operator-(vint a, vint b) { return {a.v - b.v}; }
+  friend vint operator&(vint a, vint b) { return {a.v & b.v}; }
+  friend vmask<1> operator>(vint a, vint b) { return {a.v > b.v}; }
+  friend vmask<1> operator==(vint a, vint b) { return {a.v == b.v}; }
 };
 // Lanes whose value is >= 0, and lanes whose value is 0.
 inline vmask<1> nonnegative(vint<1> a) { return {a.v >= 0}; }
+inline vint<1> min(vint<1> a, vint<1> b) { return {a.v < b.v ? a.v : b.v}; }
+inline vint<1> max(vint<1> a, vint<1> b) { return {a.v > b.v ? a.v : b.v}; }
+// Arithmetic shift right (floor division by 2^k) and shift left by k bits.
+template <int k>
+inline vint<1> shift_right(vint<1> a) { return {a.v >> k}; }
+template <int k>
+inline vint<1> shift_left(vint<1> a) { return {static_cast<std::int32_t>(static_cast<std::uint32_t>(a.v) << k)}; }
+// base[idx] per lane.
+inline vint<1> gather(const std::int32_t* base, vint<1> idx) { return {base[idx.v]}; }
+// The exact sign of a b - c d for |a|, |b|, |c|, |d| < 2^26: lanes where it is > 0 and < 0.
+inline void cross_sign(vint<1> a, vint<1> b, vint<1> c, vint<1> d, vmask<1>& positive, vmask<1>& negative) {
+  const std::int64_t r = std::int64_t(a.v) * b.v - std::int64_t(c.v) * d.v;
+  positive = {r > 0};
+  negative = {r < 0};
+}
 inline vmask<1> is_zero(vint<1> a) { return {a.v == 0}; }
 // Lanes i with first + i < limit.
 template <int W>
@@ -121,6 +140,11 @@ inline vfloat<1> as_float(vint<1> a) {
   float f;
   std::memcpy(&f, &a.v, sizeof f);
   return {f};
+}
+inline vint<1> as_int(vfloat<1> a) {
+  std::int32_t i;
+  std::memcpy(&i, &a.v, sizeof i);
+  return {i};
 }
 
 // Pairs (a_i, b_i) at p[2 i], p[2 i + 1] for the lanes in `m` (`full`: all W lanes
@@ -200,7 +224,44 @@ struct vint<8> {
   friend vint operator+(vint a, vint b) { return {_mm256_add_epi32(a.v, b.v)}; }
   friend vint operator*(vint a, vint b) { return {_mm256_mullo_epi32(a.v, b.v)}; }
   friend vint operator|(vint a, vint b) { return {_mm256_or_si256(a.v, b.v)}; }
+  friend vint operator-(vint a, vint b) { return {_mm256_sub_epi32(a.v, b.v)}; }
+  friend vint operator&(vint a, vint b) { return {_mm256_and_si256(a.v, b.v)}; }
+  friend vmask<8> operator>(vint a, vint b) { return {_mm256_castsi256_ps(_mm256_cmpgt_epi32(a.v, b.v))}; }
+  friend vmask<8> operator==(vint a, vint b) { return {_mm256_castsi256_ps(_mm256_cmpeq_epi32(a.v, b.v))}; }
 };
+inline vint<8> min(vint<8> a, vint<8> b) { return {_mm256_min_epi32(a.v, b.v)}; }
+inline vint<8> max(vint<8> a, vint<8> b) { return {_mm256_max_epi32(a.v, b.v)}; }
+template <int k>
+inline vint<8> shift_right(vint<8> a) { return {_mm256_srai_epi32(a.v, k)}; }
+template <int k>
+inline vint<8> shift_left(vint<8> a) { return {_mm256_slli_epi32(a.v, k)}; }
+inline vint<8> gather(const std::int32_t* base, vint<8> idx) {
+  return {_mm256_i32gather_epi32(reinterpret_cast<const int*>(base), idx.v, 4)};
+}
+// In double precision, 4 lanes at a time: products below 2^52 and their difference are
+// exact, so the sign is.
+inline void cross_sign(vint<8> a, vint<8> b, vint<8> c, vint<8> d, vmask<8>& positive, vmask<8>& negative) {
+  auto half = [&](int h, __m256d& pos, __m256d& neg) {
+    auto wide = [h](vint<8> v) {
+      return _mm256_cvtepi32_pd(h ? _mm256_extracti128_si256(v.v, 1) : _mm256_castsi256_si128(v.v));
+    };
+    const __m256d r = _mm256_sub_pd(_mm256_mul_pd(wide(a), wide(b)), _mm256_mul_pd(wide(c), wide(d)));
+    pos = _mm256_cmp_pd(r, _mm256_setzero_pd(), _CMP_GT_OQ);
+    neg = _mm256_cmp_pd(r, _mm256_setzero_pd(), _CMP_LT_OQ);
+  };
+  __m256d p0, n0, p1, n1;
+  half(0, p0, n0);
+  half(1, p1, n1);
+  // 64-bit lane masks to 32-bit ones: the low half of each 64-bit lane, in order.
+  const __m256i pick = _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6);
+  auto narrow = [&](__m256d lo, __m256d hi) {
+    const __m128i l = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(_mm256_castpd_si256(lo), pick));
+    const __m128i u = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(_mm256_castpd_si256(hi), pick));
+    return vmask<8>{_mm256_castsi256_ps(_mm256_inserti128_si256(_mm256_castsi128_si256(l), u, 1))};
+  };
+  positive = narrow(p0, p1);
+  negative = narrow(n0, n1);
+}
 inline vmask<8> is_zero(vint<8> a) {
   return {_mm256_castsi256_ps(_mm256_cmpeq_epi32(a.v, _mm256_setzero_si256()))};
 }
@@ -337,6 +398,7 @@ inline void store3(std::byte* p, std::size_t stride, vfloat<8> x, vfloat<8> y, v
 }
 
 inline vfloat<8> as_float(vint<8> a) { return {_mm256_castsi256_ps(a.v)}; }
+inline vint<8> as_int(vfloat<8> a) { return {_mm256_castps_si256(a.v)}; }
 
 inline void store_pairs(float* p, vfloat<8> a, vfloat<8> b, vmask<8> m, bool full) {
   // Interleave: lo = a0 b0 a1 b1 | a4 b4 a5 b5, hi = a2 b2 a3 b3 | a6 b6 a7 b7.

@@ -1,0 +1,90 @@
+// The first pass of triangle setup, written once over the lane width W (1 or 8): W
+// triangles at a time, from the vertex stage's outcodes and snapped positions only.
+// Included only by setup_<isa>.cpp.
+//
+// Per lane: a triangle outside one clip plane (or holding the degenerate w = 0 point) is
+// dropped; one with a vertex outside the guard band or near / far goes to the clipper;
+// the rest are culled by the exact sign of their snapped area (cross_sign: exact for the
+// guard band's |coordinate differences| < 2^24), oriented to positive area (vertices 1
+// and 2 swapped) and bounded by the pixel centers they span in the viewport. Only the
+// survivors reach the scalar rest of setup (setup.cpp), which sees the same integers
+// the per-triangle code used to compute.
+#pragma once
+
+#include "raster/setup.h"
+#include "simd/vfloat.h"
+
+#include <cstddef>
+#include <cstdint>
+
+namespace gfxcore::GFXCORE_ISA {
+
+// Triangles [i, i + W) of the batch.
+template <int W>
+inline void cull_lanes(const raster::VertexSnap* snaps, const Triangle* tris, std::size_t i,
+                       const raster::SetupParams& p, raster::CullBatch& out) {
+  using vi = simd::vint<W>;
+  using vm = simd::vmask<W>;
+  using vf = simd::vfloat<W>;
+  constexpr int kHalf = (1 << kSubpixelBits) / 2;
+  vf f0, f1, f2;
+  simd::load3(reinterpret_cast<const std::byte*>(tris + i), sizeof(Triangle), f0, f1, f2);
+  // A VertexSnap is four int32 words (x, y, code, unused).
+  const auto* words = reinterpret_cast<const std::int32_t*>(snaps);
+  const vi idx[3] = {simd::shift_left<2>(simd::as_int(f0)), simd::shift_left<2>(simd::as_int(f1)),
+                     simd::shift_left<2>(simd::as_int(f2))};
+  vi x[3], y[3], code[3];
+  for (int k = 0; k < 3; ++k) {
+    x[k] = simd::gather(words, idx[k]);
+    y[k] = simd::gather(words + 1, idx[k]);
+    code[k] = simd::gather(words + 2, idx[k]);
+  }
+  const vi zero = vi::broadcast(0);
+  const vi all = code[0] & code[1] & code[2] & vi::broadcast(~std::int32_t(raster::kBehindEye));
+  const vi any = code[0] | code[1] | code[2];
+  const vm dropped = (!simd::is_zero(all)) | (any == vi::broadcast(std::int32_t(raster::kBehindEye)));
+  const vm clip = (!dropped) & (!simd::is_zero(any));
+  // Area of the snapped triangle; counter-clockwise in NDC (y up) is negative on screen.
+  vm positive, negative;
+  simd::cross_sign(x[1] - x[0], y[2] - y[0], y[1] - y[0], x[2] - x[0], positive, negative);
+  const vm kept = p.cull == CullMode::back ? negative : p.cull == CullMode::front ? positive : positive | negative;
+  const vi x1 = simd::select(negative, x[2], x[1]), y1 = simd::select(negative, y[2], y[1]);
+  const vi x2 = simd::select(negative, x[1], x[2]), y2 = simd::select(negative, y[1], y[2]);
+  // First and last pixel centers (256 i + 128) inside the bounds, clamped to the viewport.
+  const vi half = vi::broadcast(kHalf);
+  const vi min_x = simd::max(zero - simd::shift_right<kSubpixelBits>(half - simd::min(simd::min(x[0], x1), x2)), zero);
+  const vi min_y = simd::max(zero - simd::shift_right<kSubpixelBits>(half - simd::min(simd::min(y[0], y1), y2)), zero);
+  const vi max_x = simd::min(simd::shift_right<kSubpixelBits>(simd::max(simd::max(x[0], x1), x2) - half),
+                             vi::broadcast(p.width - 1));
+  const vi max_y = simd::min(simd::shift_right<kSubpixelBits>(simd::max(simd::max(y[0], y1), y2) - half),
+                             vi::broadcast(p.height - 1));
+  const vm draw = simd::is_zero(any) & kept & !(min_x > max_x) & !(min_y > max_y);
+  simd::store(out.x[0] + i, x[0]);
+  simd::store(out.x[1] + i, x1);
+  simd::store(out.x[2] + i, x2);
+  simd::store(out.y[0] + i, y[0]);
+  simd::store(out.y[1] + i, y1);
+  simd::store(out.y[2] + i, y2);
+  simd::store(out.min_x + i, min_x);
+  simd::store(out.min_y + i, min_y);
+  simd::store(out.max_x + i, max_x);
+  simd::store(out.max_y + i, max_y);
+  simd::store(out.code + i, any);
+  out.draw[i / 64] |= std::uint64_t(simd::bits(draw)) << (i % 64);
+  out.clip[i / 64] |= std::uint64_t(simd::bits(clip)) << (i % 64);
+}
+
+// Triangles [0, n) of `tris` (n <= kSetupBatch), W at a time, the tail one at a time.
+template <int W>
+inline void cull_batch(const raster::VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris,
+                       std::size_t n, const raster::SetupParams& p, raster::CullBatch& out) {
+  for (auto& m : out.draw) m = 0;
+  for (auto& m : out.clip) m = 0;
+  std::size_t i = 0;
+  // Gathers address a VertexSnap word by a 32-bit index (4 words per vertex).
+  if (W > 1 && vertex_count <= (std::size_t(1) << 29))
+    for (; i + W <= n; i += W) cull_lanes<W>(snaps, tris, i, p, out);
+  for (; i < n; ++i) cull_lanes<1>(snaps, tris, i, p, out);
+}
+
+}  // namespace gfxcore::GFXCORE_ISA
