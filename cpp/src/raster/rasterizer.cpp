@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -73,6 +74,9 @@ struct Rasterizer::Impl {
         block_max(block_min.size()) {}
 
   void validate(const DrawCall& c) const;
+  // The element-by-element checks, which throw on the first bad value.
+  static void validate_vertices(const DrawCall& c, bool object, std::size_t n);
+  static void validate_indices(const DrawCall& c, std::size_t n);
   void vertex_stage(const DrawCall& c);
   void setup(const DrawCall& c);
   std::uint64_t tile_pass(const DrawCall& c, std::int32_t draw);
@@ -150,12 +154,93 @@ void Rasterizer::clear(float depth) {
   s.draws = 0;
 }
 
+// Bit 31 of the result is set when the float with these bits is not finite (its
+// exponent field is all ones, so adding one to the field carries into bit 31).
+namespace {
+std::uint32_t nonfinite_bit(float f) {
+  std::uint32_t u;
+  std::memcpy(&u, &f, sizeof u);
+  return (u & 0x7f800000u) + 0x00800000u;
+}
+// The same over `count` packed floats, and the largest of `count` packed words (loops the
+// compiler vectorizes).
+std::uint32_t nonfinite_bits(const void* p, std::size_t count) {
+  const auto* b = static_cast<const unsigned char*>(p);
+  std::uint32_t bad = 0;
+  for (std::size_t i = 0; i < count; ++i) {
+    std::uint32_t u;
+    std::memcpy(&u, b + 4 * i, sizeof u);
+    bad |= (u & 0x7f800000u) + 0x00800000u;
+  }
+  return bad;
+}
+std::uint32_t largest_word(const void* p, std::size_t count) {
+  const auto* b = static_cast<const unsigned char*>(p);
+  std::uint32_t m = 0;
+  for (std::size_t i = 0; i < count; ++i) {
+    std::uint32_t u;
+    std::memcpy(&u, b + 4 * i, sizeof u);
+    m = u > m ? u : m;
+  }
+  return m;
+}
+}  // namespace
+
+// Fast checks first (branch-free reductions over the inputs); only when one fails does
+// the element-by-element pass run, to name the first bad value.
 void Rasterizer::Impl::validate(const DrawCall& c) const {
   const bool object = !c.positions.empty(), homogeneous = !c.clip_positions.empty();
   if (object && homogeneous) invalid("give positions or clip_positions, not both");
   if (object && c.mvp == nullptr) invalid("object-space positions need an mvp");
   const std::size_t n = object ? c.positions.size() : c.clip_positions.size();
   if (!c.triangles.empty() && n == 0) invalid("triangles given but no vertices");
+  std::uint32_t bad = 0;
+  if (object && c.positions.packed())
+    bad = nonfinite_bits(c.positions.data(), 3 * n);
+  else if (!object && c.clip_positions.packed())
+    bad = nonfinite_bits(c.clip_positions.data(), 4 * n);
+  else if (object)
+    for (std::size_t i = 0; i < n; ++i) {
+      const Point3f& p = c.positions[i];
+      bad |= nonfinite_bit(p.x) | nonfinite_bit(p.y) | nonfinite_bit(p.z);
+    }
+  else
+    for (std::size_t i = 0; i < n; ++i) {
+      const ClipPoint& p = c.clip_positions[i];
+      bad |= nonfinite_bit(p.x) | nonfinite_bit(p.y) | nonfinite_bit(p.z) | nonfinite_bit(p.w);
+    }
+  if (bad >> 31) validate_vertices(c, object, n);
+  if (c.mvp)
+    for (double m : c.mvp->m)
+      if (!std::isfinite(m)) invalid("mvp has a non-finite entry");
+  std::uint32_t largest = 0;
+  if (c.triangles.packed()) {
+    largest = largest_word(c.triangles.data(), 3 * c.triangles.size());
+  } else {
+    for (std::size_t t = 0; t < c.triangles.size(); ++t) {
+      const Triangle& tri = c.triangles[t];
+      largest = std::max({largest, tri.v[0], tri.v[1], tri.v[2]});
+    }
+  }
+  if (!c.triangles.empty() && largest >= n) validate_indices(c, n);
+  if (c.attribute_count > 0) {
+    if (c.attributes == nullptr) invalid("attribute_count > 0 but no attribute data");
+    if (c.attribute_stride < c.attribute_count) invalid("attribute_stride < attribute_count");
+    if (attribute_channels != 0 && c.attribute_count != attribute_channels)
+      invalid("this draw has " + std::to_string(c.attribute_count) + " attribute channels, earlier draws since clear() had " +
+              std::to_string(attribute_channels));
+    bad = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t k = 0; k < c.attribute_count; ++k) bad |= nonfinite_bit(c.attributes[i * c.attribute_stride + k]);
+    if (bad >> 31)
+      for (std::size_t i = 0; i < n; ++i)
+        for (std::size_t k = 0; k < c.attribute_count; ++k)
+          if (!std::isfinite(c.attributes[i * c.attribute_stride + k]))
+            invalid("attribute " + std::to_string(k) + " of vertex " + std::to_string(i) + " is not finite");
+  }
+}
+
+void Rasterizer::Impl::validate_vertices(const DrawCall& c, bool object, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) {
     bool finite;
     if (object) {
@@ -167,9 +252,9 @@ void Rasterizer::Impl::validate(const DrawCall& c) const {
     }
     if (!finite) invalid("vertex " + std::to_string(i) + " is not finite (NaN or infinity)");
   }
-  if (c.mvp)
-    for (double m : c.mvp->m)
-      if (!std::isfinite(m)) invalid("mvp has a non-finite entry");
+}
+
+void Rasterizer::Impl::validate_indices(const DrawCall& c, std::size_t n) {
   for (std::size_t t = 0; t < c.triangles.size(); ++t)
     for (int k = 0; k < 3; ++k) {
       const std::uint32_t v = c.triangles[t].v[k];
@@ -178,18 +263,6 @@ void Rasterizer::Impl::validate(const DrawCall& c) const {
                                 std::to_string(v) + (v > 0x7fffffffu ? " (" + std::to_string(std::int32_t(v)) + " as int32)" : "") +
                                 ", but there are " + std::to_string(n) + " vertices");
     }
-  if (c.attribute_count > 0) {
-    if (c.attributes == nullptr) invalid("attribute_count > 0 but no attribute data");
-    if (c.attribute_stride < c.attribute_count) invalid("attribute_stride < attribute_count");
-    if (attribute_channels != 0 && c.attribute_count != attribute_channels)
-      invalid("this draw has " + std::to_string(c.attribute_count) + " attribute channels, earlier draws since clear() had " +
-              std::to_string(attribute_channels));
-    if (c.attributes)
-      for (std::size_t i = 0; i < n; ++i)
-        for (std::size_t k = 0; k < c.attribute_count; ++k)
-          if (!std::isfinite(c.attributes[i * c.attribute_stride + k]))
-            invalid("attribute " + std::to_string(k) + " of vertex " + std::to_string(i) + " is not finite");
-  }
 }
 
 void Rasterizer::Impl::vertex_stage(const DrawCall& c) {

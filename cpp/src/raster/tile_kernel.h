@@ -215,46 +215,84 @@ struct TileKernel {
   static std::int64_t ceil_div(std::int64_t a, std::int64_t b) { return a >= 0 ? (a + b - 1) / b : -((-a) / b); }
   static std::int64_t floor_div(std::int64_t a, std::int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
 
-  // Small triangles: at most W x 8 pixels in this tile. One span per row, starting at the
-  // first column (not block-aligned), all three edges tested per pixel, no block walk.
+  // Small triangles: at most W x 8 pixels in this tile, so one W-lane span per row from
+  // the first column (not block-aligned), all three edges tested per pixel, no block
+  // walk. The edge values of a row are one vector per edge, stepped by qy from row to
+  // row; the products of the planes' cx with the lane offsets are the same in every row
+  // and computed once (span() rounds c + cx * fx the same way: product, then sum).
   // Hierarchical depth is not consulted, but kept valid: the bounds of every block the
   // triangle touched are widened by the depths it wrote. Returns false (and does nothing)
-  // when an edge's values could leave 32 bits, which sends the triangle to the block walk.
+  // when an edge's values could leave 32 bits, which sends the triangle to the block walk:
+  // over the W x 8 pixels from (x0, y0) (and the one row step after them), Q moves by at
+  // most W |qx| + 8 |qy| < 2^27 (|qx|, |qy| < 2^23, setup.h), so |Q| < 2^30 at (x0, y0)
+  // keeps every value below 2^31.
   bool small(const raster::RasterTriangle& t, int x0, int y0, int x1, int y1) {
-    std::int32_t q[3];
-    vi lane_q[3];
+    static_assert(W <= 8);
+    vi q[3], q_step[3];
     for (int e = 0; e < 3; ++e) {
       const std::int64_t qv = t.q0[e] + std::int64_t(t.qx[e]) * (x0 - t.min_x) + std::int64_t(t.qy[e]) * (y0 - t.min_y);
-      // Over the W x 8 pixels from (x0, y0), Q moves by at most W |qx| + 8 |qy|.
-      const std::int64_t reach = std::abs(qv) + std::int64_t(W) * std::abs(std::int64_t(t.qx[e])) +
-                                 8 * std::abs(std::int64_t(t.qy[e]));
-      if (reach >= (std::int64_t(1) << 30)) return false;
-      q[e] = static_cast<std::int32_t>(qv);
-      lane_q[e] = vi::lanes() * vi::broadcast(t.qx[e]);
+      if (std::uint64_t(qv + (std::int64_t(1) << 30)) >= (std::uint64_t(1) << 31)) return false;
+      q[e] = vi::broadcast(static_cast<std::int32_t>(qv)) + vi::lanes() * vi::broadcast(t.qx[e]);
+      q_step[e] = vi::broadcast(t.qy[e]);
     }
-    written = 0;
-    written_min = vf::broadcast(1.0f);
-    written_max = vf::broadcast(0.0f);
-    const vm lanes = simd::lanes_below<W>(x0, std::min(x1, job.x1));
-    for (int y = y0; y < y1; ++y) {
+    // Local copies: the stores below could otherwise alias the job's fields.
+    float* const depth_base = job.depth;
+    float* const bary_base = job.barycentrics;
+    std::int32_t* const tri_base = job.triangle_id;
+    std::int32_t* const draw_base = job.draw_id;
+    const std::size_t stride = job.stride;
+    const DepthTest test = job.test;
+    const vm lanes = simd::lanes_below<W>(x0, x1);
+    const bool full = x0 + W <= job.x1;
+    const vf fx = vf::broadcast(float(x0 - t.min_x)) + vf::lanes();
+    const vf zx = vf::broadcast(t.z.cx) * fx, e1x = vf::broadcast(t.e1.cx) * fx;
+    const vf e2x = vf::broadcast(t.e2.cx) * fx, sx = vf::broadcast(t.s.cx) * fx;
+    const vf one = vf::broadcast(1.0f), zero = vf::broadcast(0.0f);
+    const vi tri_id = vi::broadcast(t.triangle_id), draw_id = vi::broadcast(job.draw);
+    vf lo = one, hi = zero;
+    int passed = 0;
+    std::size_t at = std::size_t(y0) * stride + std::size_t(x0);
+    for (int y = y0; y < y1; ++y, at += stride) {
+      const vm cover = lanes & simd::nonnegative(q[0] | q[1] | q[2]);
+      for (int e = 0; e < 3; ++e) q[e] = q[e] + q_step[e];
+      if (!simd::any(cover)) continue;
       const float fy = float(y - t.min_y);
-      const RowTerms row{t.z.cy * fy + t.z.c, t.e1.cy * fy + t.e1.c, t.e2.cy * fy + t.e2.c, t.s.cy * fy + t.s.c};
-      for (int x = x0; x < x1; x += W) {
-        std::int32_t qs[3];
-        for (int e = 0; e < 3; ++e) qs[e] = q[e] + t.qx[e] * (x - x0);
-        const vm valid = x == x0 ? lanes : simd::lanes_below<W>(x, std::min(x1, job.x1));
-        span(t, x, y, 3, qs, lane_q, row, valid, x + W <= job.x1);
+      float* depth = depth_base + at;
+      vf z = zx + vf::broadcast(t.z.cy * fy + t.z.c);
+      z = simd::min(simd::max(z, zero), one);
+      const vf old = full ? vf::load(depth) : simd::load(depth, lanes);
+      vm pass = cover;
+      if (test == DepthTest::less) pass = pass & (z < old);
+      else if (test == DepthTest::greater) pass = pass & (z > old);
+      if (!simd::any(pass)) continue;
+      std::int32_t* tri = tri_base + at;
+      std::int32_t* drw = draw_base + at;
+      if (full) {
+        simd::store(depth, simd::select(pass, z, old));
+        simd::store(tri, simd::select(pass, tri_id, vi::load(tri)));
+        simd::store(drw, simd::select(pass, draw_id, vi::load(drw)));
+      } else {
+        simd::store(depth, z, pass);
+        simd::store(tri, tri_id, pass);
+        simd::store(drw, draw_id, pass);
       }
-      for (int e = 0; e < 3; ++e) q[e] += t.qy[e];
+      const vf inv = one / (sx + vf::broadcast(t.s.cy * fy + t.s.c));
+      const vf b1 = (e1x + vf::broadcast(t.e1.cy * fy + t.e1.c)) * inv;
+      const vf b2 = (e2x + vf::broadcast(t.e2.cy * fy + t.e2.c)) * inv;
+      simd::store_pairs(bary_base + 2 * at, b1, b2, pass, full);
+      passed += simd::count(pass);
+      lo = simd::min(lo, simd::select(pass, z, one));
+      hi = simd::max(hi, simd::select(pass, z, zero));
     }
-    if (written == 0) return true;
-    const float lo = simd::reduce_min(written_min), hi = simd::reduce_max(written_max);
+    if (passed == 0) return true;
+    fragments += static_cast<std::uint64_t>(passed);
+    const float zlo = simd::reduce_min(lo), zhi = simd::reduce_max(hi);
     constexpr int B = raster::kBlockSize;
     for (int by = y0 / B; by <= (y1 - 1) / B; ++by)
       for (int bx = x0 / B; bx <= (x1 - 1) / B; ++bx) {
         const std::size_t b = std::size_t(by) * job.block_stride + std::size_t(bx);
-        job.block_min[b] = std::min(job.block_min[b], lo);
-        job.block_max[b] = std::max(job.block_max[b], hi);
+        job.block_min[b] = std::min(job.block_min[b], zlo);
+        job.block_max[b] = std::max(job.block_max[b], zhi);
       }
     return true;
   }
