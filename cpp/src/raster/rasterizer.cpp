@@ -36,7 +36,6 @@ namespace {
 // in triangle order (contiguous per tile, so the tile pass streams them), and tiles walk
 // the chunks in order, so the draw order survives any split.
 struct Chunk {
-  std::vector<RasterTriangle> pieces;            // scratch for one batch of setup
   std::vector<std::vector<RasterTriangle>> bins;  // per tile
   raster::SetupCounts counts;
 };
@@ -297,29 +296,27 @@ void Rasterizer::Impl::setup(const DrawCall& c) {
   const std::size_t tiles = std::size_t(tiles_x) * tiles_y;
   if (chunks.size() < count) chunks.resize(count);
   const raster::SetupParams params{width, height, c.cull, active_isa()};
-  // Setup runs in small batches whose pieces stay in cache until they are binned.
-  constexpr std::size_t kBatch = 256;
+  // Setup bins each piece as it is made; index lists that are not packed are copied in
+  // batches first.
+  constexpr std::size_t kBatch = raster::kSetupBatch;
   tbb::parallel_for(std::size_t(0), count, [&](std::size_t k) {
     Chunk& ch = chunks[k];
     ch.counts = {};
     ch.bins.resize(tiles);
     for (auto& b : ch.bins) b.clear();
+    raster::Bins bins{ch.bins.data(), tiles_x};
     const std::size_t begin = k * per, end = std::min(m, begin + per);
+    if (c.triangles.packed()) {
+      raster::setup_triangles(verts.data(), snaps.data(), verts.size(), c.triangles.data(), begin, end, params, 0, bins,
+                              ch.counts);
+      return;
+    }
     Triangle local[kBatch];
     for (std::size_t b0 = begin; b0 < end; b0 += kBatch) {
       const std::size_t b1 = std::min(end, b0 + kBatch);
-      ch.pieces.clear();
-      if (c.triangles.packed()) {
-        raster::setup_triangles(verts.data(), snaps.data(), verts.size(), c.triangles.data(), b0, b1, params, ch.pieces, ch.counts);
-      } else {
-        for (std::size_t t = b0; t < b1; ++t) local[t - b0] = c.triangles[t];
-        raster::setup_triangles(verts.data(), snaps.data(), verts.size(), local, 0, b1 - b0, params, ch.pieces, ch.counts);
-        for (RasterTriangle& t : ch.pieces) t.triangle_id += static_cast<std::int32_t>(b0);
-      }
-      for (const RasterTriangle& t : ch.pieces)
-        for (int ty = t.min_y / kTileSize; ty <= t.max_y / kTileSize; ++ty)
-          for (int tx = t.min_x / kTileSize; tx <= t.max_x / kTileSize; ++tx)
-            ch.bins[std::size_t(ty) * tiles_x + tx].push_back(t);
+      for (std::size_t t = b0; t < b1; ++t) local[t - b0] = c.triangles[t];
+      raster::setup_triangles(verts.data(), snaps.data(), verts.size(), local, 0, b1 - b0, params,
+                              static_cast<std::int32_t>(b0), bins, ch.counts);
     }
   });
   for (std::size_t k = count; k < chunks.size(); ++k) {

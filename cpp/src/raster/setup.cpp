@@ -102,7 +102,7 @@ bool prepare(const std::int32_t x_in[3], const std::int32_t y_in[3], const Setup
 }
 
 // Appends the prepared triangle with its edge equations and planes.
-bool finish(const Snapped& s, const ScreenPlanes& plane, std::int32_t id, std::vector<RasterTriangle>& out) {
+bool finish(const Snapped& s, const ScreenPlanes& plane, std::int32_t id, Bins& out) {
   RasterTriangle t;
   t.min_x = s.min_x;
   t.min_y = s.min_y;
@@ -132,19 +132,19 @@ bool finish(const Snapped& s, const ScreenPlanes& plane, std::int32_t id, std::v
   t.e2 = relative(plane.a[2], plane.b[2], plane.c[2], t.min_x, t.min_y, k);
   t.s = relative(sa, sb, sc, t.min_x, t.min_y, k);
   t.triangle_id = id;
-  out.push_back(t);
+  out.add(t);
   return true;
 }
 
 bool emit(const std::int32_t x[3], const std::int32_t y[3], const ScreenPlanes& plane, std::int32_t id,
-          const SetupParams& p, std::vector<RasterTriangle>& out) {
+          const SetupParams& p, Bins& out) {
   Snapped s;
   return prepare(x, y, p, s) && finish(s, plane, id, out);
 }
 
 // Clips against the planes in `code`, then draws the polygon as a fan.
 bool clip_and_emit(const Xydw v[3], unsigned code, const ScreenPlanes& plane, std::int32_t id,
-                   const SetupParams& p, std::vector<RasterTriangle>& out) {
+                   const SetupParams& p, Bins& out) {
   ClipPlane planes[6];
   std::size_t count = 0;
   for (int k = 0; k < 6; ++k)
@@ -194,7 +194,7 @@ void cull_batch(const VertexSnap* snaps, std::size_t vertex_count, const Triangl
 
 void setup_triangles(const Xydw* verts, const VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris,
                      std::size_t begin, std::size_t end, const SetupParams& params,
-                     std::vector<RasterTriangle>& out, SetupCounts& counts) {
+                     std::int32_t id_base, Bins& out, SetupCounts& counts) {
   CullBatch batch;
   for (std::size_t b0 = begin; b0 < end; b0 += kSetupBatch) {
     const std::size_t n = std::min(end - b0, kSetupBatch);
@@ -204,7 +204,7 @@ void setup_triangles(const Xydw* verts, const VertexSnap* snaps, std::size_t ver
       for (std::uint64_t m = batch.draw[w] | batch.clip[w]; m != 0; m &= m - 1) {
         const std::size_t i = w * 64 + std::size_t(__builtin_ctzll(m));
         const Triangle& tri = tris[b0 + i];
-        const auto id = static_cast<std::int32_t>(b0 + i);
+        const auto id = static_cast<std::int32_t>(id_base + std::int64_t(b0 + i));
         const Xydw v[3] = {verts[tri.v[0]], verts[tri.v[1]], verts[tri.v[2]]};
         ScreenPlanes plane;
         bool drawn;

@@ -90,17 +90,29 @@ struct CullBatch {
   std::int32_t code[kSetupBatch];
 };
 
+// Where setup puts its pieces: per-tile bins (tiles_x per row of tiles); each piece is
+// copied, in order, into the bin of every tile its pixel range touches.
+struct Bins {
+  std::vector<RasterTriangle>* tile = nullptr;
+  int tiles_x = 0;
+  void add(const RasterTriangle& t) const {
+    const int tx0 = t.min_x / kTileSize, tx1 = t.max_x / kTileSize;
+    for (int ty = t.min_y / kTileSize; ty <= t.max_y / kTileSize; ++ty)
+      for (int tx = tx0; tx <= tx1; ++tx) tile[std::size_t(ty) * std::size_t(tiles_x) + std::size_t(tx)].push_back(t);
+  }
+};
+
 struct SetupCounts {
   std::uint64_t culled = 0;
   std::uint64_t clipped = 0;
 };
 
-// Sets up triangles [begin, end) of `tris` (vertex indices into `verts`), appending the
-// pieces to `out` in triangle order.
-// `vertex_count` is the number of vertices (of verts and snaps).
+// Sets up triangles [begin, end) of `tris` (vertex indices into `verts`, `vertex_count`
+// vertices), binning the pieces into `out` in triangle order; triangle t gets the id
+// id_base + t.
 void setup_triangles(const Xydw* verts, const VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris,
-                     std::size_t begin, std::size_t end, const SetupParams& params,
-                     std::vector<RasterTriangle>& out, SetupCounts& counts);
+                     std::size_t begin, std::size_t end, const SetupParams& params, std::int32_t id_base,
+                     Bins& out, SetupCounts& counts);
 
 // Snapping: pixels to 1/256 px, round to nearest, ties to even.
 std::int32_t snap(float pixels);
