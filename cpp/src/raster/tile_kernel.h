@@ -298,7 +298,6 @@ struct TileKernel {
   }
 
   void triangle(const raster::RasterTriangle& t) {
-    constexpr int B = raster::kBlockSize;
     const int x0 = std::max(t.min_x, job.x0), x1 = std::min(t.max_x + 1, job.x1);
     const int y0 = std::max(t.min_y, job.y0), y1 = std::min(t.max_y + 1, job.y1);
     if (x0 >= x1 || y0 >= y1) return;
@@ -307,6 +306,14 @@ struct TileKernel {
       tile_bounds_stale |= fragments != before;
       return;
     }
+    walk(t, x0, y0, x1, y1);
+  }
+
+  // The block walk over the triangle's pixels [x0, x1) x [y0, y1) in this tile (kept out
+  // of line, so that the small-triangle path does not pay for its frame).
+  [[gnu::noinline]] void walk(const raster::RasterTriangle& t, int x0, int y0, int x1, int y1) {
+    constexpr int B = raster::kBlockSize;
+    const std::uint64_t before = fragments;
     // Hierarchical depth at the tile level: the whole rectangle at once.
     if (tile_bounds_stale) refresh_tile_bounds();
     if (!may_pass(t, x0, y0, x1 - x0, y1 - y0, tile_min, tile_max)) return;
