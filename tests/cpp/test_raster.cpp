@@ -277,6 +277,63 @@ TEST_P(Raster, ThreadCountsGiveIdenticalBuffers) {
   EXPECT_EQ(std::memcmp(a.barycentrics(), c.barycentrics(), n * 8), 0);
 }
 
+// The setup's 8-wide first pass and the tile kernel's small-triangle path at their
+// edges: small triangles straddling tile (64 px), block (8 px) and framebuffer borders,
+// a count that leaves a tail in the last 256-triangle batch and in its last 8 lanes, and
+// slivers whose snapped area is exactly 0, +1 or -1 (1/65536 px^2), small ones through
+// pixel centers and ones spanning most of the guard band, where the products of the
+// area are near 2^46 and only an exact evaluation gets the sign. On a 256 x 256
+// framebuffer, positions on the 1/256-px grid map to exactly those snapped values.
+TEST_P(Raster, SmallTrianglesAndExactAreaCulling) {
+  constexpr int kS = 256;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  auto grid = [](double v) { return std::floor(v * 256) / 256; };
+  auto pt = [&](double x, double y, double z) { return at_pixel(x, y, z, kS, kS); };
+  Scene s;
+  const double borders[] = {0, 8, 64, 128, 192, 256};
+  for (int i = 0; i < 1503; ++i) {
+    const double cx = borders[i % 6] + 12 * (u(rng) - 0.5), cy = borders[(i / 6) % 6] + 12 * (u(rng) - 0.5);
+    const double r = 0.5 + 4.5 * u(rng);
+    ClipPoint v[3];
+    for (auto& p : v) p = pt(grid(cx + r * (u(rng) - 0.5) * 2), grid(cy + r * (u(rng) - 0.5) * 2), 2 * u(rng) - 1);
+    s.add(v[0], v[1], v[2]);
+  }
+  // Slivers b, a, c with a on a pixel center between b = a + (sx K, K - 1) and
+  // c = a - (sx (K + 1), K) (units of 1/256 px): area (b - a) x (c - a) = -sx, or 0 when
+  // c = a - (sx K, K - 1). Such a sliver covers at most the pixel of a (no other center
+  // lies on it), and covers it in some orientations, so culling it wrongly shows.
+  for (const std::int64_t k : {std::int64_t(20) * 256, (std::int64_t(1) << 22) - (std::int64_t(1) << 16)}) {
+    for (int i = 0; i < 120; ++i) {
+      const double ax = 8.5 + std::floor(240 * u(rng)), ay = 8.5 + std::floor(240 * u(rng)), z = 2 * u(rng) - 1;
+      const double sx = i % 2 ? 1 : -1, kk = double(k);
+      const ClipPoint a = pt(ax, ay, z), b = pt(ax + sx * kk / 256, ay + (kk - 1) / 256, z);
+      const ClipPoint c = (i / 2) % 3 == 2 ? pt(ax - sx * kk / 256, ay - (kk - 1) / 256, z)
+                                           : pt(ax - sx * (kk + 1) / 256, ay - kk / 256, z);
+      if ((i / 2) % 3 == 1) s.add(a, c, b);
+      else s.add(a, b, c);
+    }
+  }
+  ASSERT_NE(s.tris.size() % 256 % 8, 0u);
+  for (const CullMode cull : {CullMode::none, CullMode::back, CullMode::front}) {
+    Rasterizer r(kS, kS, threads());
+    reference::Image ref(kS, kS, 1.0f);
+    r.draw(clip_call(s, cull, DepthTest::less));
+    reference::draw(ref, s.pts, s.tris, cull, DepthTest::less, 0);
+    expect_equal(r, ref, "small triangles and exact area");
+    // The same buffers, barycentrics included, from the scalar variant.
+    const Isa isa = std::get<0>(GetParam());
+    set_max_isa(Isa::scalar);
+    Rasterizer q(kS, kS, 1);
+    q.draw(clip_call(s, cull, DepthTest::less));
+    set_max_isa(isa);
+    const std::size_t n = std::size_t(kS) * kS;
+    EXPECT_EQ(std::memcmp(r.depth(), q.depth(), n * 4), 0);
+    EXPECT_EQ(std::memcmp(r.triangle_id(), q.triangle_id(), n * 4), 0);
+    EXPECT_EQ(std::memcmp(r.barycentrics(), q.barycentrics(), n * 8), 0);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(IsaThreads, Raster,
                          ::testing::Combine(::testing::Values(Isa::scalar, Isa::avx2), ::testing::Values(1, 2)),
                          [](const auto& info) {
