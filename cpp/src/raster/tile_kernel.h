@@ -215,25 +215,47 @@ struct TileKernel {
   static std::int64_t ceil_div(std::int64_t a, std::int64_t b) { return a >= 0 ? (a + b - 1) / b : -((-a) / b); }
   static std::int64_t floor_div(std::int64_t a, std::int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
 
-  // Small triangles: at most W x 8 pixels in this tile, so one W-lane span per row from
-  // the first column (not block-aligned), all three edges tested per pixel, no block
-  // walk. The edge values of a row are one vector per edge, stepped by qy from row to
-  // row; the products of the planes' cx with the lane offsets are the same in every row
-  // and computed once (span() rounds c + cx * fx the same way: product, then sum).
-  // Hierarchical depth is not consulted, but kept valid: the bounds of every block the
-  // triangle touched are widened by the depths it wrote. Returns false (and does nothing)
-  // when an edge's values could leave 32 bits, which sends the triangle to the block walk:
-  // over the W x 8 pixels from (x0, y0) (and the one row step after them), Q moves by at
-  // most W |qx| + 8 |qy| < 2^27 (|qx|, |qy| < 2^23, setup.h), so |Q| < 2^30 at (x0, y0)
-  // keeps every value below 2^31.
+  // Small triangles: at most S W x kSmallRows pixels in this tile (S = 1 or 2 spans per
+  // row), walked row by row from the first column (not block-aligned), all three edges
+  // tested per pixel, no block walk. The edge values of a span are one vector per edge,
+  // stepped by qy from row to row; the products of the planes' cx with the lane offsets
+  // are the same in every row and computed once (span() rounds c + cx * fx the same way:
+  // product, then sum). Hierarchical depth is not consulted, but kept valid: the bounds
+  // of every block the triangle touched are widened by the depths it wrote. Returns false
+  // (and does nothing) when an edge's values could leave 32 bits, which sends the
+  // triangle to the block walk: over the pixels walked (and the one row step after them)
+  // Q moves by at most 2 W |qx| + (kSmallRows + 1) |qy| < 2^28 (|qx|, |qy| < 2^23,
+  // setup.h), so |Q| < 2^30 at (x0, y0) keeps every value below 2^31.
+  static constexpr int kSmallRows = 16;
+  template <int S>
   bool small(const raster::RasterTriangle& t, int x0, int y0, int x1, int y1) {
-    static_assert(W <= 8);
-    vi q[3], q_step[3];
+    static_assert(W <= 8 && S <= 2);
+    struct Span {
+      vi q[3];
+      vm lanes;
+      bool full;
+      vf zx, e1x, e2x, sx;
+      std::size_t offset;
+    } sp[S];
+    vi q_step[3];
     for (int e = 0; e < 3; ++e) {
       const std::int64_t qv = t.q0[e] + std::int64_t(t.qx[e]) * (x0 - t.min_x) + std::int64_t(t.qy[e]) * (y0 - t.min_y);
       if (std::uint64_t(qv + (std::int64_t(1) << 30)) >= (std::uint64_t(1) << 31)) return false;
-      q[e] = vi::broadcast(static_cast<std::int32_t>(qv)) + vi::lanes() * vi::broadcast(t.qx[e]);
+      const vi lane_q = vi::lanes() * vi::broadcast(t.qx[e]);
+      for (int k = 0; k < S; ++k)
+        sp[k].q[e] = vi::broadcast(static_cast<std::int32_t>(qv) + k * W * t.qx[e]) + lane_q;
       q_step[e] = vi::broadcast(t.qy[e]);
+    }
+    for (int k = 0; k < S; ++k) {
+      const int x = x0 + k * W;
+      sp[k].lanes = simd::lanes_below<W>(x, x1);
+      sp[k].full = x + W <= job.x1;
+      const vf fx = vf::broadcast(float(x - t.min_x)) + vf::lanes();
+      sp[k].zx = vf::broadcast(t.z.cx) * fx;
+      sp[k].e1x = vf::broadcast(t.e1.cx) * fx;
+      sp[k].e2x = vf::broadcast(t.e2.cx) * fx;
+      sp[k].sx = vf::broadcast(t.s.cx) * fx;
+      sp[k].offset = std::size_t(k) * W;
     }
     // Local copies: the stores below could otherwise alias the job's fields.
     float* const depth_base = job.depth;
@@ -242,47 +264,46 @@ struct TileKernel {
     std::int32_t* const draw_base = job.draw_id;
     const std::size_t stride = job.stride;
     const DepthTest test = job.test;
-    const vm lanes = simd::lanes_below<W>(x0, x1);
-    const bool full = x0 + W <= job.x1;
-    const vf fx = vf::broadcast(float(x0 - t.min_x)) + vf::lanes();
-    const vf zx = vf::broadcast(t.z.cx) * fx, e1x = vf::broadcast(t.e1.cx) * fx;
-    const vf e2x = vf::broadcast(t.e2.cx) * fx, sx = vf::broadcast(t.s.cx) * fx;
     const vf one = vf::broadcast(1.0f), zero = vf::broadcast(0.0f);
     const vi tri_id = vi::broadcast(t.triangle_id), draw_id = vi::broadcast(job.draw);
     vf lo = one, hi = zero;
     int passed = 0;
-    std::size_t at = std::size_t(y0) * stride + std::size_t(x0);
-    for (int y = y0; y < y1; ++y, at += stride) {
-      const vm cover = lanes & simd::nonnegative(q[0] | q[1] | q[2]);
-      for (int e = 0; e < 3; ++e) q[e] = q[e] + q_step[e];
-      if (!simd::any(cover)) continue;
+    std::size_t row_at = std::size_t(y0) * stride + std::size_t(x0);
+    for (int y = y0; y < y1; ++y, row_at += stride) {
       const float fy = float(y - t.min_y);
-      float* depth = depth_base + at;
-      vf z = zx + vf::broadcast(t.z.cy * fy + t.z.c);
-      z = simd::min(simd::max(z, zero), one);
-      const vf old = full ? vf::load(depth) : simd::load(depth, lanes);
-      vm pass = cover;
-      if (test == DepthTest::less) pass = pass & (z < old);
-      else if (test == DepthTest::greater) pass = pass & (z > old);
-      if (!simd::any(pass)) continue;
-      std::int32_t* tri = tri_base + at;
-      std::int32_t* drw = draw_base + at;
-      if (full) {
-        simd::store(depth, simd::select(pass, z, old));
-        simd::store(tri, simd::select(pass, tri_id, vi::load(tri)));
-        simd::store(drw, simd::select(pass, draw_id, vi::load(drw)));
-      } else {
-        simd::store(depth, z, pass);
-        simd::store(tri, tri_id, pass);
-        simd::store(drw, draw_id, pass);
+      for (Span& p : sp) {
+        const vm cover = p.lanes & simd::nonnegative(p.q[0] | p.q[1] | p.q[2]);
+        for (int e = 0; e < 3; ++e) p.q[e] = p.q[e] + q_step[e];
+        if (!simd::any(cover)) continue;
+        const std::size_t at = row_at + p.offset;
+        const bool full = p.full;
+        float* depth = depth_base + at;
+        vf z = p.zx + vf::broadcast(t.z.cy * fy + t.z.c);
+        z = simd::min(simd::max(z, zero), one);
+        const vf old = full ? vf::load(depth) : simd::load(depth, p.lanes);
+        vm pass = cover;
+        if (test == DepthTest::less) pass = pass & (z < old);
+        else if (test == DepthTest::greater) pass = pass & (z > old);
+        if (!simd::any(pass)) continue;
+        std::int32_t* tri = tri_base + at;
+        std::int32_t* drw = draw_base + at;
+        if (full) {
+          simd::store(depth, simd::select(pass, z, old));
+          simd::store(tri, simd::select(pass, tri_id, vi::load(tri)));
+          simd::store(drw, simd::select(pass, draw_id, vi::load(drw)));
+        } else {
+          simd::store(depth, z, pass);
+          simd::store(tri, tri_id, pass);
+          simd::store(drw, draw_id, pass);
+        }
+        const vf inv = one / (p.sx + vf::broadcast(t.s.cy * fy + t.s.c));
+        const vf b1 = (p.e1x + vf::broadcast(t.e1.cy * fy + t.e1.c)) * inv;
+        const vf b2 = (p.e2x + vf::broadcast(t.e2.cy * fy + t.e2.c)) * inv;
+        simd::store_pairs(bary_base + 2 * at, b1, b2, pass, full);
+        passed += simd::count(pass);
+        lo = simd::min(lo, simd::select(pass, z, one));
+        hi = simd::max(hi, simd::select(pass, z, zero));
       }
-      const vf inv = one / (sx + vf::broadcast(t.s.cy * fy + t.s.c));
-      const vf b1 = (e1x + vf::broadcast(t.e1.cy * fy + t.e1.c)) * inv;
-      const vf b2 = (e2x + vf::broadcast(t.e2.cy * fy + t.e2.c)) * inv;
-      simd::store_pairs(bary_base + 2 * at, b1, b2, pass, full);
-      passed += simd::count(pass);
-      lo = simd::min(lo, simd::select(pass, z, one));
-      hi = simd::max(hi, simd::select(pass, z, zero));
     }
     if (passed == 0) return true;
     fragments += static_cast<std::uint64_t>(passed);
@@ -302,7 +323,8 @@ struct TileKernel {
     const int y0 = std::max(t.min_y, job.y0), y1 = std::min(t.max_y + 1, job.y1);
     if (x0 >= x1 || y0 >= y1) return;
     const std::uint64_t before = fragments;
-    if (x1 - x0 <= W && y1 - y0 <= 8 && W > 1 && small(t, x0, y0, x1, y1)) {
+    if (W > 1 && y1 - y0 <= kSmallRows && x1 - x0 <= 2 * W &&
+        (x1 - x0 <= W ? small<1>(t, x0, y0, x1, y1) : small<2>(t, x0, y0, x1, y1))) {
       tile_bounds_stale |= fragments != before;
       return;
     }
