@@ -27,61 +27,64 @@ struct TileKernel {
   const raster::TileJob& job;
   std::uint64_t fragments = 0;
 
-  // Row terms (c + cy * fy) of the triangle's planes, for one row.
-  struct RowTerms {
-    float z, e1, e2, s;
+  // One W-lane span of a row, from column x: the lanes inside the triangle's columns in
+  // the tile, whether all W lanes are inside the tile (plain loads and stores suffice,
+  // and touch no other tile), and the products cx * fx of the planes with the lanes'
+  // offsets from the triangle's first column. Those are the same in every row: each plane
+  // is evaluated as (c + cy * fy) + cx * fx, every product and sum rounded once.
+  struct Span {
+    vm lanes;
+    bool full;
+    vf zx, e1x, e2x, sx;
   };
 
-  // Depths written in the current block: their least and greatest, and how many.
-  vf written_min = vf::broadcast(1.0f), written_max = vf::broadcast(0.0f);
-  int written = 0;
-
-  // Processes the pixels [x, x + W) of row y: `q` holds, for each of the n edges still to
-  // be tested, its Q at pixel x, and `lane_q` its offsets per lane; `inside_fb` masks the
-  // lanes inside the tile; `full`: all W lanes are (plain loads and stores suffice).
-  // Returns whether any fragment was written.
-  bool span(const raster::RasterTriangle& t, int x, int y, int n, const std::int32_t* q,
-            const vi* lane_q, const RowTerms& row, vm inside_fb, bool full) {
-    vm cover = inside_fb;
-    if (n > 0) {
-      vi acc = vi::broadcast(q[0]) + lane_q[0];
-      for (int e = 1; e < n; ++e) acc = acc | (vi::broadcast(q[e]) + lane_q[e]);
-      cover = cover & simd::nonnegative(acc);
-    }
-    if (!simd::any(cover)) return false;
-    const std::size_t at = std::size_t(y) * job.stride + std::size_t(x);
-    float* depth = job.depth + at;
+  Span make_span(const raster::RasterTriangle& t, int x, int x_end) const {
     const vf fx = vf::broadcast(float(x - t.min_x)) + vf::lanes();
-    vf z = simd::madd(vf::broadcast(t.z.cx), fx, vf::broadcast(row.z));
-    z = simd::min(simd::max(z, vf::broadcast(0.0f)), vf::broadcast(1.0f));
-    std::int32_t* tri = job.triangle_id + at;
-    std::int32_t* drw = job.draw_id + at;
-    const vf old = full ? vf::load(depth) : simd::load(depth, inside_fb);
+    return {simd::lanes_below<W>(x, x_end), x + W <= job.x1, vf::broadcast(t.z.cx) * fx, vf::broadcast(t.e1.cx) * fx,
+            vf::broadcast(t.e2.cx) * fx, vf::broadcast(t.s.cx) * fx};
+  }
+
+  // Depths one triangle wrote in a block (or a small triangle's rectangle): their least
+  // and greatest, and how many.
+  struct Written {
+    vf lo = vf::broadcast(1.0f), hi = vf::broadcast(0.0f);
+    int count = 0;
+  };
+
+  // The depth test and the writes for the lanes `cover` of span p at pixel index `at`, in
+  // the row fy pixels below the triangle's first.
+  void write_span(const raster::RasterTriangle& t, const Span& p, vm cover, std::size_t at, float fy, Written& w) {
+    const vf one = vf::broadcast(1.0f), zero = vf::broadcast(0.0f);
+    float* depth = job.depth + at;
+    vf z = p.zx + vf::broadcast(t.z.cy * fy + t.z.c);
+    z = simd::min(simd::max(z, zero), one);
+    const bool full = p.full;
+    const vf old = full ? vf::load(depth) : simd::load(depth, p.lanes);
     vm pass = cover;
     if (job.test == DepthTest::less) pass = pass & (z < old);
     else if (job.test == DepthTest::greater) pass = pass & (z > old);
-    if (!simd::any(pass)) return false;
+    if (!simd::any(pass)) return;
+    std::int32_t* tri = job.triangle_id + at;
+    std::int32_t* drw = job.draw_id + at;
+    float* bary = job.barycentrics + 2 * at;
+    const vi tri_id = vi::broadcast(t.triangle_id), draw_id = vi::broadcast(job.draw);
     if (full) {
       simd::store(depth, simd::select(pass, z, old));
-      simd::store(tri, simd::select(pass, vi::broadcast(t.triangle_id), vi::load(tri)));
-      simd::store(drw, simd::select(pass, vi::broadcast(job.draw), vi::load(drw)));
+      simd::store(tri, simd::select(pass, tri_id, vi::load(tri)));
+      simd::store(drw, simd::select(pass, draw_id, vi::load(drw)));
     } else {
       simd::store(depth, z, pass);
-      simd::store(tri, vi::broadcast(t.triangle_id), pass);
-      simd::store(drw, vi::broadcast(job.draw), pass);
+      simd::store(tri, tri_id, pass);
+      simd::store(drw, draw_id, pass);
     }
     // Perspective-correct barycentrics of the fragments that passed.
-    const vf sv = simd::madd(vf::broadcast(t.s.cx), fx, vf::broadcast(row.s));
-    const vf inv = vf::broadcast(1.0f) / sv;
-    const vf b1 = simd::madd(vf::broadcast(t.e1.cx), fx, vf::broadcast(row.e1)) * inv;
-    const vf b2 = simd::madd(vf::broadcast(t.e2.cx), fx, vf::broadcast(row.e2)) * inv;
-    simd::store_pairs(job.barycentrics + 2 * at, b1, b2, pass, full);
-    const int passed = simd::count(pass);
-    fragments += static_cast<std::uint64_t>(passed);
-    written += passed;
-    written_min = simd::min(written_min, simd::select(pass, z, vf::broadcast(1.0f)));
-    written_max = simd::max(written_max, simd::select(pass, z, vf::broadcast(0.0f)));
-    return true;
+    const vf inv = one / (p.sx + vf::broadcast(t.s.cy * fy + t.s.c));
+    const vf b1 = (p.e1x + vf::broadcast(t.e1.cy * fy + t.e1.c)) * inv;
+    const vf b2 = (p.e2x + vf::broadcast(t.e2.cy * fy + t.e2.c)) * inv;
+    simd::store_pairs(bary, b1, b2, pass, full);
+    w.count += simd::count(pass);
+    w.lo = simd::min(w.lo, simd::select(pass, z, one));
+    w.hi = simd::max(w.hi, simd::select(pass, z, zero));
   }
 
   // Whether the triangle may pass the depth test somewhere in the w x h pixels from
@@ -122,17 +125,17 @@ struct TileKernel {
     tile_bounds_stale = false;
   }
 
-  // Updates a block's depth bounds after `written` fragments were written to it. Widening
+  // Updates a block's depth bounds after a triangle wrote `written` to it. Widening
   // the bounds by the written depths always keeps them valid bounds; when the triangle
   // wrote every pixel of the block, the written depths are the block's depths, and the
   // bounds become exact (which is what lets later triangles behind it be rejected).
-  void update_bounds(int bx, int by, std::size_t block) {
+  void update_bounds(int bx, int by, std::size_t block, const Written& written) {
     const int w = std::min(raster::kBlockSize, job.x1 - bx), h = std::min(raster::kBlockSize, job.y1 - by);
-    const float lo = simd::reduce_min(written_min), hi = simd::reduce_max(written_max);
-    if (written == w * h) {
+    const float lo = simd::reduce_min(written.lo), hi = simd::reduce_max(written.hi);
+    if (written.count == w * h) {
       job.block_min[block] = lo;
       job.block_max[block] = hi;
-    } else if (written >= kRecomputeAfter) {
+    } else if (written.count >= kRecomputeAfter) {
       recompute_bounds(bx, by, w, h, block);
     } else {
       job.block_min[block] = std::min(job.block_min[block], lo);
@@ -173,42 +176,43 @@ struct TileKernel {
   };
 
   // The block at (bx, by), restricted to rows [y0, y1) (the triangle's rows in the tile);
-  // qb[e] is each edge's Q at pixel (bx, by).
+  // qb[e] is each edge's Q at pixel (bx, by). Edges that include the whole block are
+  // dropped (their lanes hold 0, which every test passes); the crossing ones are one
+  // vector per span of B / W lanes, stepped by qy from row to row.
   void block(const raster::RasterTriangle& t, int bx, int by, int y0, int y1, const std::int64_t qb[3],
              const EdgeWalk walk[3], const vi lane_q_all[3]) {
-    constexpr int B = raster::kBlockSize;
-    // The crossing edges: their Q at pixel (bx, by), their steps and lane offsets.
-    std::int32_t q[3], step_x[3], step_y[3];
-    vi lane_q[3];
-    int n = 0;
+    constexpr int B = raster::kBlockSize, K = B / W;
+    const int y_begin = std::max(by, y0), y_end = std::min(by + B, y1);
+    vi q[K][3], step[3];
     for (int e = 0; e < 3; ++e) {
-      if (qb[e] + walk[e].hi < 0) return;     // the edge excludes the whole block
-      if (qb[e] + walk[e].lo >= 0) continue;  // the edge includes the whole block
-      q[n] = static_cast<std::int32_t>(qb[e]);  // |qb| <= hi - lo < 2^27
-      step_x[n] = t.qx[e];
-      step_y[n] = t.qy[e];
-      lane_q[n] = lane_q_all[e];
-      ++n;
+      if (qb[e] + walk[e].hi < 0) return;  // the edge excludes the whole block
+      if (qb[e] + walk[e].lo >= 0) {  // the edge includes the whole block
+        for (int k = 0; k < K; ++k) q[k][e] = vi::broadcast(0);
+        step[e] = vi::broadcast(0);
+        continue;
+      }
+      // |qb| <= hi - lo < 2^27, and so is every value in the block.
+      const auto q_first = static_cast<std::int32_t>(qb[e] + std::int64_t(t.qy[e]) * (y_begin - by));
+      for (int k = 0; k < K; ++k) q[k][e] = vi::broadcast(q_first + k * W * t.qx[e]) + lane_q_all[e];
+      step[e] = vi::broadcast(t.qy[e]);
     }
     const std::size_t block_index = std::size_t(by / B) * job.block_stride + std::size_t(bx / B);
     if (!may_pass(t, bx, by, block_index)) return;
-    const int y_begin = std::max(by, y0), y_end = std::min(by + B, y1);
-    bool wrote = false;
-    written = 0;
-    written_min = vf::broadcast(1.0f);
-    written_max = vf::broadcast(0.0f);
-    for (int i = 0; i < n; ++i) q[i] += step_y[i] * (y_begin - by);
-    for (int y = y_begin; y < y_end; ++y) {
+    Span sp[K];
+    for (int k = 0; k < K; ++k) sp[k] = make_span(t, bx + k * W, job.x1);
+    Written w;
+    std::size_t at = std::size_t(y_begin) * job.stride + std::size_t(bx);
+    for (int y = y_begin; y < y_end; ++y, at += job.stride) {
       const float fy = float(y - t.min_y);
-      const RowTerms row{t.z.cy * fy + t.z.c, t.e1.cy * fy + t.e1.c, t.e2.cy * fy + t.e2.c, t.s.cy * fy + t.s.c};
-      for (int x = bx; x < bx + B; x += W) {
-        std::int32_t qs[3];
-        for (int i = 0; i < n; ++i) qs[i] = q[i] + step_x[i] * (x - bx);
-        wrote |= span(t, x, y, n, qs, lane_q, row, simd::lanes_below<W>(x, job.x1), x + W <= job.x1);
+      for (int k = 0; k < K; ++k) {
+        const vm cover = sp[k].lanes & simd::nonnegative(q[k][0] | q[k][1] | q[k][2]);
+        for (int e = 0; e < 3; ++e) q[k][e] = q[k][e] + step[e];
+        if (simd::any(cover)) write_span(t, sp[k], cover, at + std::size_t(k) * W, fy, w);
       }
-      for (int i = 0; i < n; ++i) q[i] += step_y[i];
     }
-    if (wrote) update_bounds(bx, by, block_index);
+    if (w.count == 0) return;
+    fragments += static_cast<std::uint64_t>(w.count);
+    update_bounds(bx, by, block_index, w);
   }
 
   // ceil(a / b) and floor(a / b) for b > 0.
@@ -230,84 +234,30 @@ struct TileKernel {
   template <int S>
   bool small(const raster::RasterTriangle& t, int x0, int y0, int x1, int y1) {
     static_assert(W <= 8 && S <= 2);
-    struct Span {
-      vi q[3];
-      vm lanes;
-      bool full;
-      vf zx, e1x, e2x, sx;
-      std::size_t offset;
-    } sp[S];
-    vi q_step[3];
+    vi q[S][3], q_step[3];
     for (int e = 0; e < 3; ++e) {
       const std::int64_t qv = t.q0[e] + std::int64_t(t.qx[e]) * (x0 - t.min_x) + std::int64_t(t.qy[e]) * (y0 - t.min_y);
       if (std::uint64_t(qv + (std::int64_t(1) << 30)) >= (std::uint64_t(1) << 31)) return false;
       const vi lane_q = vi::lanes() * vi::broadcast(t.qx[e]);
       for (int k = 0; k < S; ++k)
-        sp[k].q[e] = vi::broadcast(static_cast<std::int32_t>(qv) + k * W * t.qx[e]) + lane_q;
+        q[k][e] = vi::broadcast(static_cast<std::int32_t>(qv) + k * W * t.qx[e]) + lane_q;
       q_step[e] = vi::broadcast(t.qy[e]);
     }
-    for (int k = 0; k < S; ++k) {
-      const int x = x0 + k * W;
-      sp[k].lanes = simd::lanes_below<W>(x, x1);
-      sp[k].full = x + W <= job.x1;
-      const vf fx = vf::broadcast(float(x - t.min_x)) + vf::lanes();
-      sp[k].zx = vf::broadcast(t.z.cx) * fx;
-      sp[k].e1x = vf::broadcast(t.e1.cx) * fx;
-      sp[k].e2x = vf::broadcast(t.e2.cx) * fx;
-      sp[k].sx = vf::broadcast(t.s.cx) * fx;
-      sp[k].offset = std::size_t(k) * W;
-    }
-    // Local copies: the stores below could otherwise alias the job's fields.
-    float* const depth_base = job.depth;
-    float* const bary_base = job.barycentrics;
-    std::int32_t* const tri_base = job.triangle_id;
-    std::int32_t* const draw_base = job.draw_id;
-    const std::size_t stride = job.stride;
-    const DepthTest test = job.test;
-    const vf one = vf::broadcast(1.0f), zero = vf::broadcast(0.0f);
-    const vi tri_id = vi::broadcast(t.triangle_id), draw_id = vi::broadcast(job.draw);
-    vf lo = one, hi = zero;
-    int passed = 0;
-    std::size_t row_at = std::size_t(y0) * stride + std::size_t(x0);
-    for (int y = y0; y < y1; ++y, row_at += stride) {
+    Span sp[S];
+    for (int k = 0; k < S; ++k) sp[k] = make_span(t, x0 + k * W, x1);
+    Written w;
+    std::size_t at = std::size_t(y0) * job.stride + std::size_t(x0);
+    for (int y = y0; y < y1; ++y, at += job.stride) {
       const float fy = float(y - t.min_y);
-      for (Span& p : sp) {
-        const vm cover = p.lanes & simd::nonnegative(p.q[0] | p.q[1] | p.q[2]);
-        for (int e = 0; e < 3; ++e) p.q[e] = p.q[e] + q_step[e];
-        if (!simd::any(cover)) continue;
-        const std::size_t at = row_at + p.offset;
-        const bool full = p.full;
-        float* depth = depth_base + at;
-        vf z = p.zx + vf::broadcast(t.z.cy * fy + t.z.c);
-        z = simd::min(simd::max(z, zero), one);
-        const vf old = full ? vf::load(depth) : simd::load(depth, p.lanes);
-        vm pass = cover;
-        if (test == DepthTest::less) pass = pass & (z < old);
-        else if (test == DepthTest::greater) pass = pass & (z > old);
-        if (!simd::any(pass)) continue;
-        std::int32_t* tri = tri_base + at;
-        std::int32_t* drw = draw_base + at;
-        if (full) {
-          simd::store(depth, simd::select(pass, z, old));
-          simd::store(tri, simd::select(pass, tri_id, vi::load(tri)));
-          simd::store(drw, simd::select(pass, draw_id, vi::load(drw)));
-        } else {
-          simd::store(depth, z, pass);
-          simd::store(tri, tri_id, pass);
-          simd::store(drw, draw_id, pass);
-        }
-        const vf inv = one / (p.sx + vf::broadcast(t.s.cy * fy + t.s.c));
-        const vf b1 = (p.e1x + vf::broadcast(t.e1.cy * fy + t.e1.c)) * inv;
-        const vf b2 = (p.e2x + vf::broadcast(t.e2.cy * fy + t.e2.c)) * inv;
-        simd::store_pairs(bary_base + 2 * at, b1, b2, pass, full);
-        passed += simd::count(pass);
-        lo = simd::min(lo, simd::select(pass, z, one));
-        hi = simd::max(hi, simd::select(pass, z, zero));
+      for (int k = 0; k < S; ++k) {
+        const vm cover = sp[k].lanes & simd::nonnegative(q[k][0] | q[k][1] | q[k][2]);
+        for (int e = 0; e < 3; ++e) q[k][e] = q[k][e] + q_step[e];
+        if (simd::any(cover)) write_span(t, sp[k], cover, at + std::size_t(k) * W, fy, w);
       }
     }
-    if (passed == 0) return true;
-    fragments += static_cast<std::uint64_t>(passed);
-    const float zlo = simd::reduce_min(lo), zhi = simd::reduce_max(hi);
+    if (w.count == 0) return true;
+    fragments += static_cast<std::uint64_t>(w.count);
+    const float zlo = simd::reduce_min(w.lo), zhi = simd::reduce_max(w.hi);
     constexpr int B = raster::kBlockSize;
     for (int by = y0 / B; by <= (y1 - 1) / B; ++by)
       for (int bx = x0 / B; bx <= (x1 - 1) / B; ++bx) {
