@@ -19,6 +19,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -37,6 +38,7 @@ namespace {
 // the chunks in order, so the draw order survives any split.
 struct Chunk {
   std::vector<std::vector<RasterTriangle>> bins;  // per tile
+  std::unique_ptr<raster::PieceBatch> pieces;     // setup's scratch
   raster::SetupCounts counts;
 };
 
@@ -305,10 +307,11 @@ void Rasterizer::Impl::setup(const DrawCall& c) {
     ch.bins.resize(tiles);
     for (auto& b : ch.bins) b.clear();
     raster::Bins bins{ch.bins.data(), tiles_x};
+    if (!ch.pieces) ch.pieces = std::make_unique<raster::PieceBatch>();
     const std::size_t begin = k * per, end = std::min(m, begin + per);
     if (c.triangles.packed()) {
       raster::setup_triangles(verts.data(), snaps.data(), verts.size(), c.triangles.data(), begin, end, params, 0, bins,
-                              ch.counts);
+                              *ch.pieces, ch.counts);
       return;
     }
     Triangle local[kBatch];
@@ -316,7 +319,7 @@ void Rasterizer::Impl::setup(const DrawCall& c) {
       const std::size_t b1 = std::min(end, b0 + kBatch);
       for (std::size_t t = b0; t < b1; ++t) local[t - b0] = c.triangles[t];
       raster::setup_triangles(verts.data(), snaps.data(), verts.size(), local, 0, b1 - b0, params,
-                              static_cast<std::int32_t>(b0), bins, ch.counts);
+                              static_cast<std::int32_t>(b0), bins, *ch.pieces, ch.counts);
     }
   });
   for (std::size_t k = count; k < chunks.size(); ++k) {

@@ -25,44 +25,6 @@ constexpr ClipPlane kPlanes[6] = {
     {0, -1, 0, kGuardBandPixels},                    // bottom: y_s <= G
 };
 
-// Affine functions of the screen position (px, py), over the whole screen, for one
-// original triangle, all from the adjugate of M = [X; Y; W] (rows) of its three vertices,
-// without dividing by any w: e_i(p) = a_i px + b_i py + c_i is proportional to the
-// perspective-correct barycentric b_i, and D / W (the depth) is sum_i e_i D_i / det(M).
-struct ScreenPlanes {
-  double zx, zy, zc;           // depth
-  double a[3], b[3], c[3];     // e_i
-};
-
-bool screen_planes(const Xydw& p0, const Xydw& p1, const Xydw& p2, ScreenPlanes& out) {
-  const double X[3] = {p0.X, p1.X, p2.X}, Y[3] = {p0.Y, p1.Y, p2.Y};
-  const double W[3] = {p0.W, p1.W, p2.W}, D[3] = {p0.D, p1.D, p2.D};
-  double a[3], b[3], c[3];
-  for (int i = 0; i < 3; ++i) {
-    const int j = (i + 1) % 3, k = (i + 2) % 3;
-    a[i] = Y[j] * W[k] - Y[k] * W[j];
-    b[i] = X[k] * W[j] - X[j] * W[k];
-    c[i] = X[j] * Y[k] - X[k] * Y[j];
-  }
-  const double det = W[0] * c[0] + W[1] * c[1] + W[2] * c[2];
-  if (!(det != 0.0) || !std::isfinite(det)) return false;
-  out.zx = (a[0] * D[0] + a[1] * D[1] + a[2] * D[2]) / det;
-  out.zy = (b[0] * D[0] + b[1] * D[1] + b[2] * D[2]) / det;
-  out.zc = (c[0] * D[0] + c[1] * D[1] + c[2] * D[2]) / det;
-  for (int i = 0; i < 3; ++i) {
-    out.a[i] = a[i];
-    out.b[i] = b[i];
-    out.c[i] = c[i];
-  }
-  return std::isfinite(out.zx) && std::isfinite(out.zy) && std::isfinite(out.zc);
-}
-
-// The plane f(px, py) = fx px + fy py + fc relative to pixel (i0, j0), times `scale`.
-Plane relative(double fx, double fy, double fc, std::int32_t i0, std::int32_t j0, double scale) {
-  return {static_cast<float>((fx * (i0 + 0.5) + fy * (j0 + 0.5) + fc) * scale), static_cast<float>(fx * scale),
-          static_cast<float>(fy * scale)};
-}
-
 std::int32_t snap_d(double pixels) { return static_cast<std::int32_t>(std::nearbyint(pixels * kUnit)); }
 
 // Smallest i with 256 i + 128 >= v (the first pixel whose center is at or after v), and
@@ -101,50 +63,56 @@ bool prepare(const std::int32_t x_in[3], const std::int32_t y_in[3], const Setup
   return s.min_x <= s.max_x && s.min_y <= s.max_y;
 }
 
-// Appends the prepared triangle with its edge equations and planes.
-bool finish(const Snapped& s, const ScreenPlanes& plane, std::int32_t id, Bins& out) {
+// Appends piece `s` of triangle `id`, whose original vertices are v, to the batch.
+void add_piece(PieceBatch& b, const Snapped& s, const Xydw v[3], std::int32_t id) {
+  const std::size_t i = b.count++;
+  b.id[i] = id;
+  for (int k = 0; k < 3; ++k) {
+    b.x[k][i] = s.x[k];
+    b.y[k][i] = s.y[k];
+    b.X[k][i] = v[k].X;
+    b.Y[k][i] = v[k].Y;
+    b.D[k][i] = v[k].D;
+    b.W[k][i] = v[k].W;
+  }
+  b.min_x[i] = s.min_x;
+  b.min_y[i] = s.min_y;
+  b.max_x[i] = s.max_x;
+  b.max_y[i] = s.max_y;
+  b.center_x[i] = s.min_x + 0.5;
+  b.center_y[i] = s.min_y + 0.5;
+  b.sum_x[i] = double(s.x[0] + s.x[1] + s.x[2]);
+  b.sum_y[i] = double(s.y[0] + s.y[1] + s.y[2]);
+}
+
+// Piece i of the batch with its edge equations (exact, int64) and its planes.
+RasterTriangle raster_triangle(const PieceBatch& b, std::size_t i) {
   RasterTriangle t;
-  t.min_x = s.min_x;
-  t.min_y = s.min_y;
-  t.max_x = s.max_x;
-  t.max_y = s.max_y;
+  t.min_x = b.min_x[i];
+  t.min_y = b.min_y[i];
+  t.max_x = b.max_x[i];
+  t.max_y = b.max_y[i];
   const std::int64_t cx = std::int64_t(t.min_x) * kUnit + kHalf, cy = std::int64_t(t.min_y) * kUnit + kHalf;
   for (int e = 0; e < 3; ++e) {
     // Edge e runs from vertex e + 1 to vertex e + 2 (it is opposite vertex e).
-    const int a = (e + 1) % 3, b = (e + 2) % 3;
-    const std::int64_t dx = s.x[b] - s.x[a], dy = s.y[b] - s.y[a];
+    const int a = (e + 1) % 3, c = (e + 2) % 3;
+    const std::int64_t dx = b.x[c][i] - b.x[a][i], dy = b.y[c][i] - b.y[a][i];
     const int top_left = (dy < 0 || (dy == 0 && dx > 0)) ? 1 : 0;
-    const std::int64_t f = dx * (cy - s.y[a]) - dy * (cx - s.x[a]) - 1 + top_left;
+    const std::int64_t f = dx * (cy - b.y[a][i]) - dy * (cx - b.x[a][i]) - 1 + top_left;
     t.q0[e] = f >> kSubpixelBits;  // arithmetic shift: floor division by 256
     t.qx[e] = static_cast<std::int32_t>(-dy);
     t.qy[e] = static_cast<std::int32_t>(dx);
   }
-  t.z = relative(plane.zx, plane.zy, plane.zc, t.min_x, t.min_y, 1.0);
-  const double sa = plane.a[0] + plane.a[1] + plane.a[2], sb = plane.b[0] + plane.b[1] + plane.b[2];
-  const double sc = plane.c[0] + plane.c[1] + plane.c[2];
-  // Scale by 1 / s at the piece's centroid: inside the visible triangle, where
-  // s = det(M) / w is finite and non-zero (at a bounding-box corner it might not be).
-  const double gx = (s.x[0] + s.x[1] + s.x[2]) / (3.0 * kUnit), gy = (s.y[0] + s.y[1] + s.y[2]) / (3.0 * kUnit);
-  const double s_mid = sa * gx + sb * gy + sc;
-  if (!(s_mid != 0.0) || !std::isfinite(s_mid)) return false;
-  const double k = 1.0 / s_mid;
-  t.e1 = relative(plane.a[1], plane.b[1], plane.c[1], t.min_x, t.min_y, k);
-  t.e2 = relative(plane.a[2], plane.b[2], plane.c[2], t.min_x, t.min_y, k);
-  t.s = relative(sa, sb, sc, t.min_x, t.min_y, k);
-  t.triangle_id = id;
-  out.add(t);
-  return true;
+  Plane* planes[4] = {&t.z, &t.e1, &t.e2, &t.s};
+  for (int k = 0; k < 4; ++k) *planes[k] = {b.plane[3 * k][i], b.plane[3 * k + 1][i], b.plane[3 * k + 2][i]};
+  t.triangle_id = b.id[i];
+  return t;
 }
 
-bool emit(const std::int32_t x[3], const std::int32_t y[3], const ScreenPlanes& plane, std::int32_t id,
-          const SetupParams& p, Bins& out) {
-  Snapped s;
-  return prepare(x, y, p, s) && finish(s, plane, id, out);
-}
-
-// Clips against the planes in `code`, then draws the polygon as a fan.
-bool clip_and_emit(const Xydw v[3], unsigned code, const ScreenPlanes& plane, std::int32_t id,
-                   const SetupParams& p, Bins& out) {
+// Clips the triangle with vertices v against the planes in `code`, then adds the
+// polygon's fan to the batch, piece by piece (the caller leaves room for kMaxFan).
+constexpr std::size_t kMaxFan = max_clipped_vertices(6) - 2;
+void clip_pieces(const Xydw v[3], unsigned code, std::int32_t id, const SetupParams& p, PieceBatch& b) {
   ClipPlane planes[6];
   std::size_t count = 0;
   for (int k = 0; k < 6; ++k)
@@ -156,7 +124,7 @@ bool clip_and_emit(const Xydw v[3], unsigned code, const ScreenPlanes& plane, st
   const std::size_t n = clip_polygon(in, 3, planes, count, poly, max_clipped_vertices(6), original);
   std::int32_t x[max_clipped_vertices(6)], y[max_clipped_vertices(6)];
   for (std::size_t i = 0; i < n; ++i) {
-    if (!(poly[i].w > 0.0)) return false;  // only the degenerate point w = 0 can remain
+    if (!(poly[i].w > 0.0)) return;  // only the degenerate point w = 0 can remain
     if (original[i] >= 0) {
       // An input vertex snaps exactly as in the unclipped path, so edges shared with
       // unclipped neighbours stay watertight.
@@ -168,12 +136,11 @@ bool clip_and_emit(const Xydw v[3], unsigned code, const ScreenPlanes& plane, st
       y[i] = snap_d(poly[i].y / poly[i].w);
     }
   }
-  bool any = false;
   for (std::size_t i = 1; i + 1 < n; ++i) {
     const std::int32_t fx[3] = {x[0], x[i], x[i + 1]}, fy[3] = {y[0], y[i], y[i + 1]};
-    any |= emit(fx, fy, plane, id, p, out);
+    Snapped s;
+    if (prepare(fx, fy, p, s)) add_piece(b, s, v, id);
   }
-  return any;
 }
 
 }  // namespace
@@ -190,40 +157,61 @@ void cull_batch(const VertexSnap* snaps, std::size_t vertex_count, const Triangl
   scalar::cull_batch(snaps, vertex_count, tris, n, p, out);
 }
 
+// The planes of the batch's pieces; the valid ones are binned, in order. `drawn` counts
+// the triangles with a valid piece (a triangle's pieces are consecutive, ids increase).
+void flush(PieceBatch& b, const SetupParams& p, Bins& out, std::int32_t& last_drawn, std::size_t& drawn) {
+#if GFXCORE_HAVE_AVX2
+  if (p.isa == Isa::avx2) avx2::plane_batch(b);
+  else scalar::plane_batch(b);
+#else
+  scalar::plane_batch(b);
+#endif
+  for (std::size_t w = 0; w < kPieceBatch / 64; ++w)
+    for (std::uint64_t m = b.valid[w]; m != 0; m &= m - 1) {
+      const std::size_t i = w * 64 + std::size_t(__builtin_ctzll(m));
+      out.add(raster_triangle(b, i));
+      if (b.id[i] != last_drawn) {
+        last_drawn = b.id[i];
+        ++drawn;
+      }
+    }
+  b.count = 0;
+}
+
 }  // namespace
 
 void setup_triangles(const Xydw* verts, const VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris,
-                     std::size_t begin, std::size_t end, const SetupParams& params,
-                     std::int32_t id_base, Bins& out, SetupCounts& counts) {
+                     std::size_t begin, std::size_t end, const SetupParams& params, std::int32_t id_base,
+                     Bins& out, PieceBatch& pieces, SetupCounts& counts) {
   CullBatch batch;
+  pieces.count = 0;
+  std::int32_t last_drawn = -1;
+  std::size_t drawn = 0;
   for (std::size_t b0 = begin; b0 < end; b0 += kSetupBatch) {
     const std::size_t n = std::min(end - b0, kSetupBatch);
     cull_batch(snaps, vertex_count, tris + b0, n, params, batch);
-    std::size_t kept = 0;
     for (std::size_t w = 0; w < kSetupBatch / 64; ++w) {
       for (std::uint64_t m = batch.draw[w] | batch.clip[w]; m != 0; m &= m - 1) {
         const std::size_t i = w * 64 + std::size_t(__builtin_ctzll(m));
         const Triangle& tri = tris[b0 + i];
         const auto id = static_cast<std::int32_t>(id_base + std::int64_t(b0 + i));
         const Xydw v[3] = {verts[tri.v[0]], verts[tri.v[1]], verts[tri.v[2]]};
-        ScreenPlanes plane;
-        bool drawn;
+        if (pieces.count + kMaxFan > kPieceBatch) flush(pieces, params, out, last_drawn, drawn);
         if (batch.clip[w] >> (i % 64) & 1) {
           ++counts.clipped;
-          drawn = screen_planes(v[0], v[1], v[2], plane) &&
-                  clip_and_emit(v, std::uint32_t(batch.code[i]) & ~kBehindEye, plane, id, params, out);
+          clip_pieces(v, std::uint32_t(batch.code[i]) & ~kBehindEye, id, params, pieces);
         } else {
-          // Unclipped and kept by the first pass: the planes only for these.
+          // Unclipped and kept by the first pass.
           const Snapped sn{{batch.x[0][i], batch.x[1][i], batch.x[2][i]},
                            {batch.y[0][i], batch.y[1][i], batch.y[2][i]},
                            batch.min_x[i], batch.min_y[i], batch.max_x[i], batch.max_y[i]};
-          drawn = screen_planes(v[0], v[1], v[2], plane) && finish(sn, plane, id, out);
+          add_piece(pieces, sn, v, id);
         }
-        kept += drawn;
       }
     }
-    counts.culled += n - kept;
   }
+  flush(pieces, params, out, last_drawn, drawn);
+  counts.culled += (end - begin) - drawn;
 }
 
 }  // namespace gfxcore::raster

@@ -77,6 +77,28 @@ struct SetupParams {
   Isa isa = Isa::scalar;  // of the first pass (cull_batch)
 };
 
+// Setup's last pass (plane_batch in setup_kernel.h) over up to kPieceBatch pieces, each
+// an oriented snapped triangle (x, y) covering the pixel range min / max, from the
+// original triangle with vertices (X, Y, D, W) in its input order (the same for every
+// piece of a clipped triangle). The depth plane and the barycentric planes come from the
+// adjugate of M = [X; Y; W] in double precision (setup.cpp) and are stored as floats,
+// relative to pixel (min_x, min_y) and scaled so that s = 1 at the piece's centroid: in
+// `plane`, rows z.c, z.cx, z.cy, e1.c, ..., s.cy. Bit i of `valid` is set when piece i's
+// planes are finite (det(M) and s at the centroid non-zero and finite); the rest are
+// not drawn.
+inline constexpr std::size_t kPieceBatch = 256;
+struct PieceBatch {
+  std::size_t count = 0;
+  std::int32_t id[kPieceBatch];
+  std::int32_t x[3][kPieceBatch], y[3][kPieceBatch];
+  std::int32_t min_x[kPieceBatch], min_y[kPieceBatch], max_x[kPieceBatch], max_y[kPieceBatch];
+  double X[3][kPieceBatch], Y[3][kPieceBatch], D[3][kPieceBatch], W[3][kPieceBatch];
+  double center_x[kPieceBatch], center_y[kPieceBatch];  // min_x + 0.5, min_y + 0.5
+  double sum_x[kPieceBatch], sum_y[kPieceBatch];        // x[0] + x[1] + x[2], and for y
+  float plane[12][kPieceBatch];
+  std::uint64_t valid[kPieceBatch / 64];
+};
+
 // Setup's first pass (setup_kernel.h) over up to kSetupBatch triangles, what it leaves
 // for the rest: bit i of `draw` marks triangle i as unclipped, kept by culling and
 // covering a pixel-center range of the viewport, with its oriented snapped vertices
@@ -110,9 +132,10 @@ struct SetupCounts {
 // Sets up triangles [begin, end) of `tris` (vertex indices into `verts`, `vertex_count`
 // vertices), binning the pieces into `out` in triangle order; triangle t gets the id
 // id_base + t.
+// `pieces` is scratch.
 void setup_triangles(const Xydw* verts, const VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris,
                      std::size_t begin, std::size_t end, const SetupParams& params, std::int32_t id_base,
-                     Bins& out, SetupCounts& counts);
+                     Bins& out, PieceBatch& pieces, SetupCounts& counts);
 
 // Snapping: pixels to 1/256 px, round to nearest, ties to even.
 std::int32_t snap(float pixels);
@@ -121,10 +144,12 @@ std::int32_t snap(float pixels);
 
 namespace gfxcore {
 namespace scalar {
+void plane_batch(raster::PieceBatch& b);
 void cull_batch(const raster::VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris, std::size_t n,
                 const raster::SetupParams& p, raster::CullBatch& out);
 }
 namespace avx2 {
+void plane_batch(raster::PieceBatch& b);
 void cull_batch(const raster::VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris, std::size_t n,
                 const raster::SetupParams& p, raster::CullBatch& out);
 }

@@ -2,6 +2,8 @@
 
 namespace gfxcore::avx2 {
 
+void plane_batch(raster::PieceBatch& b) { plane_batch<4>(b); }
+
 void cull_batch(const raster::VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris, std::size_t n,
                 const raster::SetupParams& p, raster::CullBatch& out) {
   cull_batch<8>(snaps, vertex_count, tris, n, p, out);

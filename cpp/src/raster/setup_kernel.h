@@ -1,5 +1,6 @@
-// The first pass of triangle setup, written once over the lane width W (1 or 8): W
-// triangles at a time, from the vertex stage's outcodes and snapped positions only.
+// The first and last passes of triangle setup, written once over the lane width W:
+// cull_batch (W = 1 or 8 triangles at a time, from the vertex stage's outcodes and
+// snapped positions only) and plane_batch (W = 1 or 4 pieces at a time, double lanes).
 // Included only by setup_<isa>.cpp.
 //
 // Per lane: a triangle outside one clip plane (or holding the degenerate w = 0 point) is
@@ -85,6 +86,64 @@ inline void cull_batch(const raster::VertexSnap* snaps, std::size_t vertex_count
   if (W > 1 && vertex_count <= (std::size_t(1) << 29))
     for (; i + W <= n; i += W) cull_lanes<W>(snaps, tris, i, p, out);
   for (; i < n; ++i) cull_lanes<1>(snaps, tris, i, p, out);
+}
+
+// Pieces [i, i + W) of the batch: the adjugate of M = [X; Y; W] (rows: the original
+// vertices), without dividing by any w: e_n(p) = a_n px + b_n py + c_n is proportional
+// to the perspective-correct barycentric b_n, the depth D / W is sum_n e_n D_n / det(M),
+// and s = e_0 + e_1 + e_2. Every operation is one rounded double operation, in the same
+// order in every width (so the variants agree bit for bit).
+template <int W>
+inline void plane_lanes(raster::PieceBatch& b, std::size_t i) {
+  using vd = simd::vdouble<W>;
+  vd X[3], Y[3], Wc[3], D[3];
+  for (int k = 0; k < 3; ++k) {
+    X[k] = vd::load(b.X[k] + i);
+    Y[k] = vd::load(b.Y[k] + i);
+    Wc[k] = vd::load(b.W[k] + i);
+    D[k] = vd::load(b.D[k] + i);
+  }
+  vd a[3], bb[3], c[3];
+  for (int n = 0; n < 3; ++n) {
+    const int j = (n + 1) % 3, k = (n + 2) % 3;
+    a[n] = Y[j] * Wc[k] - Y[k] * Wc[j];
+    bb[n] = X[k] * Wc[j] - X[j] * Wc[k];
+    c[n] = X[j] * Y[k] - X[k] * Y[j];
+  }
+  const vd det = Wc[0] * c[0] + Wc[1] * c[1] + Wc[2] * c[2];
+  const vd zx = (a[0] * D[0] + a[1] * D[1] + a[2] * D[2]) / det;
+  const vd zy = (bb[0] * D[0] + bb[1] * D[1] + bb[2] * D[2]) / det;
+  const vd zc = (c[0] * D[0] + c[1] * D[1] + c[2] * D[2]) / det;
+  unsigned ok = simd::finite_nonzero_bits(det) & simd::finite_bits(zx) & simd::finite_bits(zy) & simd::finite_bits(zc);
+  // Planes relative to the first pixel's center (px, py): f = (fx px + fy py + fc) scale.
+  const vd px = vd::load(b.center_x + i), py = vd::load(b.center_y + i);
+  auto store = [&](int row, vd fx, vd fy, vd fc, vd scale) {
+    simd::store_float(b.plane[row] + i, (fx * px + fy * py + fc) * scale);
+    simd::store_float(b.plane[row + 1] + i, fx * scale);
+    simd::store_float(b.plane[row + 2] + i, fy * scale);
+  };
+  simd::store_float(b.plane[0] + i, zx * px + zy * py + zc);
+  simd::store_float(b.plane[1] + i, zx);
+  simd::store_float(b.plane[2] + i, zy);
+  const vd sa = a[0] + a[1] + a[2], sb = bb[0] + bb[1] + bb[2], sc = c[0] + c[1] + c[2];
+  // Scale by 1 / s at the piece's centroid: inside the visible triangle, where
+  // s = det(M) / w is finite and non-zero (at a bounding-box corner it might not be).
+  const vd unit3 = vd::broadcast(3.0 * (1 << kSubpixelBits));
+  const vd s_mid = sa * (vd::load(b.sum_x + i) / unit3) + sb * (vd::load(b.sum_y + i) / unit3) + sc;
+  ok &= simd::finite_nonzero_bits(s_mid);
+  const vd k = vd::broadcast(1.0) / s_mid;
+  store(3, a[1], bb[1], c[1], k);
+  store(6, a[2], bb[2], c[2], k);
+  store(9, sa, sb, sc, k);
+  b.valid[i / 64] |= std::uint64_t(ok) << (i % 64);
+}
+
+template <int W>
+inline void plane_batch(raster::PieceBatch& b) {
+  for (auto& m : b.valid) m = 0;
+  std::size_t i = 0;
+  for (; i + W <= b.count; i += W) plane_lanes<W>(b, i);
+  for (; i < b.count; ++i) plane_lanes<1>(b, i);
 }
 
 }  // namespace gfxcore::GFXCORE_ISA

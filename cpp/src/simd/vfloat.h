@@ -198,6 +198,26 @@ inline void store4(std::byte* p, vfloat<1> x, vfloat<1> y, vfloat<1> z, vfloat<1
   std::memcpy(p, f, sizeof f);
 }
 
+// Double lanes (vdouble<1> and, in AVX2 code, vdouble<4>): the same rounding in every width.
+template <int W>
+struct vdouble;
+template <>
+struct vdouble<1> {
+  double v;
+  static vdouble broadcast(double x) { return {x}; }
+  static vdouble load(const double* p) { return {*p}; }
+  friend vdouble operator+(vdouble a, vdouble b) { return {a.v + b.v}; }
+  friend vdouble operator-(vdouble a, vdouble b) { return {a.v - b.v}; }
+  friend vdouble operator*(vdouble a, vdouble b) { return {a.v * b.v}; }
+  friend vdouble operator/(vdouble a, vdouble b) { return {a.v / b.v}; }
+};
+// Each lane rounded to float.
+inline void store_float(float* p, vdouble<1> a) { *p = static_cast<float>(a.v); }
+// Bit i set for the lanes that are finite and non-zero.
+inline unsigned finite_nonzero_bits(vdouble<1> a) { return (a.v != 0.0 && a.v - a.v == 0.0) ? 1u : 0u; }
+// Bit i set for the lanes that are finite.
+inline unsigned finite_bits(vdouble<1> a) { return a.v - a.v == 0.0 ? 1u : 0u; }
+
 // ---- width 8 (AVX2) --------------------------------------------------------------
 
 #if defined(__AVX2__)
@@ -468,6 +488,26 @@ inline void store4(std::byte* p, vfloat<8> x, vfloat<8> y, vfloat<8> z, vfloat<8
   _mm256_storeu_ps(f + 8, _mm256_permute2f128_ps(u2, u3, 0x20));   // p2 p3
   _mm256_storeu_ps(f + 16, _mm256_permute2f128_ps(u0, u1, 0x31));  // p4 p5
   _mm256_storeu_ps(f + 24, _mm256_permute2f128_ps(u2, u3, 0x31));  // p6 p7
+}
+
+template <>
+struct vdouble<4> {
+  __m256d v;
+  static vdouble broadcast(double x) { return {_mm256_set1_pd(x)}; }
+  static vdouble load(const double* p) { return {_mm256_loadu_pd(p)}; }
+  friend vdouble operator+(vdouble a, vdouble b) { return {_mm256_add_pd(a.v, b.v)}; }
+  friend vdouble operator-(vdouble a, vdouble b) { return {_mm256_sub_pd(a.v, b.v)}; }
+  friend vdouble operator*(vdouble a, vdouble b) { return {_mm256_mul_pd(a.v, b.v)}; }
+  friend vdouble operator/(vdouble a, vdouble b) { return {_mm256_div_pd(a.v, b.v)}; }
+};
+inline void store_float(float* p, vdouble<4> a) { _mm_storeu_ps(p, _mm256_cvtpd_ps(a.v)); }
+inline unsigned finite_bits(vdouble<4> a) {
+  return static_cast<unsigned>(
+      _mm256_movemask_pd(_mm256_cmp_pd(_mm256_sub_pd(a.v, a.v), _mm256_setzero_pd(), _CMP_EQ_OQ)));
+}
+inline unsigned finite_nonzero_bits(vdouble<4> a) {
+  return finite_bits(a) &
+         static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(a.v, _mm256_setzero_pd(), _CMP_NEQ_OQ)));
 }
 
 #endif  // __AVX2__
