@@ -113,14 +113,26 @@ struct CullBatch {
 };
 
 // Where setup puts its pieces: per-tile bins (tiles_x per row of tiles); each piece is
-// copied, in order, into the bin of every tile its pixel range touches.
+// copied, in order, into the bin of every tile its pixel range touches. Appends to the
+// bins land all over memory (small triangles: a random bin each time), so each one
+// prefetches, for writing, the memory the bin's next record will take: it is written
+// hundreds of records later, by when the lines are in cache, and the stores need not
+// wait for them (without this, W1's setup stalled on a full store buffer).
 struct Bins {
   std::vector<RasterTriangle>* tile = nullptr;
   int tiles_x = 0;
   void add(const RasterTriangle& t) const {
     const int tx0 = t.min_x / kTileSize, tx1 = t.max_x / kTileSize;
     for (int ty = t.min_y / kTileSize; ty <= t.max_y / kTileSize; ++ty)
-      for (int tx = tx0; tx <= tx1; ++tx) tile[std::size_t(ty) * std::size_t(tiles_x) + std::size_t(tx)].push_back(t);
+      for (int tx = tx0; tx <= tx1; ++tx) {
+        std::vector<RasterTriangle>& bin = tile[std::size_t(ty) * std::size_t(tiles_x) + std::size_t(tx)];
+        bin.push_back(t);
+        // (Past the capacity this prefetches memory it does not own: harmless, never a fault.)
+        const char* next = reinterpret_cast<const char*>(bin.data() + bin.size());
+        __builtin_prefetch(next, 1);
+        __builtin_prefetch(next + 64, 1);
+        __builtin_prefetch(next + sizeof(RasterTriangle) - 1, 1);
+      }
   }
 };
 
