@@ -13,6 +13,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -74,7 +75,7 @@ struct Rasterizer::Impl {
         blocks_y((h + raster::kBlockSize - 1) / raster::kBlockSize), block_min(std::size_t(blocks_x) * blocks_y),
         block_max(block_min.size()) {}
 
-  void validate(const DrawCall& c) const;
+  void validate(const DrawCall& c);
   // The element-by-element checks, which throw on the first bad value.
   static void validate_vertices(const DrawCall& c, bool object, std::size_t n);
   static void validate_indices(const DrawCall& c, std::size_t n);
@@ -187,19 +188,40 @@ std::uint32_t largest_word(const void* p, std::size_t count) {
 }
 }  // namespace
 
-// Fast checks first (branch-free reductions over the inputs); only when one fails does
-// the element-by-element pass run, to name the first bad value.
-void Rasterizer::Impl::validate(const DrawCall& c) const {
+namespace {
+// `combine` over f(begin, end) of chunks of [0, n), on the pool's threads.
+template <class F, class C>
+std::uint32_t reduce_chunks(detail::ThreadPool& pool, std::size_t n, F f, C combine) {
+  std::uint32_t r = 0;
+  pool.execute([&] {
+    r = tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, n, std::size_t(1) << 16), 0u,
+        [&](const tbb::blocked_range<std::size_t>& b, std::uint32_t acc) { return combine(acc, f(b.begin(), b.end())); },
+        combine);
+  });
+  return r;
+}
+}  // namespace
+
+// Fast checks first (branch-free reductions over the inputs, in parallel); only when one
+// fails does the element-by-element pass run, to name the first bad value.
+void Rasterizer::Impl::validate(const DrawCall& c) {
   const bool object = !c.positions.empty(), homogeneous = !c.clip_positions.empty();
   if (object && homogeneous) invalid("give positions or clip_positions, not both");
   if (object && c.mvp == nullptr) invalid("object-space positions need an mvp");
   const std::size_t n = object ? c.positions.size() : c.clip_positions.size();
   if (!c.triangles.empty() && n == 0) invalid("triangles given but no vertices");
   std::uint32_t bad = 0;
+  const auto bit_or = [](std::uint32_t a, std::uint32_t b) { return a | b; };
+  const auto bit_max = [](std::uint32_t a, std::uint32_t b) { return std::max(a, b); };
   if (object && c.positions.packed())
-    bad = nonfinite_bits(c.positions.data(), 3 * n);
+    bad = reduce_chunks(
+        arena, n, [&](std::size_t b, std::size_t e) { return nonfinite_bits(c.positions.data() + b, 3 * (e - b)); },
+        bit_or);
   else if (!object && c.clip_positions.packed())
-    bad = nonfinite_bits(c.clip_positions.data(), 4 * n);
+    bad = reduce_chunks(
+        arena, n, [&](std::size_t b, std::size_t e) { return nonfinite_bits(c.clip_positions.data() + b, 4 * (e - b)); },
+        bit_or);
   else if (object)
     for (std::size_t i = 0; i < n; ++i) {
       const Point3f& p = c.positions[i];
@@ -216,7 +238,9 @@ void Rasterizer::Impl::validate(const DrawCall& c) const {
       if (!std::isfinite(m)) invalid("mvp has a non-finite entry");
   std::uint32_t largest = 0;
   if (c.triangles.packed()) {
-    largest = largest_word(c.triangles.data(), 3 * c.triangles.size());
+    largest = reduce_chunks(
+        arena, c.triangles.size(),
+        [&](std::size_t b, std::size_t e) { return largest_word(c.triangles.data() + b, 3 * (e - b)); }, bit_max);
   } else {
     for (std::size_t t = 0; t < c.triangles.size(); ++t) {
       const Triangle& tri = c.triangles[t];
