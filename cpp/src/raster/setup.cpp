@@ -145,6 +145,20 @@ void clip_pieces(const Xydw v[3], unsigned code, std::int32_t id, const SetupPar
 
 }  // namespace
 
+void Bins::add(const RasterTriangle& t) const {
+  const int tx0 = t.min_x / kTileSize, tx1 = t.max_x / kTileSize;
+  for (int ty = t.min_y / kTileSize; ty <= t.max_y / kTileSize; ++ty)
+    for (int tx = tx0; tx <= tx1; ++tx) {
+      std::vector<RasterTriangle>& bin = tile[std::size_t(ty) * std::size_t(tiles_x) + std::size_t(tx)];
+      bin.push_back(t);
+      // (Past the capacity this prefetches memory it does not own: harmless, never a fault.)
+      const char* next = reinterpret_cast<const char*>(bin.data() + bin.size());
+      __builtin_prefetch(next, 1);
+      __builtin_prefetch(next + 64, 1);
+      __builtin_prefetch(next + sizeof(RasterTriangle) - 1, 1);
+    }
+}
+
 std::int32_t snap(float pixels) { return static_cast<std::int32_t>(std::nearbyint(pixels * float(kUnit))); }
 
 namespace {

@@ -121,19 +121,8 @@ struct CullBatch {
 struct Bins {
   std::vector<RasterTriangle>* tile = nullptr;
   int tiles_x = 0;
-  void add(const RasterTriangle& t) const {
-    const int tx0 = t.min_x / kTileSize, tx1 = t.max_x / kTileSize;
-    for (int ty = t.min_y / kTileSize; ty <= t.max_y / kTileSize; ++ty)
-      for (int tx = tx0; tx <= tx1; ++tx) {
-        std::vector<RasterTriangle>& bin = tile[std::size_t(ty) * std::size_t(tiles_x) + std::size_t(tx)];
-        bin.push_back(t);
-        // (Past the capacity this prefetches memory it does not own: harmless, never a fault.)
-        const char* next = reinterpret_cast<const char*>(bin.data() + bin.size());
-        __builtin_prefetch(next, 1);
-        __builtin_prefetch(next + 64, 1);
-        __builtin_prefetch(next + sizeof(RasterTriangle) - 1, 1);
-      }
-  }
+  // (Defined in setup.cpp, the only caller: no ISA variant file may emit a copy.)
+  void add(const RasterTriangle& t) const;
 };
 
 struct SetupCounts {
