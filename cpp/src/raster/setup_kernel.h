@@ -31,14 +31,14 @@ inline void cull_lanes(const raster::VertexSnap* snaps, const Triangle* tris, st
   vf f0, f1, f2;
   simd::load3(reinterpret_cast<const std::byte*>(tris + i), sizeof(Triangle), f0, f1, f2);
   // A VertexSnap is four int32 words (x, y, code, unused).
+  static_assert(sizeof(raster::VertexSnap) == 4 * sizeof(std::int32_t));
   const auto* words = reinterpret_cast<const std::int32_t*>(snaps);
-  const vi idx[3] = {simd::shift_left<2>(simd::as_int(f0)), simd::shift_left<2>(simd::as_int(f1)),
-                     simd::shift_left<2>(simd::as_int(f2))};
+  const vi idx[3] = {simd::as_int(f0), simd::as_int(f1), simd::as_int(f2)};
   vi x[3], y[3], code[3];
   for (int k = 0; k < 3; ++k) {
-    x[k] = simd::gather(words, idx[k]);
-    y[k] = simd::gather(words + 1, idx[k]);
-    code[k] = simd::gather(words + 2, idx[k]);
+    x[k] = simd::gather<4>(words, idx[k]);
+    y[k] = simd::gather<4>(words + 1, idx[k]);
+    code[k] = simd::gather<4>(words + 2, idx[k]);
   }
   const vi zero = vi::broadcast(0);
   const vi all = code[0] & code[1] & code[2] & vi::broadcast(~std::int32_t(raster::kBehindEye));

@@ -68,13 +68,15 @@ struct vint<1> {
 inline vmask<1> nonnegative(vint<1> a) { return {a.v >= 0}; }
 inline vint<1> min(vint<1> a, vint<1> b) { return {a.v < b.v ? a.v : b.v}; }
 inline vint<1> max(vint<1> a, vint<1> b) { return {a.v > b.v ? a.v : b.v}; }
-// Arithmetic shift right (floor division by 2^k) and shift left by k bits.
+// Arithmetic shift right: floor division by 2^k.
 template <int k>
 inline vint<1> shift_right(vint<1> a) { return {a.v >> k}; }
-template <int k>
-inline vint<1> shift_left(vint<1> a) { return {static_cast<std::int32_t>(static_cast<std::uint32_t>(a.v) << k)}; }
-// base[idx] per lane.
-inline vint<1> gather(const std::int32_t* base, vint<1> idx) { return {base[idx.v]}; }
+// base[kStride * idx] per lane, idx read as unsigned (in every width the caller keeps
+// kStride * idx below 2^31: the AVX2 gather's offsets are signed 32-bit).
+template <int kStride>
+inline vint<1> gather(const std::int32_t* base, vint<1> idx) {
+  return {base[std::size_t(static_cast<std::uint32_t>(idx.v)) * kStride]};
+}
 // The exact sign of a b - c d for |a|, |b|, |c|, |d| < 2^26: lanes where it is > 0 and < 0.
 inline void cross_sign(vint<1> a, vint<1> b, vint<1> c, vint<1> d, vmask<1>& positive, vmask<1>& negative) {
   const std::int64_t r = std::int64_t(a.v) * b.v - std::int64_t(c.v) * d.v;
@@ -253,10 +255,11 @@ inline vint<8> min(vint<8> a, vint<8> b) { return {_mm256_min_epi32(a.v, b.v)}; 
 inline vint<8> max(vint<8> a, vint<8> b) { return {_mm256_max_epi32(a.v, b.v)}; }
 template <int k>
 inline vint<8> shift_right(vint<8> a) { return {_mm256_srai_epi32(a.v, k)}; }
-template <int k>
-inline vint<8> shift_left(vint<8> a) { return {_mm256_slli_epi32(a.v, k)}; }
+template <int kStride>
 inline vint<8> gather(const std::int32_t* base, vint<8> idx) {
-  return {_mm256_i32gather_epi32(reinterpret_cast<const int*>(base), idx.v, 4)};
+  static_assert(kStride == 1 || kStride == 2 || kStride == 4 || kStride == 8);
+  const __m256i offsets = kStride == 1 ? idx.v : _mm256_slli_epi32(idx.v, __builtin_ctz(kStride));
+  return {_mm256_i32gather_epi32(reinterpret_cast<const int*>(base), offsets, 4)};
 }
 // In double precision, 4 lanes at a time: products below 2^52 and their difference are
 // exact, so the sign is.
