@@ -5,6 +5,10 @@ target_link_libraries(bench_transform PRIVATE gfxcore::gfxcore benchmark::benchm
 add_executable(bench_raster bench_raster.cpp)
 target_include_directories(bench_raster PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)  # icosphere.h
 target_link_libraries(bench_raster PRIVATE gfxcore::gfxcore benchmark::benchmark)
+# One steady-state draw per run, for callgrind (RESULTS.md: instructions per triangle).
+add_executable(profile_raster profile_raster.cpp)
+target_include_directories(profile_raster PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)  # icosphere.h
+target_link_libraries(profile_raster PRIVATE gfxcore::gfxcore)
 
 add_executable(bench_shading bench_shading.cpp)
 target_link_libraries(bench_shading PRIVATE gfxcore::gfxcore benchmark::benchmark TBB::tbb)

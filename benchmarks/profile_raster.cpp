@@ -1,0 +1,71 @@
+// One steady-state draw of a workload of raster_workloads.h, for instruction profiles:
+//   valgrind --tool=callgrind --collect-atstart=no build/test/benchmarks/profile_raster W1_small
+// draws the workload twice (the first grows the bins to their steady size) and, under
+// callgrind, collects only the second draw. Prints the draw's statistics and a hash of
+// every output buffer (depth, ids, barycentrics), which must not change when the
+// rasterizer is optimized.
+//   profile_raster NAME [threads=1] [scalar|avx2]
+#include <gfxcore/cpu.h>
+#include <gfxcore/raster.h>
+
+#include "raster_workloads.h"
+
+#if __has_include(<valgrind/callgrind.h>)
+#include <valgrind/callgrind.h>
+#else
+#define CALLGRIND_TOGGLE_COLLECT
+#endif
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+namespace {
+
+using namespace gfxcore;
+
+std::uint64_t fnv1a(std::uint64_t h, const void* p, std::size_t n) {
+  const auto* b = static_cast<const unsigned char*>(p);
+  for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+  return h;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: profile_raster W1_small|W2_sphere|W3_large|W4_near [threads] [scalar|avx2]\n");
+    return 2;
+  }
+  const std::string name = argv[1];
+  const int threads = argc > 2 ? std::atoi(argv[2]) : 1;
+  if (argc > 3) set_max_isa(std::strcmp(argv[3], "scalar") == 0 ? Isa::scalar : Isa::avx2);
+  const workloads::Workload w = name == "W1_small"    ? workloads::w1_small()
+                                : name == "W2_sphere" ? workloads::w2_sphere()
+                                : name == "W3_large"  ? workloads::w3_large()
+                                                      : workloads::w4_near();
+  DrawCall c;
+  c.clip_positions = {w.positions.data(), w.positions.size()};
+  c.triangles = {w.triangles.data(), w.triangles.size()};
+  c.mvp = &w.mvp;
+  c.cull = w.cull;
+  c.depth_test = DepthTest::less;
+  Rasterizer r(workloads::kWidth, workloads::kHeight, threads);
+  r.draw(c);
+  r.clear();
+  CALLGRIND_TOGGLE_COLLECT;
+  const DrawStats st = r.draw(c);
+  CALLGRIND_TOGGLE_COLLECT;
+  const std::size_t n = std::size_t(r.width()) * std::size_t(r.height());
+  std::uint64_t h = 1469598103934665603ull;
+  h = fnv1a(h, r.depth(), n * 4);
+  h = fnv1a(h, r.triangle_id(), n * 4);
+  h = fnv1a(h, r.draw_id(), n * 4);
+  h = fnv1a(h, r.barycentrics(), n * 8);
+  std::printf("%s: %zu triangles, %llu culled, %llu clipped, %llu fragments, isa %s, output hash %016llx\n",
+              w.name.c_str(), w.triangles.size(), (unsigned long long)st.triangles_culled,
+              (unsigned long long)st.triangles_clipped, (unsigned long long)st.fragments, isa_name(active_isa()),
+              (unsigned long long)h);
+  return 0;
+}
