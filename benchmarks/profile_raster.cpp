@@ -4,7 +4,9 @@
 // callgrind, collects only the second draw. Prints the draw's statistics and a hash of
 // every output buffer (depth, ids, barycentrics), which must not change when the
 // rasterizer is optimized.
-//   profile_raster NAME [threads=1] [scalar|avx2]
+// With a repetition count it also times that many further draws (each after a clear)
+// and prints the best, for A/B runs of two builds in one session (LD_LIBRARY_PATH).
+//   profile_raster NAME [threads=1] [scalar|avx2] [repetitions=0]
 #include <gfxcore/cpu.h>
 #include <gfxcore/raster.h>
 
@@ -16,6 +18,8 @@
 #define CALLGRIND_TOGGLE_COLLECT
 #endif
 
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -35,7 +39,7 @@ std::uint64_t fnv1a(std::uint64_t h, const void* p, std::size_t n) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: profile_raster W1_small|W2_sphere|W3_large|W4_near [threads] [scalar|avx2]\n");
+    std::fprintf(stderr, "usage: profile_raster W1_small|W2_sphere|W3_large|W4_near [threads] [scalar|avx2] [reps]\n");
     return 2;
   }
   const std::string name = argv[1];
@@ -63,6 +67,15 @@ int main(int argc, char** argv) {
   h = fnv1a(h, r.triangle_id(), n * 4);
   h = fnv1a(h, r.draw_id(), n * 4);
   h = fnv1a(h, r.barycentrics(), n * 8);
+  double best = 0;
+  for (int i = 0, reps = argc > 4 ? std::atoi(argv[4]) : 0; i < reps; ++i) {
+    r.clear();
+    const auto t0 = std::chrono::steady_clock::now();
+    r.draw(c);
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    best = i == 0 ? ms : std::min(best, ms);
+  }
+  if (best > 0) std::printf("%s: best draw %.1f ms (%d threads)\n", w.name.c_str(), best, threads);
   std::printf("%s: %zu triangles, %llu culled, %llu clipped, %llu fragments, isa %s, output hash %016llx\n",
               w.name.c_str(), w.triangles.size(), (unsigned long long)st.triangles_culled,
               (unsigned long long)st.triangles_clipped, (unsigned long long)st.fragments, isa_name(active_isa()),
