@@ -178,7 +178,7 @@ struct TileKernel {
   // The block at (bx, by), restricted to rows [y0, y1) (the triangle's rows in the tile);
   // qb[e] is each edge's Q at pixel (bx, by). Edges that include the whole block are
   // dropped (their lanes hold 0, which every test passes); the crossing ones are one
-  // vector per span of B / W lanes, stepped by qy from row to row.
+  // vector per W-lane span (B / W spans per block row), stepped by qy from row to row.
   void block(const raster::RasterTriangle& t, int bx, int by, int y0, int y1, const std::int64_t qb[3],
              const EdgeWalk walk[3], const vi lane_q_all[3]) {
     constexpr int B = raster::kBlockSize, K = B / W;
@@ -222,9 +222,8 @@ struct TileKernel {
   // Small triangles: at most S W x kSmallRows pixels in this tile (S = 1 or 2 spans per
   // row), walked row by row from the first column (not block-aligned), all three edges
   // tested per pixel, no block walk. The edge values of a span are one vector per edge,
-  // stepped by qy from row to row; the products of the planes' cx with the lane offsets
-  // are the same in every row and computed once (span() rounds c + cx * fx the same way:
-  // product, then sum). Hierarchical depth is not consulted, but kept valid: the bounds
+  // stepped by qy from row to row (the spans' plane products come from make_span, as in
+  // the block walk). Hierarchical depth is not consulted, but kept valid: the bounds
   // of every block the triangle touched are widened by the depths it wrote. Returns false
   // (and does nothing) when an edge's values could leave 32 bits, which sends the
   // triangle to the block walk: over the pixels walked (and the one row step after them)
