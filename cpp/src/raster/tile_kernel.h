@@ -227,7 +227,7 @@ struct TileKernel {
   // of every block the triangle touched are widened by the depths it wrote. Returns false
   // (and does nothing) when an edge's values could leave 32 bits, which sends the
   // triangle to the block walk: over the pixels walked (and the one row step after them)
-  // Q moves by at most 2 W |qx| + (kSmallRows + 1) |qy| < 2^28 (|qx|, |qy| < 2^23,
+  // Q moves by at most 2 W |qx| + (kSmallRows + 1) |qy| < 2^29 (|qx|, |qy| < 2^23,
   // setup.h), so |Q| < 2^30 at (x0, y0) keeps every value below 2^31.
   static constexpr int kSmallRows = 16;
   template <int S>
