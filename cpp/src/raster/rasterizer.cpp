@@ -13,11 +13,14 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
+#include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -35,8 +38,8 @@ namespace {
 // in triangle order (contiguous per tile, so the tile pass streams them), and tiles walk
 // the chunks in order, so the draw order survives any split.
 struct Chunk {
-  std::vector<RasterTriangle> pieces;            // scratch for one batch of setup
   std::vector<std::vector<RasterTriangle>> bins;  // per tile
+  std::unique_ptr<raster::PieceBatch> pieces;     // setup's scratch
   raster::SetupCounts counts;
 };
 
@@ -72,7 +75,10 @@ struct Rasterizer::Impl {
         blocks_y((h + raster::kBlockSize - 1) / raster::kBlockSize), block_min(std::size_t(blocks_x) * blocks_y),
         block_max(block_min.size()) {}
 
-  void validate(const DrawCall& c) const;
+  void validate(const DrawCall& c);
+  // The element-by-element checks, which throw on the first bad value.
+  static void validate_vertices(const DrawCall& c, bool object, std::size_t n);
+  static void validate_indices(const DrawCall& c, std::size_t n);
   void vertex_stage(const DrawCall& c);
   void setup(const DrawCall& c);
   std::uint64_t tile_pass(const DrawCall& c, std::int32_t draw);
@@ -150,12 +156,116 @@ void Rasterizer::clear(float depth) {
   s.draws = 0;
 }
 
-void Rasterizer::Impl::validate(const DrawCall& c) const {
+// Bit 31 of the result is set when the float with these bits is not finite (its
+// exponent field is all ones, so adding one to the field carries into bit 31).
+namespace {
+std::uint32_t nonfinite_bit(float f) {
+  std::uint32_t u;
+  std::memcpy(&u, &f, sizeof u);
+  return (u & 0x7f800000u) + 0x00800000u;
+}
+// The same over `count` packed floats, and the largest of `count` packed words (loops the
+// compiler vectorizes).
+std::uint32_t nonfinite_bits(const void* p, std::size_t count) {
+  const auto* b = static_cast<const unsigned char*>(p);
+  std::uint32_t bad = 0;
+  for (std::size_t i = 0; i < count; ++i) {
+    std::uint32_t u;
+    std::memcpy(&u, b + 4 * i, sizeof u);
+    bad |= (u & 0x7f800000u) + 0x00800000u;
+  }
+  return bad;
+}
+std::uint32_t largest_word(const void* p, std::size_t count) {
+  const auto* b = static_cast<const unsigned char*>(p);
+  std::uint32_t m = 0;
+  for (std::size_t i = 0; i < count; ++i) {
+    std::uint32_t u;
+    std::memcpy(&u, b + 4 * i, sizeof u);
+    m = u > m ? u : m;
+  }
+  return m;
+}
+}  // namespace
+
+namespace {
+// `combine` over f(begin, end) of chunks of [0, n), on the pool's threads.
+template <class F, class C>
+std::uint32_t reduce_chunks(detail::ThreadPool& pool, std::size_t n, F f, C combine) {
+  std::uint32_t r = 0;
+  pool.execute([&] {
+    r = tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, n, std::size_t(1) << 16), 0u,
+        [&](const tbb::blocked_range<std::size_t>& b, std::uint32_t acc) { return combine(acc, f(b.begin(), b.end())); },
+        combine);
+  });
+  return r;
+}
+}  // namespace
+
+// Fast checks first (branch-free reductions over the inputs, in parallel); only when one
+// fails does the element-by-element pass run, to name the first bad value.
+void Rasterizer::Impl::validate(const DrawCall& c) {
   const bool object = !c.positions.empty(), homogeneous = !c.clip_positions.empty();
   if (object && homogeneous) invalid("give positions or clip_positions, not both");
   if (object && c.mvp == nullptr) invalid("object-space positions need an mvp");
   const std::size_t n = object ? c.positions.size() : c.clip_positions.size();
   if (!c.triangles.empty() && n == 0) invalid("triangles given but no vertices");
+  std::uint32_t bad = 0;
+  const auto bit_or = [](std::uint32_t a, std::uint32_t b) { return a | b; };
+  const auto bit_max = [](std::uint32_t a, std::uint32_t b) { return std::max(a, b); };
+  if (object && c.positions.packed())
+    bad = reduce_chunks(
+        arena, n, [&](std::size_t b, std::size_t e) { return nonfinite_bits(c.positions.data() + b, 3 * (e - b)); },
+        bit_or);
+  else if (!object && c.clip_positions.packed())
+    bad = reduce_chunks(
+        arena, n, [&](std::size_t b, std::size_t e) { return nonfinite_bits(c.clip_positions.data() + b, 4 * (e - b)); },
+        bit_or);
+  else if (object)
+    for (std::size_t i = 0; i < n; ++i) {
+      const Point3f& p = c.positions[i];
+      bad |= nonfinite_bit(p.x) | nonfinite_bit(p.y) | nonfinite_bit(p.z);
+    }
+  else
+    for (std::size_t i = 0; i < n; ++i) {
+      const ClipPoint& p = c.clip_positions[i];
+      bad |= nonfinite_bit(p.x) | nonfinite_bit(p.y) | nonfinite_bit(p.z) | nonfinite_bit(p.w);
+    }
+  if (bad >> 31) validate_vertices(c, object, n);
+  if (c.mvp)
+    for (double m : c.mvp->m)
+      if (!std::isfinite(m)) invalid("mvp has a non-finite entry");
+  std::uint32_t largest = 0;
+  if (c.triangles.packed()) {
+    largest = reduce_chunks(
+        arena, c.triangles.size(),
+        [&](std::size_t b, std::size_t e) { return largest_word(c.triangles.data() + b, 3 * (e - b)); }, bit_max);
+  } else {
+    for (std::size_t t = 0; t < c.triangles.size(); ++t) {
+      const Triangle& tri = c.triangles[t];
+      largest = std::max({largest, tri.v[0], tri.v[1], tri.v[2]});
+    }
+  }
+  if (!c.triangles.empty() && largest >= n) validate_indices(c, n);
+  if (c.attribute_count > 0) {
+    if (c.attributes == nullptr) invalid("attribute_count > 0 but no attribute data");
+    if (c.attribute_stride < c.attribute_count) invalid("attribute_stride < attribute_count");
+    if (attribute_channels != 0 && c.attribute_count != attribute_channels)
+      invalid("this draw has " + std::to_string(c.attribute_count) + " attribute channels, earlier draws since clear() had " +
+              std::to_string(attribute_channels));
+    bad = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t k = 0; k < c.attribute_count; ++k) bad |= nonfinite_bit(c.attributes[i * c.attribute_stride + k]);
+    if (bad >> 31)
+      for (std::size_t i = 0; i < n; ++i)
+        for (std::size_t k = 0; k < c.attribute_count; ++k)
+          if (!std::isfinite(c.attributes[i * c.attribute_stride + k]))
+            invalid("attribute " + std::to_string(k) + " of vertex " + std::to_string(i) + " is not finite");
+  }
+}
+
+void Rasterizer::Impl::validate_vertices(const DrawCall& c, bool object, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) {
     bool finite;
     if (object) {
@@ -167,9 +277,9 @@ void Rasterizer::Impl::validate(const DrawCall& c) const {
     }
     if (!finite) invalid("vertex " + std::to_string(i) + " is not finite (NaN or infinity)");
   }
-  if (c.mvp)
-    for (double m : c.mvp->m)
-      if (!std::isfinite(m)) invalid("mvp has a non-finite entry");
+}
+
+void Rasterizer::Impl::validate_indices(const DrawCall& c, std::size_t n) {
   for (std::size_t t = 0; t < c.triangles.size(); ++t)
     for (int k = 0; k < 3; ++k) {
       const std::uint32_t v = c.triangles[t].v[k];
@@ -178,18 +288,6 @@ void Rasterizer::Impl::validate(const DrawCall& c) const {
                                 std::to_string(v) + (v > 0x7fffffffu ? " (" + std::to_string(std::int32_t(v)) + " as int32)" : "") +
                                 ", but there are " + std::to_string(n) + " vertices");
     }
-  if (c.attribute_count > 0) {
-    if (c.attributes == nullptr) invalid("attribute_count > 0 but no attribute data");
-    if (c.attribute_stride < c.attribute_count) invalid("attribute_stride < attribute_count");
-    if (attribute_channels != 0 && c.attribute_count != attribute_channels)
-      invalid("this draw has " + std::to_string(c.attribute_count) + " attribute channels, earlier draws since clear() had " +
-              std::to_string(attribute_channels));
-    if (c.attributes)
-      for (std::size_t i = 0; i < n; ++i)
-        for (std::size_t k = 0; k < c.attribute_count; ++k)
-          if (!std::isfinite(c.attributes[i * c.attribute_stride + k]))
-            invalid("attribute " + std::to_string(k) + " of vertex " + std::to_string(i) + " is not finite");
-  }
 }
 
 void Rasterizer::Impl::vertex_stage(const DrawCall& c) {
@@ -223,30 +321,29 @@ void Rasterizer::Impl::setup(const DrawCall& c) {
   const std::size_t count = (m + per - 1) / per;
   const std::size_t tiles = std::size_t(tiles_x) * tiles_y;
   if (chunks.size() < count) chunks.resize(count);
-  const raster::SetupParams params{width, height, c.cull};
-  // Setup runs in small batches whose pieces stay in cache until they are binned.
-  constexpr std::size_t kBatch = 256;
+  const raster::SetupParams params{width, height, c.cull, active_isa()};
+  // Setup bins each piece as it is made; index lists that are not packed are copied in
+  // batches first.
+  constexpr std::size_t kBatch = raster::kSetupBatch;
   tbb::parallel_for(std::size_t(0), count, [&](std::size_t k) {
     Chunk& ch = chunks[k];
     ch.counts = {};
     ch.bins.resize(tiles);
     for (auto& b : ch.bins) b.clear();
+    raster::Bins bins{ch.bins.data(), tiles_x};
+    if (!ch.pieces) ch.pieces = std::make_unique<raster::PieceBatch>();
     const std::size_t begin = k * per, end = std::min(m, begin + per);
+    if (c.triangles.packed()) {
+      raster::setup_triangles(verts.data(), snaps.data(), verts.size(), c.triangles.data(), begin, end, params, 0, bins,
+                              *ch.pieces, ch.counts);
+      return;
+    }
     Triangle local[kBatch];
     for (std::size_t b0 = begin; b0 < end; b0 += kBatch) {
       const std::size_t b1 = std::min(end, b0 + kBatch);
-      ch.pieces.clear();
-      if (c.triangles.packed()) {
-        raster::setup_triangles(verts.data(), snaps.data(), c.triangles.data(), b0, b1, params, ch.pieces, ch.counts);
-      } else {
-        for (std::size_t t = b0; t < b1; ++t) local[t - b0] = c.triangles[t];
-        raster::setup_triangles(verts.data(), snaps.data(), local, 0, b1 - b0, params, ch.pieces, ch.counts);
-        for (RasterTriangle& t : ch.pieces) t.triangle_id += static_cast<std::int32_t>(b0);
-      }
-      for (const RasterTriangle& t : ch.pieces)
-        for (int ty = t.min_y / kTileSize; ty <= t.max_y / kTileSize; ++ty)
-          for (int tx = t.min_x / kTileSize; tx <= t.max_x / kTileSize; ++tx)
-            ch.bins[std::size_t(ty) * tiles_x + tx].push_back(t);
+      for (std::size_t t = b0; t < b1; ++t) local[t - b0] = c.triangles[t];
+      raster::setup_triangles(verts.data(), snaps.data(), verts.size(), local, 0, b1 - b0, params,
+                              static_cast<std::int32_t>(b0), bins, *ch.pieces, ch.counts);
     }
   });
   for (std::size_t k = count; k < chunks.size(); ++k) {

@@ -59,9 +59,30 @@ struct vint<1> {
   friend vint operator+(vint a, vint b) { return {a.v + b.v}; }
   friend vint operator*(vint a, vint b) { return {a.v * b.v}; }
   friend vint operator|(vint a, vint b) { return {a.v | b.v}; }
+  friend vint operator-(vint a, vint b) { return {a.v - b.v}; }
+  friend vint operator&(vint a, vint b) { return {a.v & b.v}; }
+  friend vmask<1> operator>(vint a, vint b) { return {a.v > b.v}; }
+  friend vmask<1> operator==(vint a, vint b) { return {a.v == b.v}; }
 };
 // Lanes whose value is >= 0, and lanes whose value is 0.
 inline vmask<1> nonnegative(vint<1> a) { return {a.v >= 0}; }
+inline vint<1> min(vint<1> a, vint<1> b) { return {a.v < b.v ? a.v : b.v}; }
+inline vint<1> max(vint<1> a, vint<1> b) { return {a.v > b.v ? a.v : b.v}; }
+// Arithmetic shift right: floor division by 2^k.
+template <int k>
+inline vint<1> shift_right(vint<1> a) { return {a.v >> k}; }
+// base[kStride * idx] per lane, idx read as unsigned (in every width the caller keeps
+// kStride * idx below 2^31: the AVX2 gather's offsets are signed 32-bit).
+template <int kStride>
+inline vint<1> gather(const std::int32_t* base, vint<1> idx) {
+  return {base[std::size_t(static_cast<std::uint32_t>(idx.v)) * kStride]};
+}
+// The exact sign of a b - c d for |a|, |b|, |c|, |d| < 2^26: lanes where it is > 0 and < 0.
+inline void cross_sign(vint<1> a, vint<1> b, vint<1> c, vint<1> d, vmask<1>& positive, vmask<1>& negative) {
+  const std::int64_t r = std::int64_t(a.v) * b.v - std::int64_t(c.v) * d.v;
+  positive = {r > 0};
+  negative = {r < 0};
+}
 inline vmask<1> is_zero(vint<1> a) { return {a.v == 0}; }
 // Lanes i with first + i < limit.
 template <int W>
@@ -129,6 +150,11 @@ inline vfloat<1> as_float(vint<1> a) {
   std::memcpy(&f, &a.v, sizeof f);
   return {f};
 }
+inline vint<1> as_int(vfloat<1> a) {
+  std::int32_t i;
+  std::memcpy(&i, &a.v, sizeof i);
+  return {i};
+}
 
 // Pairs (a_i, b_i) at p[2 i], p[2 i + 1] for the lanes in `m` (`full`: all W lanes
 // are inside the buffer).
@@ -181,6 +207,26 @@ inline void store4(std::byte* p, vfloat<1> x, vfloat<1> y, vfloat<1> z, vfloat<1
   std::memcpy(p, f, sizeof f);
 }
 
+// Double lanes (vdouble<1> and, in AVX2 code, vdouble<4>): the same rounding in every width.
+template <int W>
+struct vdouble;
+template <>
+struct vdouble<1> {
+  double v;
+  static vdouble broadcast(double x) { return {x}; }
+  static vdouble load(const double* p) { return {*p}; }
+  friend vdouble operator+(vdouble a, vdouble b) { return {a.v + b.v}; }
+  friend vdouble operator-(vdouble a, vdouble b) { return {a.v - b.v}; }
+  friend vdouble operator*(vdouble a, vdouble b) { return {a.v * b.v}; }
+  friend vdouble operator/(vdouble a, vdouble b) { return {a.v / b.v}; }
+};
+// Each lane rounded to float.
+inline void store_float(float* p, vdouble<1> a) { *p = static_cast<float>(a.v); }
+// Bit i set for the lanes that are finite and non-zero.
+inline unsigned finite_nonzero_bits(vdouble<1> a) { return (a.v != 0.0 && a.v - a.v == 0.0) ? 1u : 0u; }
+// Bit i set for the lanes that are finite.
+inline unsigned finite_bits(vdouble<1> a) { return a.v - a.v == 0.0 ? 1u : 0u; }
+
 // ---- width 8 (AVX2) --------------------------------------------------------------
 
 #if defined(__AVX2__)
@@ -207,7 +253,45 @@ struct vint<8> {
   friend vint operator+(vint a, vint b) { return {_mm256_add_epi32(a.v, b.v)}; }
   friend vint operator*(vint a, vint b) { return {_mm256_mullo_epi32(a.v, b.v)}; }
   friend vint operator|(vint a, vint b) { return {_mm256_or_si256(a.v, b.v)}; }
+  friend vint operator-(vint a, vint b) { return {_mm256_sub_epi32(a.v, b.v)}; }
+  friend vint operator&(vint a, vint b) { return {_mm256_and_si256(a.v, b.v)}; }
+  friend vmask<8> operator>(vint a, vint b) { return {_mm256_castsi256_ps(_mm256_cmpgt_epi32(a.v, b.v))}; }
+  friend vmask<8> operator==(vint a, vint b) { return {_mm256_castsi256_ps(_mm256_cmpeq_epi32(a.v, b.v))}; }
 };
+inline vint<8> min(vint<8> a, vint<8> b) { return {_mm256_min_epi32(a.v, b.v)}; }
+inline vint<8> max(vint<8> a, vint<8> b) { return {_mm256_max_epi32(a.v, b.v)}; }
+template <int k>
+inline vint<8> shift_right(vint<8> a) { return {_mm256_srai_epi32(a.v, k)}; }
+template <int kStride>
+inline vint<8> gather(const std::int32_t* base, vint<8> idx) {
+  static_assert(kStride == 1 || kStride == 2 || kStride == 4 || kStride == 8);
+  const __m256i offsets = kStride == 1 ? idx.v : _mm256_slli_epi32(idx.v, __builtin_ctz(kStride));
+  return {_mm256_i32gather_epi32(reinterpret_cast<const int*>(base), offsets, 4)};
+}
+// In double precision, 4 lanes at a time: products below 2^52 and their difference are
+// exact, so the sign is.
+inline void cross_sign(vint<8> a, vint<8> b, vint<8> c, vint<8> d, vmask<8>& positive, vmask<8>& negative) {
+  auto half = [&](int h, __m256d& pos, __m256d& neg) {
+    auto wide = [h](vint<8> v) {
+      return _mm256_cvtepi32_pd(h ? _mm256_extracti128_si256(v.v, 1) : _mm256_castsi256_si128(v.v));
+    };
+    const __m256d r = _mm256_sub_pd(_mm256_mul_pd(wide(a), wide(b)), _mm256_mul_pd(wide(c), wide(d)));
+    pos = _mm256_cmp_pd(r, _mm256_setzero_pd(), _CMP_GT_OQ);
+    neg = _mm256_cmp_pd(r, _mm256_setzero_pd(), _CMP_LT_OQ);
+  };
+  __m256d p0, n0, p1, n1;
+  half(0, p0, n0);
+  half(1, p1, n1);
+  // 64-bit lane masks to 32-bit ones: the low half of each 64-bit lane, in order.
+  const __m256i pick = _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6);
+  auto narrow = [&](__m256d lo, __m256d hi) {
+    const __m128i l = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(_mm256_castpd_si256(lo), pick));
+    const __m128i u = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(_mm256_castpd_si256(hi), pick));
+    return vmask<8>{_mm256_castsi256_ps(_mm256_inserti128_si256(_mm256_castsi128_si256(l), u, 1))};
+  };
+  positive = narrow(p0, p1);
+  negative = narrow(n0, n1);
+}
 inline vmask<8> is_zero(vint<8> a) {
   return {_mm256_castsi256_ps(_mm256_cmpeq_epi32(a.v, _mm256_setzero_si256()))};
 }
@@ -351,6 +435,7 @@ inline void store3(std::byte* p, std::size_t stride, vfloat<8> x, vfloat<8> y, v
 }
 
 inline vfloat<8> as_float(vint<8> a) { return {_mm256_castsi256_ps(a.v)}; }
+inline vint<8> as_int(vfloat<8> a) { return {_mm256_castps_si256(a.v)}; }
 
 inline void store_pairs(float* p, vfloat<8> a, vfloat<8> b, vmask<8> m, bool full) {
   // Interleave: lo = a0 b0 a1 b1 | a4 b4 a5 b5, hi = a2 b2 a3 b3 | a6 b6 a7 b7.
@@ -420,6 +505,26 @@ inline void store4(std::byte* p, vfloat<8> x, vfloat<8> y, vfloat<8> z, vfloat<8
   _mm256_storeu_ps(f + 8, _mm256_permute2f128_ps(u2, u3, 0x20));   // p2 p3
   _mm256_storeu_ps(f + 16, _mm256_permute2f128_ps(u0, u1, 0x31));  // p4 p5
   _mm256_storeu_ps(f + 24, _mm256_permute2f128_ps(u2, u3, 0x31));  // p6 p7
+}
+
+template <>
+struct vdouble<4> {
+  __m256d v;
+  static vdouble broadcast(double x) { return {_mm256_set1_pd(x)}; }
+  static vdouble load(const double* p) { return {_mm256_loadu_pd(p)}; }
+  friend vdouble operator+(vdouble a, vdouble b) { return {_mm256_add_pd(a.v, b.v)}; }
+  friend vdouble operator-(vdouble a, vdouble b) { return {_mm256_sub_pd(a.v, b.v)}; }
+  friend vdouble operator*(vdouble a, vdouble b) { return {_mm256_mul_pd(a.v, b.v)}; }
+  friend vdouble operator/(vdouble a, vdouble b) { return {_mm256_div_pd(a.v, b.v)}; }
+};
+inline void store_float(float* p, vdouble<4> a) { _mm_storeu_ps(p, _mm256_cvtpd_ps(a.v)); }
+inline unsigned finite_bits(vdouble<4> a) {
+  return static_cast<unsigned>(
+      _mm256_movemask_pd(_mm256_cmp_pd(_mm256_sub_pd(a.v, a.v), _mm256_setzero_pd(), _CMP_EQ_OQ)));
+}
+inline unsigned finite_nonzero_bits(vdouble<4> a) {
+  return finite_bits(a) &
+         static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(a.v, _mm256_setzero_pd(), _CMP_NEQ_OQ)));
 }
 
 #endif  // __AVX2__
