@@ -118,12 +118,13 @@ void Rasterizer::shade(const ShadeParams& p) {
   need(p.position_channel, 3, "position_channel");
   if (p.material.base_color_texture || p.material.metal_rough_texture) need(p.uv_channel, 2, "uv_channel (textures)");
   if (p.light_count > 0 && p.lights == nullptr) throw std::invalid_argument("shade: light_count > 0 but no lights");
+  const shading::detail::ShadeTextures textures(p.material);
   const std::size_t n = s.depth.size();
   s.hdr.resize(3 * n);
   s.color.resize(4 * n);
   const shading::detail::Encoder encoder(p);
   const shading::detail::ShadeJob job{s.width, s.height, s.draw_id.data(), s.attributes.get(), s.attribute_channels,
-                                      &p, s.hdr.data(), s.color.data(), &encoder};
+                                      &p, s.hdr.data(), s.color.data(), &encoder, &textures};
   s.arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<int>(0, s.height, 8),
                       [&](const tbb::blocked_range<int>& r) { shading::detail::shade_rows(job, r.begin(), r.end()); });

@@ -1,5 +1,5 @@
-// The shading pass's scalar helpers (texture fetches, 8-bit encoding) and ISA dispatch.
-// The per-pixel shading itself is shade_kernel.h.
+// The shading pass's tables (8-bit encoding, texture levels) and ISA dispatch. The
+// per-pixel shading itself, texture fetches included, is shade_kernel.h.
 #include "shading/shade.h"
 
 #include <gfxcore/cpu.h>
@@ -9,6 +9,8 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 namespace gfxcore::shading::detail {
 
@@ -18,7 +20,7 @@ namespace gfxcore::shading::detail {
 // [0, 1] gives the code at each bucket's start; the closest thresholds are 4.9e-5 apart
 // (gamma 2.2 near 0) and a bucket is 1.5e-5 wide, so at most one threshold falls inside a
 // bucket and a single comparison finishes the rounding.
-Encoder::Encoder(const ShadeParams& p) : m_reinhard(p.tone_map == ToneMap::reinhard), m_start(kBuckets) {
+Encoder::Encoder(const ShadeParams& p) : m_reinhard(p.tone_map == ToneMap::reinhard), m_start(kBuckets + 3) {
   for (int j = 0; j < 255; ++j) {
     const double e = (j + 0.5) / 255.0;
     m_threshold[j] = float(p.transfer == Transfer::srgb ? srgb_decode(float(e)) : std::pow(e, 2.2));
@@ -40,65 +42,41 @@ std::uint8_t Encoder::operator()(float v) const {
   return static_cast<std::uint8_t>(code + (m_threshold[code] <= v ? 1 : 0));
 }
 
-void Encoder::encode(const float* hdr, int n, std::uint8_t* color) const {
-  for (int i = 0; i < n; ++i) {
-    for (int c = 0; c < 3; ++c) color[4 * i + c] = (*this)(hdr[3 * i + c]);
-    color[4 * i + 3] = 255;
-  }
-}
 
 namespace {
 
-// The uv derivatives of pixel (x, y) from its 2 x 2 quad: the difference to the
-// horizontal (vertical) neighbour in the quad, or to the one on the other side when that
-// neighbour was not drawn by the same draw; 0 when neither was.
-Vec2f quad_delta(const ShadeJob& j, int x, int y, int dx, int dy, int uvc) {
-  auto uv = [&](int px, int py) {
-    const float* a = j.attributes + (std::size_t(py) * j.width + px) * j.channels + uvc;
-    return Vec2f{a[0], a[1]};
-  };
-  const std::int32_t d = j.draw_id[std::size_t(y) * j.width + x];
-  auto same = [&](int px, int py) {
-    return px >= 0 && py >= 0 && px < j.width && py < j.height && j.draw_id[std::size_t(py) * j.width + px] == d;
-  };
-  // The quad partner: +1 for even coordinates, -1 for odd.
-  const int sx = dx ? ((x & 1) ? -1 : 1) : 0, sy = dy ? ((y & 1) ? -1 : 1) : 0;
-  const Vec2f c = uv(x, y);
-  for (int k : {1, -1}) {
-    const int px = x + k * sx, py = y + k * sy;
-    if (!same(px, py)) continue;
-    const Vec2f n = uv(px, py);
-    const float s = float(k * (sx + sy));  // +1 when the partner is to the right / below
-    return {(n.x - c.x) * s, (n.y - c.y) * s};
+TextureLevels levels_of(const Texture& t, const char* what) {
+  TextureLevels l;
+  l.texels = t.level_data(0);
+  l.channels = t.channels();
+  l.count = t.levels();
+  l.wrap_u = t.wrap_u();
+  l.wrap_v = t.wrap_v();
+  l.width0 = float(t.width());
+  l.height0 = float(t.height());
+  for (int k = 0; k < l.count; ++k) {
+    const std::size_t end = std::size_t(t.level_data(k) - l.texels) +
+                            std::size_t(t.level_width(k)) * std::size_t(t.level_height(k)) * std::size_t(l.channels);
+    if (end >= (std::size_t(1) << 31))
+      throw std::invalid_argument(std::string("shade: ") + what + " has " + std::to_string(end) +
+                                  " floats in its pyramid; the shading pass samples textures of fewer than 2^31");
+    l.width[k] = t.level_width(k);
+    l.height[k] = t.level_height(k);
+    l.offset[k] = std::int32_t(t.level_data(k) - l.texels);
   }
-  return {0.0f, 0.0f};
+  return l;
 }
 
 }  // namespace
 
-void textured_material(const ShadeJob& j, int x, int y, float base[3], float& roughness, float& metalness) {
-  const ShadeParams& p = *j.params;
-  const Material& m = p.material;
-  base[0] = m.base_color.x;
-  base[1] = m.base_color.y;
-  base[2] = m.base_color.z;
-  roughness = m.roughness;
-  metalness = m.metalness;
-  const float* a = j.attributes + (std::size_t(y) * j.width + x) * j.channels + p.uv_channel;
-  const Vec2f uv{a[0], a[1]};
-  const Vec2f ddx = quad_delta(j, x, y, 1, 0, p.uv_channel), ddy = quad_delta(j, x, y, 0, 1, p.uv_channel);
-  float t[4];
+ShadeTextures::ShadeTextures(const Material& m) {
   if (m.base_color_texture) {
-    m.base_color_texture->sample(1, {&uv, 1}, {&ddx, 1}, {&ddy, 1}, Filter::trilinear, 1, t);
-    const int c = m.base_color_texture->channels();
-    for (int k = 0; k < 3; ++k) base[k] *= t[c >= 3 ? k : 0];
+    base_color = levels_of(*m.base_color_texture, "base_color_texture");
+    has_base_color = true;
   }
   if (m.metal_rough_texture) {
-    m.metal_rough_texture->sample(1, {&uv, 1}, {&ddx, 1}, {&ddy, 1}, Filter::trilinear, 1, t);
-    if (m.metal_rough_texture->channels() >= 3) {
-      roughness *= t[1];
-      metalness *= t[2];
-    }
+    metal_rough = levels_of(*m.metal_rough_texture, "metal_rough_texture");
+    has_metal_rough = true;
   }
 }
 

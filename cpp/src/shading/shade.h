@@ -1,5 +1,5 @@
 // The shading pass (Rasterizer::shade): per-ISA span kernels (shade_<isa>.cpp, written once
-// in shade_kernel.h) and the scalar helpers they call (shade.cpp).
+// in shade_kernel.h) and what they read, prepared once per call (shade.cpp).
 #pragma once
 
 #include <gfxcore/raster.h>
@@ -14,16 +14,40 @@ namespace gfxcore::shading::detail {
 // Linear value to 8-bit code: tone map, then the transfer function, rounded to nearest.
 class Encoder {
  public:
+  static constexpr int kBuckets = 1 << 16;
   explicit Encoder(const ShadeParams& p);
-  // color[4 i + c] for the n pixels of hdr (3 floats each), alpha 255.
-  void encode(const float* hdr, int n, std::uint8_t* color) const;
   std::uint8_t operator()(float v) const;
 
+  // The tables, for the shading kernels (which do the same per lane): code k is
+  // start[int(v * kBuckets)] plus one where threshold[k] <= v. `start` has 3 readable
+  // bytes after its last entry (32-bit gathers of bytes).
+  bool reinhard() const { return m_reinhard; }
+  const float* threshold() const { return m_threshold; }
+  const std::uint8_t* start() const { return m_start.data(); }
+
  private:
-  static constexpr int kBuckets = 1 << 16;
   float m_threshold[256];
   bool m_reinhard;
   std::vector<std::uint8_t> m_start;
+};
+
+// A texture as the shading kernels sample it: per level its size and the offset of its
+// texels (in floats) from level 0's, which the kernels add to 32-bit lane offsets.
+struct TextureLevels {
+  static constexpr int kMaxLevels = 16;  // 32768 = 2^15 texels: 16 levels
+  const float* texels = nullptr;
+  int channels = 0, count = 0;
+  Wrap wrap_u = Wrap::repeat, wrap_v = Wrap::repeat;
+  float width0 = 0, height0 = 0;
+  std::int32_t width[kMaxLevels] = {}, height[kMaxLevels] = {}, offset[kMaxLevels] = {};
+};
+
+// The material's textures; throws std::invalid_argument for a texture whose pyramid has
+// 2^31 floats or more (8 GiB; the kernels' offsets are 32-bit).
+struct ShadeTextures {
+  explicit ShadeTextures(const Material& m);
+  TextureLevels base_color, metal_rough;
+  bool has_base_color = false, has_metal_rough = false;
 };
 
 struct ShadeJob {
@@ -35,11 +59,8 @@ struct ShadeJob {
   float* hdr;
   std::uint8_t* color;
   const Encoder* encoder;
+  const ShadeTextures* textures;
 };
-
-// The material inputs of pixel (x, y) after its textures: base color and the roughness
-// and metalness factors (textures sampled trilinearly with 2 x 2 quad derivatives).
-void textured_material(const ShadeJob& j, int x, int y, float base[3], float& roughness, float& metalness);
 
 // Shades rows [y0, y1) with the active ISA's kernel.
 void shade_rows(const ShadeJob& job, int y0, int y1);

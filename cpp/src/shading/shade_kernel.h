@@ -1,17 +1,148 @@
-// The shading pass over W pixels of a row at a time (W = 1 or 8), written once. Per
-// covered pixel: the seed's shader (n.v clamped to 1e-4, the specular denominator to
-// 1e-4) or Lambert, summed over the lights, plus ambient times the base color. Textures are
-// fetched per pixel by scalar helpers; everything else is lanes. Included only by
+// The shading pass over W pixels of a row at a time (W = 1 or 8), written once, every
+// stage in lanes: the attributes, the uv derivatives of the 2 x 2 quads, trilinear texture
+// fetches (per-lane levels, wrap and texel offsets, gathered taps), the seed's shader (n.v
+// clamped to 1e-4, the specular denominator to 1e-4) or Lambert summed over the lights
+// plus ambient times the base color, and the 8-bit encoding (table gathers). Texture
+// filtering does what Texture::sample does (texture.cpp), operation for operation, except
+// the level of detail's log2, which is the polynomial below. Included only by
 // shade_<isa>.cpp.
 #pragma once
 
 #include "shading/brdf_kernel.h"
 #include "shading/shade.h"
+#include "simd/gather.h"
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 namespace gfxcore::GFXCORE_ISA {
+
+// Trilinear sampling of W lanes, as TextureSampler::trilinear in texture.cpp.
+template <int W>
+struct TextureLanes {
+  using vf = simd::vfloat<W>;
+  using vi = simd::vint<W>;
+  using vm = simd::vmask<W>;
+
+  // floor(x) for |x| < 2^31 (x already clamped or bounded).
+  static vi floor_int(vf x) {
+    const vi t = simd::truncate(x);
+    return simd::select(x < simd::to_float(t), t - vi::broadcast(1), t);
+  }
+  static vf clamp_coordinate(vf x) {
+    return simd::min(simd::max(x, vf::broadcast(-1073741824.0f)), vf::broadcast(1073741824.0f));
+  }
+  // i mod n in [0, n) for |i| <= 2^30 + 1 and 1 <= n <= 2^16, exactly: the first quotient
+  // is within 129 of floor(i / n) (float i and the division each err by 2^-24 relative),
+  // so the remainder r is below 2^23 in magnitude, exact in float, and r / n (below 256 in
+  // magnitude, at least 1/n from any integer it is not) rounds to the right side of
+  // every integer, so the second floor is exact.
+  static vi floor_mod(vi i, vi n) {
+    const vf fn = simd::to_float(n);
+    const vi r = i - floor_int(simd::to_float(i) / fn) * n;
+    return r - floor_int(simd::to_float(r) / fn) * n;
+  }
+  // wrap_index of texture.cpp for the taps i and i + 1.
+  static void wrap_pair(vi i, vi n, Wrap w, vi& i0, vi& i1) {
+    const vi one = vi::broadcast(1), i_next = i + one;
+    const vm inside = (i > vi::broadcast(-1)) & (n > i_next);
+    if (simd::bits(inside) == simd::bits(vm::all())) {
+      i0 = i;
+      i1 = i_next;
+      return;
+    }
+    if (w == Wrap::clamp) {
+      const vi zero = vi::broadcast(0), last = n - one;
+      i0 = simd::min(simd::max(i, zero), last);
+      i1 = simd::min(simd::max(i_next, zero), last);
+      return;
+    }
+    const vi period = w == Wrap::mirror ? n + n : n;
+    const vi m0 = floor_mod(i, period), m1_raw = m0 + one;
+    const vi m1 = simd::select(m1_raw == period, vi::broadcast(0), m1_raw);
+    if (w == Wrap::repeat) {
+      i0 = m0;
+      i1 = m1;
+      return;
+    }
+    const vi top = period - one;  // mirror: m < n ? m : 2n - 1 - m
+    i0 = simd::select(m0 < n, m0, top - m0);
+    i1 = simd::select(m1 < n, m1, top - m1);
+  }
+
+  // Bilinear taps of level l (per lane) for `nc` channels `ch`, into out.
+  static void bilinear(const shading::detail::TextureLevels& t, vi l, vf u, vf v, const int* ch, int nc, vf* out) {
+    const vi w = simd::gather(t.width, l), h = simd::gather(t.height, l), base = simd::gather(t.offset, l);
+    const vf half = vf::broadcast(0.5f);
+    const vf x = u * simd::to_float(w) - half, y = v * simd::to_float(h) - half;
+    const vf xc = clamp_coordinate(x), yc = clamp_coordinate(y);
+    const vi x0 = floor_int(xc), y0 = floor_int(yc);
+    // The weights from the clamped coordinates, so that they stay in [0, 1].
+    const vf ax = xc - simd::to_float(x0), ay = yc - simd::to_float(y0);
+    vi i0, i1, j0, j1;
+    wrap_pair(x0, w, t.wrap_u, i0, i1);
+    wrap_pair(y0, h, t.wrap_v, j0, j1);
+    const vi c = vi::broadcast(t.channels);
+    const vi r0 = j0 * w, r1 = j1 * w;
+    const vi o00 = base + (r0 + i0) * c, o10 = base + (r0 + i1) * c, o01 = base + (r1 + i0) * c, o11 = base + (r1 + i1) * c;
+    for (int k = 0; k < nc; ++k) {
+      const float* p = t.texels + ch[k];
+      const vf t00 = simd::gather(p, o00), t10 = simd::gather(p, o10);
+      const vf t01 = simd::gather(p, o01), t11 = simd::gather(p, o11);
+      const vf top = t00 + ax * (t10 - t00), bottom = t01 + ax * (t11 - t01);
+      out[k] = top + ay * (bottom - top);
+    }
+  }
+
+  // log2 of x >= 0 (inf and NaN give themselves): x = 2^e m with m in
+  // [0.75, 1.5), log2 m = 2 atanh(s) / ln 2 with s = (m - 1) / (m + 1), |s| <= 0.2, by its
+  // series to s^9 (truncation below 2e-9). Exact at powers of two, so lambda = 0 and
+  // the level boundaries fall where std::log2 puts them; elsewhere within a few ulps.
+  static vf log2(vf x) {
+    const vi bits = simd::as_int(x);
+    vi e = simd::shift_right<23>(bits) - vi::broadcast(127);
+    vf m = simd::as_float((bits & vi::broadcast(0x007fffff)) | vi::broadcast(0x3f800000));
+    const vm big = m >= vf::broadcast(1.5f);
+    m = simd::select(big, m * vf::broadcast(0.5f), m);
+    e = simd::select(big, e + vi::broadcast(1), e);
+    const vf one = vf::broadcast(1.0f), s = (m - one) / (m + one), s2 = s * s;
+    vf p = vf::broadcast(1.0f / 9);
+    for (float c : {1.0f / 7, 1.0f / 5, 1.0f / 3, 1.0f}) p = simd::madd(p, s2, vf::broadcast(c));
+    const vf r = simd::madd(s * p, vf::broadcast(float(2.0 / 0.69314718055994530942)), simd::to_float(e));
+    // Below the smallest normal float (0 and denormals) -inf: such lambdas select level 0.
+    const vf inf = vf::broadcast(std::numeric_limits<float>::infinity());
+    return simd::select(x < vf::broadcast(std::numeric_limits<float>::min()), vf::broadcast(0.0f) - inf,
+                        simd::select(x < inf, r, x));
+  }
+
+  static vf length(vf x, vf y) { return simd::sqrt(simd::madd(x, x, y * y)); }
+
+  // Trilinear samples of channels ch at uv with derivatives d[0] = d/dx, d[1] = d/dy (each u, v).
+  static void trilinear(const shading::detail::TextureLevels& t, const vf uv[2], const vf d[2][2], const int* ch, int nc,
+                        vf* out) {
+    const vf zero = vf::broadcast(0.0f), w0 = vf::broadcast(t.width0), h0 = vf::broadcast(t.height0);
+    // Non-finite uv samples as NaN (as Texture::sample); its lanes sample (0, 0) meanwhile.
+    const vm finite = ((uv[0] - uv[0]) == zero) & ((uv[1] - uv[1]) == zero);
+    const vf u = simd::select(finite, uv[0], zero), v = simd::select(finite, uv[1], zero);
+    const vf lambda = log2(simd::max(length(w0 * d[0][0], h0 * d[0][1]), length(w0 * d[1][0], h0 * d[1][1])));
+    const int last = t.count - 1;
+    const vf flast = vf::broadcast(float(last));
+    // Below level 0 (or NaN), beyond the last level, or between l0 and l0 + 1.
+    const vm lo = !(lambda > zero), hi = (!lo) & (lambda >= flast);
+    const vm mid = (!lo) & (!hi);
+    const vi l0 = simd::select(hi, vi::broadcast(last), simd::select(mid, simd::truncate(simd::select(mid, lambda, zero)), vi::broadcast(0)));
+    bilinear(t, l0, u, v, ch, nc, out);
+    if (last > 0 && simd::any(mid)) {
+      const vf frac = lambda - simd::to_float(l0);
+      vf b[4];
+      bilinear(t, simd::min(l0 + vi::broadcast(1), vi::broadcast(last)), u, v, ch, nc, b);
+      for (int k = 0; k < nc; ++k) out[k] = simd::select(mid, out[k] + frac * (b[k] - out[k]), out[k]);
+    }
+    const vf nan = vf::broadcast(std::numeric_limits<float>::quiet_NaN());
+    for (int k = 0; k < nc; ++k) out[k] = simd::select(finite, out[k], nan);
+  }
+};
 
 template <int W>
 struct ShadeSpan {
@@ -19,6 +150,7 @@ struct ShadeSpan {
   using vi = simd::vint<W>;
   using vm = simd::vmask<W>;
   using B = Brdf<W>;
+  using Tex = TextureLanes<W>;
 
   static vf dot(const vf a[3], const vf b[3]) { return simd::madd(a[0], b[0], simd::madd(a[1], b[1], a[2] * b[2])); }
   static void normalize(vf a[3]) {
@@ -28,94 +160,179 @@ struct ShadeSpan {
     for (int k = 0; k < 3; ++k) a[k] = a[k] * inv;
   }
 
-  // Pixels [x, x + W) of row y.
-  static void run(const shading::detail::ShadeJob& j, int x, int y) {
+  // One float per pixel, `channels` floats apart.
+  static vf load_channel(const float* p, std::size_t channels) {
+    return simd::load1<W>(reinterpret_cast<const std::byte*>(p), channels * sizeof(float));
+  }
+
+  // The uv derivatives of pixels [x, x + W) of row y from their 2 x 2 quads: the
+  // difference to the horizontal (vertical) neighbour in the quad, or to the one on the
+  // other side when that neighbour was not drawn by the same draw; 0 when neither was.
+  // d[0] is d/dx, d[1] d/dy, each (u, v).
+  static void quad_derivatives(const shading::detail::ShadeJob& j, int x, int y, vi draw, const vf uv[2], vf d[2][2]) {
+    const std::size_t uvc = std::size_t(j.params->uv_channel), k = j.channels;
+    const std::size_t row = std::size_t(y) * std::size_t(j.width);
+    const vf zero = vf::broadcast(0.0f), one = vf::broadcast(1.0f);
+    // Horizontal: the partner is x + 1 for even x, x - 1 for odd x; the other side second.
+    const vi xs = vi::broadcast(x) + vi::lanes();
+    const vm odd = !simd::is_zero(xs & vi::broadcast(1));
+    const vi step = simd::select(odd, vi::broadcast(-1), vi::broadcast(1));
+    const vf sign = simd::select(odd, vf::broadcast(-1.0f), one);
+    vf dx[2] = {zero, zero};
+    vm done = !vm::all();
+    for (int side : {1, -1}) {
+      const vi px = side > 0 ? xs + step : xs - step;
+      const vm inside = (px > vi::broadcast(-1)) & (vi::broadcast(j.width) > px);
+      const vi pc = simd::select(inside, px, xs);
+      const vm same = inside & (simd::gather(j.draw_id + row, pc) == draw) & !done;
+      const vi o = pc * vi::broadcast(std::int32_t(k));
+      const vf s = side > 0 ? sign : zero - sign;
+      for (int c = 0; c < 2; ++c) {
+        const vf n = simd::gather(j.attributes + row * k + uvc + std::size_t(c), o);
+        dx[c] = simd::select(same, (n - uv[c]) * s, dx[c]);
+      }
+      done = done | same;
+    }
+    // Vertical: the partner row is y + 1 for even y, y - 1 for odd y.
+    const int sy = (y & 1) ? -1 : 1;
+    vf dy[2] = {zero, zero};
+    done = !vm::all();
+    for (int side : {1, -1}) {
+      const int py = y + side * sy;
+      if (py < 0 || py >= j.height) continue;
+      const std::size_t prow = std::size_t(py) * std::size_t(j.width) + std::size_t(x);
+      const vm same = (vi::load(j.draw_id + prow) == draw) & !done;
+      const vf s = vf::broadcast(float(side * sy));
+      for (int c = 0; c < 2; ++c) {
+        const vf n = load_channel(j.attributes + prow * k + uvc + std::size_t(c), k);
+        dy[c] = simd::select(same, (n - uv[c]) * s, dy[c]);
+      }
+      done = done | same;
+    }
+    d[0][0] = dx[0];
+    d[0][1] = dx[1];
+    d[1][0] = dy[0];
+    d[1][1] = dy[1];
+  }
+
+  // The material's textures at pixels [x, x + W) of row y: base color, roughness and
+  // metalness multiplied by their samples.
+  static void textured(const shading::detail::ShadeJob& j, int x, int y, vi draw, vf base[3], vf& rough, vf& metal) {
+    const shading::detail::ShadeTextures& tx = *j.textures;
+    const std::size_t i0 = std::size_t(y) * std::size_t(j.width) + std::size_t(x);
+    const float* a = j.attributes + i0 * j.channels + std::size_t(j.params->uv_channel);
+    const vf uv[2] = {load_channel(a, j.channels), load_channel(a + 1, j.channels)};
+    vf d[2][2];
+    quad_derivatives(j, x, y, draw, uv, d);
+    if (tx.has_base_color) {
+      const bool rgb = tx.base_color.channels >= 3;
+      static constexpr int kRgb[3] = {0, 1, 2}, kFirst[1] = {0};
+      vf t[3];
+      Tex::trilinear(tx.base_color, uv, d, rgb ? kRgb : kFirst, rgb ? 3 : 1, t);
+      for (int c = 0; c < 3; ++c) base[c] = base[c] * t[rgb ? c : 0];
+    }
+    if (tx.has_metal_rough && tx.metal_rough.channels >= 3) {
+      static constexpr int kGb[2] = {1, 2};
+      vf t[2];
+      Tex::trilinear(tx.metal_rough, uv, d, kGb, 2, t);
+      rough = rough * t[0];
+      metal = metal * t[1];
+    }
+  }
+
+  // 8-bit codes of linear values (Encoder::operator() per lane).
+  static vi encode(const shading::detail::Encoder& e, vf v) {
+    const vf zero = vf::broadcast(0.0f), one = vf::broadcast(1.0f);
+    v = simd::select(v > zero, v, zero);
+    if (e.reinhard()) v = v / (one + v);
+    const vm saturated = !(v < one);
+    v = simd::select(saturated, zero, v);
+    const vi code = simd::gather_u8(e.start(), simd::truncate(v * vf::broadcast(float(shading::detail::Encoder::kBuckets))));
+    const vm up = simd::gather(e.threshold(), code) <= v;
+    return simd::select(saturated, vi::broadcast(255), simd::select(up, code + vi::broadcast(1), code));
+  }
+
+  // The lit color of the covered lanes (others hold garbage).
+  static void lit(const shading::detail::ShadeJob& j, int x, int y, std::size_t i0, vi draw, vf rgb[3]) {
     const ShadeParams& p = *j.params;
     const Material& m = p.material;
+    const std::size_t stride = j.channels * sizeof(float);
+    const auto* a = reinterpret_cast<const std::byte*>(j.attributes + i0 * j.channels);
+    vf n[3], pos[3];
+    simd::load3(a + std::size_t(p.normal_channel) * sizeof(float), stride, n[0], n[1], n[2]);
+    simd::load3(a + std::size_t(p.position_channel) * sizeof(float), stride, pos[0], pos[1], pos[2]);
+    normalize(n);
+    vf v[3] = {vf::broadcast(p.eye.x) - pos[0], vf::broadcast(p.eye.y) - pos[1], vf::broadcast(p.eye.z) - pos[2]};
+    normalize(v);
+    vf base[3] = {vf::broadcast(m.base_color.x), vf::broadcast(m.base_color.y), vf::broadcast(m.base_color.z)};
+    vf rough = vf::broadcast(m.roughness), metal = vf::broadcast(m.metalness);
+    if (j.textures->has_base_color || j.textures->has_metal_rough) textured(j, x, y, draw, base, rough, metal);
+    const float ambient[3] = {p.ambient.x, p.ambient.y, p.ambient.z};
+    for (int c = 0; c < 3; ++c) rgb[c] = vf::broadcast(ambient[c]) * base[c];
+    const vf zero = vf::broadcast(0.0f), one = vf::broadcast(1.0f), pi = vf::broadcast(shading::kPi);
+    const vf ndv = simd::max(dot(n, v), vf::broadcast(1e-4f));
+    for (std::size_t li = 0; li < p.light_count; ++li) {
+      const Light& L = p.lights[li];
+      vf l[3];
+      if (L.type == Light::Type::point) {
+        l[0] = vf::broadcast(L.vector.x) - pos[0];
+        l[1] = vf::broadcast(L.vector.y) - pos[1];
+        l[2] = vf::broadcast(L.vector.z) - pos[2];
+      } else {
+        l[0] = zero - vf::broadcast(L.vector.x);
+        l[1] = zero - vf::broadcast(L.vector.y);
+        l[2] = zero - vf::broadcast(L.vector.z);
+      }
+      normalize(l);
+      const vf ndl = simd::max(dot(n, l), zero);
+      const vf radiance[3] = {vf::broadcast(L.color.x), vf::broadcast(L.color.y), vf::broadcast(L.color.z)};
+      if (m.model == Material::Model::lambert) {
+        for (int c = 0; c < 3; ++c) rgb[c] = rgb[c] + base[c] / pi * radiance[c] * ndl;
+        continue;
+      }
+      vf h[3] = {l[0] + v[0], l[1] + v[1], l[2] + v[2]};
+      normalize(h);
+      const vf ndh = simd::max(dot(n, h), zero), vdh = simd::max(dot(v, h), zero);
+      const vf D = B::distribution(ndh, rough), G = B::masking(ndv, ndl, rough);
+      const vf denom = simd::max(vf::broadcast(4.0f) * ndv * ndl, vf::broadcast(1e-4f));
+      for (int c = 0; c < 3; ++c) {
+        const vf f0 = simd::madd(metal, base[c] - vf::broadcast(0.04f), vf::broadcast(0.04f));
+        const vf F = B::fresnel(vdh, f0);
+        const vf spec = D * G * F / denom;
+        const vf diffuse = (one - F) * (one - metal) * base[c] / pi;
+        rgb[c] = rgb[c] + (diffuse + spec) * radiance[c] * ndl;
+      }
+    }
+  }
+
+  // Pixels [x, x + W) of row y.
+  static void run(const shading::detail::ShadeJob& j, int x, int y, float scale) {
+    const ShadeParams& p = *j.params;
     const std::size_t i0 = std::size_t(y) * j.width + std::size_t(x);
-    const vm covered = simd::nonnegative(vi::load(j.draw_id + i0));
+    const vi draw = vi::load(j.draw_id + i0);
+    const vm covered = simd::nonnegative(draw);
     const vf bg[3] = {vf::broadcast(p.background.x), vf::broadcast(p.background.y), vf::broadcast(p.background.z)};
-    const float scale = std::exp2(p.exposure);
     vf rgb[3] = {bg[0], bg[1], bg[2]};
     if (simd::any(covered)) {
-      const std::size_t stride = j.channels * sizeof(float);
-      const auto* a = reinterpret_cast<const std::byte*>(j.attributes + i0 * j.channels);
-      vf n[3], pos[3];
-      simd::load3(a + std::size_t(p.normal_channel) * sizeof(float), stride, n[0], n[1], n[2]);
-      simd::load3(a + std::size_t(p.position_channel) * sizeof(float), stride, pos[0], pos[1], pos[2]);
-      normalize(n);
-      vf v[3] = {vf::broadcast(p.eye.x) - pos[0], vf::broadcast(p.eye.y) - pos[1], vf::broadcast(p.eye.z) - pos[2]};
-      normalize(v);
-      vf base[3] = {vf::broadcast(m.base_color.x), vf::broadcast(m.base_color.y), vf::broadcast(m.base_color.z)};
-      vf rough = vf::broadcast(m.roughness), metal = vf::broadcast(m.metalness);
-      if (m.base_color_texture || m.metal_rough_texture) {
-        float b[3][W], r[W], mt[W];
-        for (int k = 0; k < W; ++k) {
-          float bk[3] = {0, 0, 0}, rk = 0, mk = 0;
-          if (j.draw_id[i0 + k] >= 0) shading::detail::textured_material(j, x + k, y, bk, rk, mk);
-          b[0][k] = bk[0];
-          b[1][k] = bk[1];
-          b[2][k] = bk[2];
-          r[k] = rk;
-          mt[k] = mk;
-        }
-        for (int c = 0; c < 3; ++c) base[c] = vf::load(b[c]);
-        rough = vf::load(r);
-        metal = vf::load(mt);
-      }
-      const float ambient[3] = {p.ambient.x, p.ambient.y, p.ambient.z};
-      for (int c = 0; c < 3; ++c) rgb[c] = vf::broadcast(ambient[c]) * base[c];
-      const vf zero = vf::broadcast(0.0f), one = vf::broadcast(1.0f), pi = vf::broadcast(shading::kPi);
-      const vf ndv = simd::max(dot(n, v), vf::broadcast(1e-4f));
-      for (std::size_t li = 0; li < p.light_count; ++li) {
-        const Light& L = p.lights[li];
-        vf l[3];
-        if (L.type == Light::Type::point) {
-          l[0] = vf::broadcast(L.vector.x) - pos[0];
-          l[1] = vf::broadcast(L.vector.y) - pos[1];
-          l[2] = vf::broadcast(L.vector.z) - pos[2];
-        } else {
-          l[0] = zero - vf::broadcast(L.vector.x);
-          l[1] = zero - vf::broadcast(L.vector.y);
-          l[2] = zero - vf::broadcast(L.vector.z);
-        }
-        normalize(l);
-        const vf ndl = simd::max(dot(n, l), zero);
-        const vf radiance[3] = {vf::broadcast(L.color.x), vf::broadcast(L.color.y), vf::broadcast(L.color.z)};
-        if (m.model == Material::Model::lambert) {
-          for (int c = 0; c < 3; ++c) rgb[c] = rgb[c] + base[c] / pi * radiance[c] * ndl;
-          continue;
-        }
-        vf h[3] = {l[0] + v[0], l[1] + v[1], l[2] + v[2]};
-        normalize(h);
-        const vf ndh = simd::max(dot(n, h), zero), vdh = simd::max(dot(v, h), zero);
-        const vf D = B::distribution(ndh, rough), G = B::masking(ndv, ndl, rough);
-        const vf denom = simd::max(vf::broadcast(4.0f) * ndv * ndl, vf::broadcast(1e-4f));
-        for (int c = 0; c < 3; ++c) {
-          const vf f0 = simd::madd(metal, base[c] - vf::broadcast(0.04f), vf::broadcast(0.04f));
-          const vf F = B::fresnel(vdh, f0);
-          const vf spec = D * G * F / denom;
-          const vf diffuse = (one - F) * (one - metal) * base[c] / pi;
-          rgb[c] = rgb[c] + (diffuse + spec) * radiance[c] * ndl;
-        }
-      }
+      lit(j, x, y, i0, draw, rgb);
       for (int c = 0; c < 3; ++c) rgb[c] = simd::select(covered, rgb[c], bg[c]);
     }
     const vf s = vf::broadcast(scale);
-    float* hdr = j.hdr + 3 * i0;
-    simd::store3(reinterpret_cast<std::byte*>(hdr), 3 * sizeof(float), rgb[0] * s, rgb[1] * s, rgb[2] * s);
-    j.encoder->encode(hdr, W, j.color + 4 * i0);
-    for (int k = 0; k < W; ++k)
-      if (j.draw_id[i0 + k] < 0) j.color[4 * (i0 + k) + 3] = 0;
+    for (vf& c : rgb) c = c * s;
+    simd::store3(reinterpret_cast<std::byte*>(j.hdr + 3 * i0), 3 * sizeof(float), rgb[0], rgb[1], rgb[2]);
+    const shading::detail::Encoder& e = *j.encoder;
+    const vi alpha = simd::select(covered, vi::broadcast(255), vi::broadcast(0));
+    simd::store_rgba8(j.color + 4 * i0, encode(e, rgb[0]), encode(e, rgb[1]), encode(e, rgb[2]), alpha);
   }
 };
 
 template <int W>
 inline void shade_rows(const shading::detail::ShadeJob& j, int y0, int y1) {
+  const float scale = std::exp2(j.params->exposure);
   for (int y = y0; y < y1; ++y) {
     int x = 0;
-    for (; x + W <= j.width; x += W) ShadeSpan<W>::run(j, x, y);
-    for (; x < j.width; ++x) ShadeSpan<1>::run(j, x, y);
+    for (; x + W <= j.width; x += W) ShadeSpan<W>::run(j, x, y, scale);
+    for (; x < j.width; ++x) ShadeSpan<1>::run(j, x, y, scale);
   }
 }
 
