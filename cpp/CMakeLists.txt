@@ -24,6 +24,7 @@ add_library(gfxcore SHARED
 add_library(gfxcore::gfxcore ALIAS gfxcore)
 gfxcore_add_isa_kernels(gfxcore src/math/project src/raster/tile src/raster/vertex src/shading/brdf src/shading/shade
   src/scene/trace)
+gfxcore_add_isa_kernels(gfxcore src/raster/resolve)
 if(GFXCORE_WITH_EMBREE)
   target_sources(gfxcore PRIVATE src/embree/embree_device.cpp src/embree/embree_backend.cpp)
   target_link_libraries(gfxcore PRIVATE embree)

@@ -6,6 +6,7 @@
 #include "build_config.h"
 #include "core/thread_pool.h"
 #include "math/screen_transform.h"
+#include "raster/resolve.h"
 #include "raster/setup.h"
 #include "raster/tile.h"
 #include "raster/vertex.h"
@@ -256,11 +257,24 @@ void Rasterizer::Impl::setup(const DrawCall& c) {
   }
 }
 
-// Attributes of the pixels this draw won, from the barycentrics the tile kernel wrote.
+// Attributes of the pixels this draw won, from the barycentrics the tile kernel wrote
+// (raster/resolve_kernel.h; draws too large for its int32 offsets take the loop below,
+// which rounds identically).
 void Rasterizer::Impl::resolve_tile(const DrawCall& c, const raster::TileJob& job) {
   const std::size_t k = c.attribute_count;
   if (k == 0) return;
   float* attr = attributes.get();
+  const std::size_t vertices = c.positions.empty() ? c.clip_positions.size() : c.positions.size();
+  const std::size_t tri_stride = c.triangles.stride_bytes() / sizeof(std::int32_t);
+  if (raster::resolve_fits(c.triangles.size(), tri_stride, vertices, c.attribute_stride)) {
+    const raster::ResolveJob r{draw_id.data(), triangle_id.data(), barycentrics.data(), attr, std::size_t(width), k,
+                               reinterpret_cast<const std::int32_t*>(c.triangles.data()), tri_stride, c.attributes,
+                               c.attribute_stride, job.x0, job.y0, job.x1, job.y1, job.draw};
+#if GFXCORE_HAVE_AVX2
+    if (active_isa() == Isa::avx2) return avx2::resolve_tile(r);
+#endif
+    return scalar::resolve_tile(r);
+  }
   for (int y = job.y0; y < job.y1; ++y)
     for (int x = job.x0; x < job.x1; ++x) {
       const std::size_t p = std::size_t(y) * width + x;

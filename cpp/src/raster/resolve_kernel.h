@@ -1,0 +1,53 @@
+// The attribute resolve, written once over the lane width W (1 or 8), lanes across a
+// pixel's channels: per pixel the draw won, its triangle's three vertex rows are loaded
+// W channels at a time and a = b0 a0 + b1 a1 + b2 a2 with b0 = 1 - b1 - b2, in that
+// order (the reference's rounding), is stored straight into the pixel's row. Rows are
+// contiguous loads, not gathers: neighbouring pixels share triangles, so the rows come
+// from L1. The draw ids of W pixels are tested at once. Included
+// only by resolve_<isa>.cpp.
+#pragma once
+
+#include "raster/resolve.h"
+#include "simd/gather.h"
+
+namespace gfxcore::GFXCORE_ISA {
+
+template <int W>
+struct Resolve {
+  using vf = simd::vfloat<W>;
+  using vi = simd::vint<W>;
+  using vm = simd::vmask<W>;
+
+  // Pixel p of the framebuffer, which the draw won.
+  static void pixel(const raster::ResolveJob& j, std::size_t p) {
+    const std::int32_t* tri = j.triangles + std::size_t(j.triangle_id[p]) * j.triangle_stride;
+    const float* a0 = j.vertex_attributes + std::size_t(tri[0]) * j.vertex_stride;
+    const float* a1 = j.vertex_attributes + std::size_t(tri[1]) * j.vertex_stride;
+    const float* a2 = j.vertex_attributes + std::size_t(tri[2]) * j.vertex_stride;
+    const float b1s = j.barycentrics[2 * p], b2s = j.barycentrics[2 * p + 1];
+    const vf b1 = vf::broadcast(b1s), b2 = vf::broadcast(b2s), b0 = vf::broadcast(1.0f - b1s - b2s);
+    float* out = j.attributes + p * j.channels;
+    const int k = int(j.channels);
+    for (int c = 0; c < k; c += W) {
+      const vm m = simd::lanes_below<W>(c, k);
+      const vf r = b0 * simd::load(a0 + c, m) + b1 * simd::load(a1 + c, m) + b2 * simd::load(a2 + c, m);
+      simd::store(out + c, r, m);
+    }
+  }
+};
+
+template <int W>
+inline void resolve_tile(const raster::ResolveJob& j) {
+  using vi = simd::vint<W>;
+  for (int y = j.y0; y < j.y1; ++y) {
+    const std::size_t row = std::size_t(y) * j.stride;
+    for (int x = j.x0; x < j.x1; x += W) {
+      const auto valid = simd::lanes_below<W>(x, j.x1);
+      const auto mine = valid & (simd::load(j.draw_id + row + std::size_t(x), valid) == vi::broadcast(j.draw));
+      for (unsigned b = simd::bits(mine); b != 0; b &= b - 1)
+        Resolve<W>::pixel(j, row + std::size_t(x) + std::size_t(__builtin_ctz(b)));
+    }
+  }
+}
+
+}  // namespace gfxcore::GFXCORE_ISA
