@@ -196,6 +196,36 @@ def test_attribute_view_survives_clear(sphere):
     assert (r.triangle_id == -1).all() and (r.depth == 1).all() and r.draw_count == 0
 
 
+def test_reused_attribute_buffer_reads_as_a_fresh_one(sphere, isa):
+    # clear() keeps an attribute buffer nobody views for the next frame; what it held must
+    # not show: each frame equals a new rasterizer's, bit for bit, attributes and shading,
+    # also where a draw without attributes won pixels; a view keeps its buffer unchanged.
+    v, f = sphere
+    mvp = gc.perspective(50, 1, 0.5, 20) @ gc.translate(0, 0, -3)
+    full = np.array([[-1, -1, 0.5, 1], [3, -1, 0.5, 1], [-1, 3, 0.5, 1]], np.float32)
+    frames = [
+        [(full, np.full((3, 6), 7.0, np.float32))],
+        [(v, np.concatenate([v, v * 0.5], 1))],
+        [(full[:, :3] * 0.5, None), (v, np.concatenate([v, v * 0.25], 1))],
+    ]
+    r = gc.Rasterizer(96, 64)
+    for k, frame in enumerate(frames):
+        fresh = gc.Rasterizer(96, 64)
+        for rr in (r, fresh):
+            rr.clear()
+            for pos, attr in frame:
+                kw = {} if pos.shape[1] == 4 else {"mvp": mvp}
+                rr.draw(pos, np.arange(3, dtype=np.int32)[None] if len(pos) == 3 else f, attributes=attr,
+                        cull="none", **kw)
+            rr.shade(normal=0, position=3, eye=(0, 0, 5), lights=[{"type": "point", "position": (1, 2, 3)}])
+        np.testing.assert_array_equal(r.hdr, fresh.hdr)
+        np.testing.assert_array_equal(r.attributes, fresh.attributes)
+        if k == 1:
+            view = r.attributes  # a view: the next clear() must leave this buffer alone
+            held = view.copy()
+    np.testing.assert_array_equal(view, held)
+
+
 def test_draws_accumulate_and_uint32_indices(sphere):
     v, f = sphere
     mvp = gc.perspective(50, 1, 0.5, 20) @ gc.translate(0, 0, -3)

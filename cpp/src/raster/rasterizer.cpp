@@ -56,6 +56,13 @@ struct Rasterizer::Impl {
   std::vector<float> block_min, block_max;  // hierarchical depth, per 8 x 8 block
   std::shared_ptr<float[]> attributes;
   std::size_t attribute_channels = 0;
+  // The previous frame's attribute buffer when clear() found no view of it: reused by the
+  // next draw with as many channels (no fresh pages to fault in and zero, which cost more
+  // than the resolve). Its tiles stay stale (old values) until the resolve of a draw
+  // zeroes them or attributes() is called.
+  std::shared_ptr<float[]> spare_attributes;
+  std::size_t spare_channels = 0;
+  std::vector<std::uint8_t> attribute_stale;  // per tile
   std::vector<float> hdr;            // (H, W, 3) after the first shade()
   std::vector<std::uint8_t> color;   // (H, W, 4) after the first shade()
   int draws = 0;
@@ -78,6 +85,11 @@ struct Rasterizer::Impl {
   void setup(const DrawCall& c);
   std::uint64_t tile_pass(const DrawCall& c, std::int32_t draw);
   void resolve_tile(const DrawCall& c, const raster::TileJob& job);
+  void zero_attributes(int tile);
+  void zero_stale_attributes() {
+    for (std::size_t t = 0; t < attribute_stale.size(); ++t)
+      if (attribute_stale[t]) zero_attributes(int(t));
+  }
 };
 
 Rasterizer::Rasterizer(int width, int height, int threads) {
@@ -101,7 +113,12 @@ const float* Rasterizer::depth() const { return m_impl->depth.data(); }
 const std::int32_t* Rasterizer::draw_id() const { return m_impl->draw_id.data(); }
 const std::int32_t* Rasterizer::triangle_id() const { return m_impl->triangle_id.data(); }
 const float* Rasterizer::barycentrics() const { return m_impl->barycentrics.data(); }
-std::shared_ptr<const float[]> Rasterizer::attributes() const { return m_impl->attributes; }
+std::shared_ptr<const float[]> Rasterizer::attributes() const {
+  Impl& s = *m_impl;
+  std::lock_guard<std::mutex> lock(s.mutex);
+  s.zero_stale_attributes();
+  return s.attributes;
+}
 const float* Rasterizer::hdr() const { return m_impl->hdr.empty() ? nullptr : m_impl->hdr.data(); }
 const std::uint8_t* Rasterizer::color() const { return m_impl->color.empty() ? nullptr : m_impl->color.data(); }
 
@@ -120,6 +137,7 @@ void Rasterizer::shade(const ShadeParams& p) {
   if (p.material.base_color_texture || p.material.metal_rough_texture) need(p.uv_channel, 2, "uv_channel (textures)");
   if (p.light_count > 0 && p.lights == nullptr) throw std::invalid_argument("shade: light_count > 0 but no lights");
   const shading::detail::ShadeTextures textures(p.material);
+  s.zero_stale_attributes();  // pixels of draws without attributes read 0
   const std::size_t n = s.depth.size();
   s.hdr.resize(3 * n);
   s.color.resize(4 * n);
@@ -146,8 +164,14 @@ void Rasterizer::clear(float depth) {
   });
   std::fill(s.block_min.begin(), s.block_min.end(), depth);
   std::fill(s.block_max.begin(), s.block_max.end(), depth);
-  // A new attribute buffer: views of the old one keep it alive, unchanged.
+  // A new attribute buffer: views of the old one keep it alive, unchanged; without views
+  // it is kept for reuse.
+  if (s.attributes && s.attributes.use_count() == 1) {
+    s.spare_attributes = std::move(s.attributes);
+    s.spare_channels = s.attribute_channels;
+  }
   s.attributes.reset();
+  s.attribute_stale.clear();
   s.attribute_channels = 0;
   s.draws = 0;
 }
@@ -257,24 +281,38 @@ void Rasterizer::Impl::setup(const DrawCall& c) {
   }
 }
 
+// Zeroes the attributes of a stale tile (a reused buffer's old values).
+void Rasterizer::Impl::zero_attributes(int tile) {
+  const std::size_t k = attribute_channels;
+  const int x0 = (tile % tiles_x) * kTileSize, y0 = (tile / tiles_x) * kTileSize;
+  const int x1 = std::min(x0 + kTileSize, width), y1 = std::min(y0 + kTileSize, height);
+  for (int y = y0; y < y1; ++y)
+    std::fill_n(attributes.get() + (std::size_t(y) * width + x0) * k, std::size_t(x1 - x0) * k, 0.0f);
+  attribute_stale[std::size_t(tile)] = 0;
+}
+
 // Attributes of the pixels this draw won, from the barycentrics the tile kernel wrote
 // (raster/resolve_kernel.h; draws too large for its int32 offsets take the loop below,
-// which rounds identically).
+// which rounds identically). In a stale tile the other pixels are zeroed.
 void Rasterizer::Impl::resolve_tile(const DrawCall& c, const raster::TileJob& job) {
   const std::size_t k = c.attribute_count;
   if (k == 0) return;
+  const int tile = (job.y0 / kTileSize) * tiles_x + job.x0 / kTileSize;
+  const bool stale = attribute_stale[std::size_t(tile)] != 0;
   float* attr = attributes.get();
   const std::size_t vertices = c.positions.empty() ? c.clip_positions.size() : c.positions.size();
   const std::size_t tri_stride = c.triangles.stride_bytes() / sizeof(std::int32_t);
   if (raster::resolve_fits(c.triangles.size(), tri_stride, vertices, c.attribute_stride)) {
     const raster::ResolveJob r{draw_id.data(), triangle_id.data(), barycentrics.data(), attr, std::size_t(width), k,
                                reinterpret_cast<const std::int32_t*>(c.triangles.data()), tri_stride, c.attributes,
-                               c.attribute_stride, job.x0, job.y0, job.x1, job.y1, job.draw};
+                               c.attribute_stride, job.x0, job.y0, job.x1, job.y1, job.draw, stale};
+    attribute_stale[std::size_t(tile)] = 0;
 #if GFXCORE_HAVE_AVX2
     if (active_isa() == Isa::avx2) return avx2::resolve_tile(r);
 #endif
     return scalar::resolve_tile(r);
   }
+  if (stale) zero_attributes(tile);
   for (int y = job.y0; y < job.y1; ++y)
     for (int x = job.x0; x < job.x1; ++x) {
       const std::size_t p = std::size_t(y) * width + x;
@@ -324,8 +362,11 @@ DrawStats Rasterizer::draw(const DrawCall& call) {
   std::lock_guard<std::mutex> lock(s.mutex);
   s.validate(call);
   if (call.attribute_count > 0 && s.attribute_channels == 0) {
-    const std::size_t n = s.depth.size() * call.attribute_count;
-    s.attributes = std::shared_ptr<float[]>(new float[n]());
+    const std::size_t n = s.depth.size() * call.attribute_count, tiles = std::size_t(s.tiles_x) * s.tiles_y;
+    const bool reuse = s.spare_attributes && s.spare_channels == call.attribute_count;
+    s.attributes = reuse ? std::move(s.spare_attributes) : std::shared_ptr<float[]>(new float[n]());
+    s.attribute_stale.assign(tiles, reuse ? 1 : 0);
+    s.spare_attributes.reset();
     s.attribute_channels = call.attribute_count;
   }
   DrawStats stats;

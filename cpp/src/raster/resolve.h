@@ -24,6 +24,7 @@ struct ResolveJob {
   std::size_t vertex_stride;
   int x0, y0, x1, y1;
   std::int32_t draw;
+  bool zero_others;  // write zeros to the tile's other pixels (its buffer is stale)
 };
 
 // Whether the kernels' int32 offsets reach every index and attribute of the draw.

@@ -18,6 +18,13 @@ struct Resolve {
   using vi = simd::vint<W>;
   using vm = simd::vmask<W>;
 
+  // Zeros into pixel p (of a tile whose buffer held an earlier frame's values).
+  static void zero(const raster::ResolveJob& j, std::size_t p) {
+    float* out = j.attributes + p * j.channels;
+    const int k = int(j.channels);
+    for (int c = 0; c < k; c += W) simd::store(out + c, vf::broadcast(0.0f), simd::lanes_below<W>(c, k));
+  }
+
   // Pixel p of the framebuffer, which the draw won.
   static void pixel(const raster::ResolveJob& j, std::size_t p) {
     const std::int32_t* tri = j.triangles + std::size_t(j.triangle_id[p]) * j.triangle_stride;
@@ -46,6 +53,9 @@ inline void resolve_tile(const raster::ResolveJob& j) {
       const auto mine = valid & (simd::load(j.draw_id + row + std::size_t(x), valid) == vi::broadcast(j.draw));
       for (unsigned b = simd::bits(mine); b != 0; b &= b - 1)
         Resolve<W>::pixel(j, row + std::size_t(x) + std::size_t(__builtin_ctz(b)));
+      if (j.zero_others)
+        for (unsigned b = simd::bits(valid) & ~simd::bits(mine); b != 0; b &= b - 1)
+          Resolve<W>::zero(j, row + std::size_t(x) + std::size_t(__builtin_ctz(b)));
     }
   }
 }
