@@ -8,6 +8,7 @@
 #include "build_config.h"
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -16,21 +17,36 @@ namespace gfxcore::shading::detail {
 
 // 8-bit encoding without a pow per value: code k is the number of thresholds t_j <= v,
 // where t_j is the linear value whose encoded value is (j + 0.5) / 255 (decoded midpoints),
-// which is rounding the encoded value to the nearest code. A table over 65536 buckets of
-// [0, 1] gives the code at each bucket's start; the closest thresholds are 4.9e-5 apart
-// (gamma 2.2 near 0) and a bucket is 1.5e-5 wide, so at most one threshold falls inside a
-// bucket and a single comparison finishes the rounding.
-Encoder::Encoder(const ShadeParams& p) : m_reinhard(p.tone_map == ToneMap::reinhard), m_start(kBuckets + 3) {
+// which is rounding the encoded value to the nearest code. A table over buckets of the
+// float's bits (1/128 of an octave each, from 2^-30 up to 1; everything below is bucket 0)
+// gives the code at each bucket's start. Neighbouring thresholds are at least 0.87% apart
+// (the top codes of sRGB; gamma 2.2 near black is much wider in relative terms) and a
+// bucket is at most 0.79% wide, so at most one threshold falls inside a bucket and a
+// single comparison finishes the rounding (debug builds check it). (The table of 2^16
+// equal buckets of [0, 1] used before had t_0 and t_1 of gamma 2.2, 1.1e-6 and 1.24e-5,
+// in one bucket, so v in [1.24e-5, 1.53e-5) got code 1 instead of 2.)
+Encoder::Encoder(const ShadeParams& p) : m_reinhard(p.tone_map == ToneMap::reinhard), m_start(kBuckets) {
   for (int j = 0; j < 255; ++j) {
     const double e = (j + 0.5) / 255.0;
     m_threshold[j] = float(p.transfer == Transfer::srgb ? srgb_decode(float(e)) : std::pow(e, 2.2));
   }
   m_threshold[255] = std::numeric_limits<float>::infinity();
+  auto bucket_start = [](int b) {
+    const std::int32_t bits = (b + kBucketBase) << 16;
+    float lo;
+    std::memcpy(&lo, &bits, sizeof lo);
+    return b == 0 ? 0.0f : lo;
+  };
   int code = 0;
   for (int b = 0; b < kBuckets; ++b) {
-    const float lo = float(b) / kBuckets;
+    const float lo = bucket_start(b), hi = b + 1 < kBuckets ? bucket_start(b + 1) : 1.0f;
     while (code < 255 && m_threshold[code] <= lo) ++code;
-    m_start[std::size_t(b)] = static_cast<std::uint8_t>(code);
+    m_start[std::size_t(b)] = code;
+#ifndef NDEBUG
+    if (code + 1 < 255 && m_threshold[code + 1] < hi) throw std::logic_error("Encoder: two thresholds in one bucket");
+#else
+    (void)hi;
+#endif
   }
 }
 
@@ -38,10 +54,12 @@ std::uint8_t Encoder::operator()(float v) const {
   v = v > 0.0f ? v : 0.0f;
   if (m_reinhard) v = v / (1.0f + v);
   if (!(v < 1.0f)) return 255;
-  const int code = m_start[std::size_t(v * float(kBuckets))];
+  std::int32_t bits;
+  std::memcpy(&bits, &v, sizeof bits);
+  const int b = (bits >> 16) - kBucketBase;
+  const int code = m_start[std::size_t(b > 0 ? b : 0)];
   return static_cast<std::uint8_t>(code + (m_threshold[code] <= v ? 1 : 0));
 }
-
 
 namespace {
 

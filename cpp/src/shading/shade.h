@@ -14,21 +14,22 @@ namespace gfxcore::shading::detail {
 // Linear value to 8-bit code: tone map, then the transfer function, rounded to nearest.
 class Encoder {
  public:
-  static constexpr int kBuckets = 1 << 16;
+  // Buckets of v in [0, 1) by the float's bits: (bits >> 16) - kBucketBase, below 0 -> 0.
+  static constexpr std::int32_t kBucketBase = 0x3080;          // 2^-30 >> 16
+  static constexpr int kBuckets = 0x3f80 - kBucketBase;        // up to 1.0f = 0x3f800000
   explicit Encoder(const ShadeParams& p);
   std::uint8_t operator()(float v) const;
 
   // The tables, for the shading kernels (which do the same per lane): code k is
-  // start[int(v * kBuckets)] plus one where threshold[k] <= v. `start` has 3 readable
-  // bytes after its last entry (32-bit gathers of bytes).
+  // start[bucket(v)] plus one where threshold[k] <= v.
   bool reinhard() const { return m_reinhard; }
   const float* threshold() const { return m_threshold; }
-  const std::uint8_t* start() const { return m_start.data(); }
+  const std::int32_t* start() const { return m_start.data(); }
 
  private:
   float m_threshold[256];
   bool m_reinhard;
-  std::vector<std::uint8_t> m_start;
+  std::vector<std::int32_t> m_start;
 };
 
 // A texture as the shading kernels sample it: per level its size and the offset of its

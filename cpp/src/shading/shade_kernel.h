@@ -247,7 +247,8 @@ struct ShadeSpan {
     if (e.reinhard()) v = v / (one + v);
     const vm saturated = !(v < one);
     v = simd::select(saturated, zero, v);
-    const vi code = simd::gather_u8(e.start(), simd::truncate(v * vf::broadcast(float(shading::detail::Encoder::kBuckets))));
+    const vi bucket = simd::shift_right<16>(simd::as_int(v)) - vi::broadcast(shading::detail::Encoder::kBucketBase);
+    const vi code = simd::gather(e.start(), simd::max(bucket, vi::broadcast(0)));
     const vm up = simd::gather(e.threshold(), code) <= v;
     return simd::select(saturated, vi::broadcast(255), simd::select(up, code + vi::broadcast(1), code));
   }
