@@ -80,6 +80,8 @@ TextureLevels levels_of(const Texture& t, const char* what) {
                                   " floats in its pyramid; the shading pass samples textures of fewer than 2^31");
     l.width[k] = t.level_width(k);
     l.height[k] = t.level_height(k);
+    l.pow2_u = l.pow2_u && (l.width[k] & (l.width[k] - 1)) == 0;
+    l.pow2_v = l.pow2_v && (l.height[k] & (l.height[k] - 1)) == 0;
     l.offset[k] = std::int32_t(t.level_data(k) - l.texels);
   }
   return l;

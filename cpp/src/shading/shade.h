@@ -40,6 +40,7 @@ struct TextureLevels {
   int channels = 0, count = 0;
   Wrap wrap_u = Wrap::repeat, wrap_v = Wrap::repeat;
   float width0 = 0, height0 = 0;
+  bool pow2_u = true, pow2_v = true;  // every level's width (height) a power of two
   std::int32_t width[kMaxLevels] = {}, height[kMaxLevels] = {}, offset[kMaxLevels] = {};
 };
 

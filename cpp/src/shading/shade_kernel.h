@@ -43,8 +43,9 @@ struct TextureLanes {
     const vi r = i - floor_int(simd::to_float(i) / fn) * n;
     return r - floor_int(simd::to_float(r) / fn) * n;
   }
-  // wrap_index of texture.cpp for the taps i and i + 1.
-  static void wrap_pair(vi i, vi n, Wrap w, vi& i0, vi& i1) {
+  // wrap_index of texture.cpp for the taps i and i + 1 (pow2: every level's size on this
+  // axis is a power of two, so a period's floor-mod is a mask).
+  static void wrap_pair(vi i, vi n, Wrap w, bool pow2, vi& i0, vi& i1) {
     const vi one = vi::broadcast(1), i_next = i + one;
     const vm inside = (i > vi::broadcast(-1)) & (n > i_next);
     if (simd::bits(inside) == simd::bits(vm::all())) {
@@ -59,7 +60,7 @@ struct TextureLanes {
       return;
     }
     const vi period = w == Wrap::mirror ? n + n : n;
-    const vi m0 = floor_mod(i, period), m1_raw = m0 + one;
+    const vi m0 = pow2 ? i & (period - one) : floor_mod(i, period), m1_raw = m0 + one;
     const vi m1 = simd::select(m1_raw == period, vi::broadcast(0), m1_raw);
     if (w == Wrap::repeat) {
       i0 = m0;
@@ -81,8 +82,8 @@ struct TextureLanes {
     // The weights from the clamped coordinates, so that they stay in [0, 1].
     const vf ax = xc - simd::to_float(x0), ay = yc - simd::to_float(y0);
     vi i0, i1, j0, j1;
-    wrap_pair(x0, w, t.wrap_u, i0, i1);
-    wrap_pair(y0, h, t.wrap_v, j0, j1);
+    wrap_pair(x0, w, t.wrap_u, t.pow2_u, i0, i1);
+    wrap_pair(y0, h, t.wrap_v, t.pow2_v, j0, j1);
     const vi c = vi::broadcast(t.channels);
     const vi r0 = j0 * w, r1 = j1 * w;
     const vi o00 = base + (r0 + i0) * c, o10 = base + (r0 + i1) * c, o01 = base + (r1 + i0) * c, o11 = base + (r1 + i1) * c;
