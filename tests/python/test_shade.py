@@ -84,6 +84,25 @@ def test_textured_quad_uses_interpolated_uv(isa):
     np.testing.assert_array_equal(r.color[..., :3], np.round(gc.shading.srgb_encode(r.hdr) * 255).astype(np.uint8))
 
 
+@pytest.mark.parametrize("wrap", ["repeat", "mirror", "clamp"])
+@pytest.mark.parametrize("size", [(5, 7), (4, 8)])  # levels of other sizes, and powers of two
+@pytest.mark.parametrize("origin", [0.25, -12345.3, 2.0e4])
+def test_texture_fetch_is_texture_sample_bit_for_bit(wrap, size, origin, isa):
+    # The pass's lanes (wrap by floor-mod or mask, taps gathered) against Texture.sample,
+    # magnified (level 0, bilinear, no level of detail involved), far outside [0, 1) too.
+    pos = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    uv = (np.array([[0, 1], [1, 1], [1, 0], [0, 0]], np.float32) * 0.5 + origin).astype(np.float32)
+    normal = np.tile([0, 0, 1], (4, 1)).astype(np.float32)
+    tex = gc.Texture(np.random.default_rng(7).random((*size, 3)).astype(np.float32), wrap=wrap)
+    r = gc.Rasterizer(64, 64)
+    r.draw(pos, np.array([[0, 1, 2], [0, 2, 3]], np.int32), mvp=gc.orthographic(-1, 1, -1, 1, -1, 1),
+           attributes=np.concatenate([normal, pos, uv], 1), cull="none")
+    r.shade(normal=0, position=3, uv=6, eye=(0, 0, 5), base_color=(1, 1, 1), base_color_texture=tex,
+            ambient=(1, 1, 1), tone_map="none")
+    want = tex.sample(np.ascontiguousarray(r.attributes[..., 6:8].reshape(-1, 2)), filter="bilinear")
+    np.testing.assert_array_equal(r.hdr.reshape(-1, 3), want)
+
+
 def test_background_alpha_and_views():
     r = gc.Rasterizer(16, 16)
     assert r.color is None and r.hdr is None
