@@ -35,9 +35,9 @@ struct TextureLanes {
   }
   // i mod n in [0, n) for |i| <= 2^30 + 1 and 1 <= n <= 2^16, exactly: the first quotient
   // is within 129 of floor(i / n) (float i and the division each err by 2^-24 relative),
-  // so the remainder r is below 2^23 in magnitude, exact in float, and r / n (below 256 in
-  // magnitude, at least 1/n from any integer it is not) rounds to the right side of
-  // every integer, so the second floor is exact.
+  // so the remainder r is at most 130 n < 2^24 in magnitude, exact in float, and r / n
+  // (below 256 in magnitude, at least 1/n from any integer it is not) rounds to the right
+  // side of every integer, so the second floor is exact.
   static vi floor_mod(vi i, vi n) {
     const vf fn = simd::to_float(n);
     const vi r = i - floor_int(simd::to_float(i) / fn) * n;
