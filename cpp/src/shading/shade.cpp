@@ -1,5 +1,5 @@
-// The shading pass's scalar helpers (texture fetches, 8-bit encoding) and ISA dispatch.
-// The per-pixel shading itself is shade_kernel.h.
+// The shading pass's tables (8-bit encoding, texture levels) and ISA dispatch. The
+// per-pixel shading itself, texture fetches included, is shade_kernel.h.
 #include "shading/shade.h"
 
 #include <gfxcore/cpu.h>
@@ -8,27 +8,45 @@
 #include "build_config.h"
 
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 namespace gfxcore::shading::detail {
 
 // 8-bit encoding without a pow per value: code k is the number of thresholds t_j <= v,
 // where t_j is the linear value whose encoded value is (j + 0.5) / 255 (decoded midpoints),
-// which is rounding the encoded value to the nearest code. A table over 65536 buckets of
-// [0, 1] gives the code at each bucket's start; the closest thresholds are 4.9e-5 apart
-// (gamma 2.2 near 0) and a bucket is 1.5e-5 wide, so at most one threshold falls inside a
-// bucket and a single comparison finishes the rounding.
+// which is rounding the encoded value to the nearest code. A table over buckets of the
+// float's bits (1/128 of an octave each, from 2^-30 up to 1; everything below is bucket 0)
+// gives the code at each bucket's start. Neighbouring thresholds are at least 0.87% apart
+// (the top codes of sRGB; gamma 2.2 near black is much wider in relative terms) and a
+// bucket is at most 0.79% wide, so at most one threshold falls inside a bucket and a
+// single comparison finishes the rounding (debug builds check it). (The table of 2^16
+// equal buckets of [0, 1] used before had t_0 and t_1 of gamma 2.2, 1.1e-6 and 1.24e-5,
+// in one bucket, so v in [1.24e-5, 1.53e-5) got code 1 instead of 2.)
 Encoder::Encoder(const ShadeParams& p) : m_reinhard(p.tone_map == ToneMap::reinhard), m_start(kBuckets) {
   for (int j = 0; j < 255; ++j) {
     const double e = (j + 0.5) / 255.0;
     m_threshold[j] = float(p.transfer == Transfer::srgb ? srgb_decode(float(e)) : std::pow(e, 2.2));
   }
   m_threshold[255] = std::numeric_limits<float>::infinity();
+  auto bucket_start = [](int b) {
+    const std::int32_t bits = (b + kBucketBase) << 16;
+    float lo;
+    std::memcpy(&lo, &bits, sizeof lo);
+    return b == 0 ? 0.0f : lo;
+  };
   int code = 0;
   for (int b = 0; b < kBuckets; ++b) {
-    const float lo = float(b) / kBuckets;
+    const float lo = bucket_start(b), hi = b + 1 < kBuckets ? bucket_start(b + 1) : 1.0f;
     while (code < 255 && m_threshold[code] <= lo) ++code;
-    m_start[std::size_t(b)] = static_cast<std::uint8_t>(code);
+    m_start[std::size_t(b)] = code;
+#ifndef NDEBUG
+    if (code + 1 < 255 && m_threshold[code + 1] < hi) throw std::logic_error("Encoder: two thresholds in one bucket");
+#else
+    (void)hi;
+#endif
   }
 }
 
@@ -36,69 +54,49 @@ std::uint8_t Encoder::operator()(float v) const {
   v = v > 0.0f ? v : 0.0f;
   if (m_reinhard) v = v / (1.0f + v);
   if (!(v < 1.0f)) return 255;
-  const int code = m_start[std::size_t(v * float(kBuckets))];
+  std::int32_t bits;
+  std::memcpy(&bits, &v, sizeof bits);
+  const int b = (bits >> 16) - kBucketBase;
+  const int code = m_start[std::size_t(b > 0 ? b : 0)];
   return static_cast<std::uint8_t>(code + (m_threshold[code] <= v ? 1 : 0));
-}
-
-void Encoder::encode(const float* hdr, int n, std::uint8_t* color) const {
-  for (int i = 0; i < n; ++i) {
-    for (int c = 0; c < 3; ++c) color[4 * i + c] = (*this)(hdr[3 * i + c]);
-    color[4 * i + 3] = 255;
-  }
 }
 
 namespace {
 
-// The uv derivatives of pixel (x, y) from its 2 x 2 quad: the difference to the
-// horizontal (vertical) neighbour in the quad, or to the one on the other side when that
-// neighbour was not drawn by the same draw; 0 when neither was.
-Vec2f quad_delta(const ShadeJob& j, int x, int y, int dx, int dy, int uvc) {
-  auto uv = [&](int px, int py) {
-    const float* a = j.attributes + (std::size_t(py) * j.width + px) * j.channels + uvc;
-    return Vec2f{a[0], a[1]};
-  };
-  const std::int32_t d = j.draw_id[std::size_t(y) * j.width + x];
-  auto same = [&](int px, int py) {
-    return px >= 0 && py >= 0 && px < j.width && py < j.height && j.draw_id[std::size_t(py) * j.width + px] == d;
-  };
-  // The quad partner: +1 for even coordinates, -1 for odd.
-  const int sx = dx ? ((x & 1) ? -1 : 1) : 0, sy = dy ? ((y & 1) ? -1 : 1) : 0;
-  const Vec2f c = uv(x, y);
-  for (int k : {1, -1}) {
-    const int px = x + k * sx, py = y + k * sy;
-    if (!same(px, py)) continue;
-    const Vec2f n = uv(px, py);
-    const float s = float(k * (sx + sy));  // +1 when the partner is to the right / below
-    return {(n.x - c.x) * s, (n.y - c.y) * s};
+TextureLevels levels_of(const Texture& t, const char* what) {
+  TextureLevels l;
+  l.texels = t.level_data(0);
+  l.channels = t.channels();
+  l.count = t.levels();
+  l.wrap_u = t.wrap_u();
+  l.wrap_v = t.wrap_v();
+  l.width0 = float(t.width());
+  l.height0 = float(t.height());
+  for (int k = 0; k < l.count; ++k) {
+    const std::size_t end = std::size_t(t.level_data(k) - l.texels) +
+                            std::size_t(t.level_width(k)) * std::size_t(t.level_height(k)) * std::size_t(l.channels);
+    if (end >= (std::size_t(1) << 31))
+      throw std::invalid_argument(std::string("shade: ") + what + " has " + std::to_string(end) +
+                                  " floats in its pyramid; the shading pass samples textures of fewer than 2^31");
+    l.width[k] = t.level_width(k);
+    l.height[k] = t.level_height(k);
+    l.pow2_u = l.pow2_u && (l.width[k] & (l.width[k] - 1)) == 0;
+    l.pow2_v = l.pow2_v && (l.height[k] & (l.height[k] - 1)) == 0;
+    l.offset[k] = std::int32_t(t.level_data(k) - l.texels);
   }
-  return {0.0f, 0.0f};
+  return l;
 }
 
 }  // namespace
 
-void textured_material(const ShadeJob& j, int x, int y, float base[3], float& roughness, float& metalness) {
-  const ShadeParams& p = *j.params;
-  const Material& m = p.material;
-  base[0] = m.base_color.x;
-  base[1] = m.base_color.y;
-  base[2] = m.base_color.z;
-  roughness = m.roughness;
-  metalness = m.metalness;
-  const float* a = j.attributes + (std::size_t(y) * j.width + x) * j.channels + p.uv_channel;
-  const Vec2f uv{a[0], a[1]};
-  const Vec2f ddx = quad_delta(j, x, y, 1, 0, p.uv_channel), ddy = quad_delta(j, x, y, 0, 1, p.uv_channel);
-  float t[4];
+ShadeTextures::ShadeTextures(const Material& m) {
   if (m.base_color_texture) {
-    m.base_color_texture->sample(1, {&uv, 1}, {&ddx, 1}, {&ddy, 1}, Filter::trilinear, 1, t);
-    const int c = m.base_color_texture->channels();
-    for (int k = 0; k < 3; ++k) base[k] *= t[c >= 3 ? k : 0];
+    base_color = levels_of(*m.base_color_texture, "base_color_texture");
+    has_base_color = true;
   }
   if (m.metal_rough_texture) {
-    m.metal_rough_texture->sample(1, {&uv, 1}, {&ddx, 1}, {&ddy, 1}, Filter::trilinear, 1, t);
-    if (m.metal_rough_texture->channels() >= 3) {
-      roughness *= t[1];
-      metalness *= t[2];
-    }
+    metal_rough = levels_of(*m.metal_rough_texture, "metal_rough_texture");
+    has_metal_rough = true;
   }
 }
 
