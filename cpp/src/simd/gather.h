@@ -1,4 +1,5 @@
-// Integer lane operations and gathers, for kernels that index memory per lane (texture
+// Integer lane operations and gathers beyond vfloat.h's (which has +, -, *, &, |, ==, >,
+// min, max, shift_right and as_int), for kernels that index memory per lane (texture
 // fetches and the 8-bit encoding in the shading pass; draw-id compares in the resolve).
 // Same contract as vfloat.h: every width gives bit-identical results. Indices are int32
 // element offsets (callers keep their arrays below 2^31 elements).
@@ -13,25 +14,11 @@ namespace gfxcore::GFXCORE_ISA::simd {
 
 // ---- width 1 -------------------------------------------------------------------
 
-inline vint<1> operator-(vint<1> a, vint<1> b) { return {a.v - b.v}; }
-inline vint<1> operator&(vint<1> a, vint<1> b) { return {a.v & b.v}; }
-inline vmask<1> operator==(vint<1> a, vint<1> b) { return {a.v == b.v}; }
 inline vmask<1> operator<(vint<1> a, vint<1> b) { return {a.v < b.v}; }
-inline vmask<1> operator>(vint<1> a, vint<1> b) { return {a.v > b.v}; }
-inline vint<1> min(vint<1> a, vint<1> b) { return {b.v < a.v ? b.v : a.v}; }
-inline vint<1> max(vint<1> a, vint<1> b) { return {b.v > a.v ? b.v : a.v}; }
-// Arithmetic shift (floor division by 2^S).
-template <int S>
-inline vint<1> shift_right(vint<1> a) { return {a.v >> S}; }
 // Nearest float (ties to even), exact below 2^24 in magnitude.
 inline vfloat<1> to_float(vint<1> a) { return {static_cast<float>(a.v)}; }
 // Toward zero; requires |a| < 2^31.
 inline vint<1> truncate(vfloat<1> a) { return {static_cast<std::int32_t>(a.v)}; }
-inline vint<1> as_int(vfloat<1> a) {
-  std::int32_t i;
-  std::memcpy(&i, &a.v, sizeof i);
-  return {i};
-}
 inline vfloat<1> gather(const float* base, vint<1> i) { return {base[i.v]}; }
 inline vint<1> gather(const std::int32_t* base, vint<1> i) { return {base[i.v]}; }
 // Pixels r | g << 8 | b << 16 | a << 24 (each 0..255): RGBA bytes in memory order.
@@ -43,18 +30,9 @@ inline void store_rgba8(std::uint8_t* p, vint<1> r, vint<1> g, vint<1> b, vint<1
 
 #if defined(__AVX2__)
 
-inline vint<8> operator-(vint<8> a, vint<8> b) { return {_mm256_sub_epi32(a.v, b.v)}; }
-inline vint<8> operator&(vint<8> a, vint<8> b) { return {_mm256_and_si256(a.v, b.v)}; }
-inline vmask<8> operator==(vint<8> a, vint<8> b) { return {_mm256_castsi256_ps(_mm256_cmpeq_epi32(a.v, b.v))}; }
 inline vmask<8> operator<(vint<8> a, vint<8> b) { return {_mm256_castsi256_ps(_mm256_cmpgt_epi32(b.v, a.v))}; }
-inline vmask<8> operator>(vint<8> a, vint<8> b) { return {_mm256_castsi256_ps(_mm256_cmpgt_epi32(a.v, b.v))}; }
-inline vint<8> min(vint<8> a, vint<8> b) { return {_mm256_min_epi32(a.v, b.v)}; }
-inline vint<8> max(vint<8> a, vint<8> b) { return {_mm256_max_epi32(a.v, b.v)}; }
-template <int S>
-inline vint<8> shift_right(vint<8> a) { return {_mm256_srai_epi32(a.v, S)}; }
 inline vfloat<8> to_float(vint<8> a) { return {_mm256_cvtepi32_ps(a.v)}; }
 inline vint<8> truncate(vfloat<8> a) { return {_mm256_cvttps_epi32(a.v)}; }
-inline vint<8> as_int(vfloat<8> a) { return {_mm256_castps_si256(a.v)}; }
 inline vfloat<8> gather(const float* base, vint<8> i) { return {_mm256_i32gather_ps(base, i.v, 4)}; }
 inline vint<8> gather(const std::int32_t* base, vint<8> i) {
   return {_mm256_i32gather_epi32(reinterpret_cast<const int*>(base), i.v, 4)};
