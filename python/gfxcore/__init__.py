@@ -75,7 +75,7 @@ __all__ = [
 ]
 
 
-def read_image(path: str) -> _typing.Any:
+def read_image(path: "str | _os.PathLike[str]") -> _typing.Any:
     """Reads an image file through OpenImageIO: (H, W, C) uint8 for 8-bit files (values as
     stored, e.g. sRGB-encoded), float32 otherwise. Raises OSError naming the file."""
     from ._files import read_image as _read
@@ -83,7 +83,7 @@ def read_image(path: str) -> _typing.Any:
     return _read(_os.fspath(path))
 
 
-def write_image(path: str, array: _typing.Any) -> None:
+def write_image(path: "str | _os.PathLike[str]", array: _typing.Any) -> None:
     """Writes an (H, W, C) or (H, W) uint8 or float32 array; the format follows the file
     extension (float32 is clamped and rounded for PNG/JPEG, kept for EXR/HDR)."""
     from ._files import write_image as _write
@@ -91,7 +91,7 @@ def write_image(path: str, array: _typing.Any) -> None:
     _write(_os.fspath(path), array)
 
 
-def load_gltf(path: str) -> RenderScene:
+def load_gltf(path: "str | _os.PathLike[str]") -> RenderScene:
     """Loads a glTF 2.0 file (.gltf with its .bin and images, embedded data URIs, or .glb)
     into a RenderScene: meshes, metallic-roughness materials, textures, the node hierarchy as
     instances, KHR_lights_punctual lights and cameras. Raises OSError for a missing file and

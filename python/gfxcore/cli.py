@@ -5,9 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
-
 import typing
+from pathlib import Path
 
 from . import _core
 
@@ -90,6 +89,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     width, height = args.size
     t0 = time.perf_counter()
     background = args.background
+    camera: _core.Camera | None = None
     if args.scene is None:
         scene, camera = _scenes.default_scene()
         name = "the default scene"
@@ -102,21 +102,29 @@ def cmd_render(args: argparse.Namespace) -> int:
             print(f"gfxcore render: {e}", file=sys.stderr)
             return 2
         name = str(args.scene)
-        camera = _render.resolve_camera(scene, args.camera)
-        if not scene.lights:  # glTF files often carry none: a key and a fill light
-            add_camera_lights(scene, camera)
+    if args.camera is not None or camera is None:
+        try:
+            camera = _render.resolve_camera(scene, args.camera)
+        except IndexError as e:
+            print(f"gfxcore render: {e}", file=sys.stderr)
+            return 2
+    if args.scene is not None and not scene.lights:  # glTF files often carry none: a key and a fill light
+        add_camera_lights(scene, camera)
     t_load = time.perf_counter() - t0
     if background is None:
         background = (0.02, 0.02, 0.025)
-    renderer = _core.Renderer(scene, backend=args.backend, threads=args.threads)
     progress = Progress(f"{args.mode} {width}x{height}")
     try:
+        renderer = _core.Renderer(scene, backend=args.backend, threads=args.threads)
         frame = renderer.render(camera, width=width, height=height, mode=args.mode, max_depth=args.max_depth,
                                 exposure=args.exposure, background=background, supersample=args.supersample,
                                 progress=progress)
-    finally:
         progress.close()
-    write_image(args.output, frame.color)
+        write_image(args.output, frame.color)
+    except (OSError, ValueError) as e:
+        progress.close()
+        print(f"gfxcore render: {e}", file=sys.stderr)
+        return 2
     st = frame.stats
     tris = renderer.triangle_count
     samples = f", {args.supersample}x{args.supersample} samples per pixel" if args.supersample > 1 else ""

@@ -437,6 +437,11 @@ def test_cli_render_writes_an_image_and_reports_speed(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "gfxcore", "render", str(tmp_path / "missing.glb")],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "missing.glb" in bad.stderr
+    for extra, message in ((["--camera", "7"], "no camera 7"), (["--max-depth", "99"], "max_depth"),
+                           (["-o", str(tmp_path / "x.nosuchformat")], "x.nosuchformat")):
+        r = subprocess.run([sys.executable, "-m", "gfxcore", "render", "--size", "16x9", "-o", str(out), *extra],
+                           capture_output=True, text=True, timeout=300)
+        assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr, (extra, r.stderr)
 
 
 def test_progress_bar_appears_only_after_a_moment():
