@@ -278,7 +278,6 @@ struct RendererImpl::FrameContext {
   bool trace;        // shadow and secondary rays (raytrace, hybrid)
   int light_count;
   V3 background, ambient;
-  mutable double trace_seconds = 0;
 };
 
 namespace {
