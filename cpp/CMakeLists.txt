@@ -30,6 +30,10 @@ if(GFXCORE_WITH_EMBREE)
   target_link_libraries(gfxcore PRIVATE embree)
 endif()
 
+# std::sort over the builder's 32-byte aligned references makes GCC print a note about an
+# ABI change of GCC 4.6 for such arguments; the type never crosses a library boundary.
+set_source_files_properties(src/bvh/build_binned.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
+
 generate_export_header(gfxcore BASE_NAME GFXCORE EXPORT_MACRO_NAME GFXCORE_API
   EXPORT_FILE_NAME ${CMAKE_CURRENT_BINARY_DIR}/include/gfxcore/export.h)
 configure_file(include/gfxcore/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/gfxcore/version.h @ONLY)
