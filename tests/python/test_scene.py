@@ -392,3 +392,18 @@ def test_stats_and_sweep_builder():
         assert 0 < b["wide_node_count"] < b["node_count"] - b["leaf_count"]
         costs[build] = b["sah_cost"]
     assert costs["sweep"] <= costs["binned"] * 1.01
+
+
+def test_top_level_has_one_instance_per_leaf():
+    # So that the 8-wide node test culls every instance a ray misses before the ray is
+    # carried into it; hits are those of the instances traced one by one.
+    s = gc.Scene()
+    m = s.add_mesh(np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32), np.array([[0, 1, 2]], np.int32))
+    for k in range(20):
+        s.add_instance(m, gc.translate(3 * k, 0, 0))
+    s.commit()
+    top = s.stats()["top"]
+    assert top["leaf_count"] == 20 and top["max_leaf_size"] == 1
+    o = np.array([[3 * k + 0.25, 0.25, 1] for k in range(20)], np.float32)
+    h = s.intersect(o, np.tile(np.array([[0, 0, -1]], np.float32), (20, 1)))
+    assert list(h.inst_id) == list(range(20)) and np.all(h.t == 1)

@@ -68,7 +68,7 @@ std::uint32_t WideBvh::emit(const std::vector<BvhNode>& binary, std::uint32_t in
   return w;
 }
 
-void WideBvh::collapse(const Bvh& bvh) {
+void WideBvh::collapse(const Bvh& bvh, std::uint32_t max_leaf) {
   m_nodes.clear();
   m_source.clear();
   if (bvh.empty()) return;
@@ -85,7 +85,7 @@ void WideBvh::collapse(const Bvh& bvh) {
     const bool adjacent = l.first + l.count == r.first || r.first + r.count == l.first;
     const bool contiguous = l.contiguous && r.contiguous && adjacent;
     const std::uint32_t count = l.count + r.count;
-    m_spans[i] = {std::min(l.first, r.first), count, contiguous, contiguous && count <= kWideLeafSize};
+    m_spans[i] = {std::min(l.first, r.first), count, contiguous, contiguous && count <= max_leaf};
   }
   emit(binary, 0);
   m_spans = {};

@@ -46,8 +46,8 @@ class WideBvh {
   // Collapses `bvh` top-down: starting from a node's two children, the interior child
   // with the largest surface area is replaced by its two children until kWide slots are
   // filled or only leaves remain (Embree's BVH8 collapse); subtrees of at most
-  // kWideLeafSize primitives are leaves. O(N).
-  void collapse(const Bvh& bvh);
+  // max_leaf (1..kWideLeafSize) primitives are leaves. O(N).
+  void collapse(const Bvh& bvh, std::uint32_t max_leaf = kWideLeafSize);
   // Copies the binary tree's boxes into the wide nodes after Bvh::refit (same tree). O(N).
   void refit(const Bvh& bvh);
 

@@ -143,8 +143,13 @@ class NativeBackend final : public SceneBackend {
       boxes[i] = traced[i].identity ? ob
                                     : transform_box(ob, m_data->insts[std::size_t(traced[i].inst_id)].to_world);
     }
-    m_top = Bvh::build({boxes.data(), boxes.size()}, m_options);
-    m_top_wide.collapse(m_top);
+    // One instance per leaf: the 8-wide node test then culls every instance a ray misses
+    // by its world box, instead of carrying the ray into each instance of a shared leaf
+    // (with 6 instances of which 5 were far away, incoherent rays ran 1.6x slower).
+    BuildOptions top = m_options;
+    top.max_leaf_size = 1;
+    m_top = Bvh::build({boxes.data(), boxes.size()}, top);
+    m_top_wide.collapse(m_top, 1);
   }
 
   BuildOptions m_options;
