@@ -144,6 +144,26 @@ bool traverse(const WideNode* nodes, const float o[3], const float d[3], float t
   }
 }
 
+// The watertight test's fallback (Woop, Benthin and Wald), for the lanes in `lanes` whose
+// edge functions U, V, W came out exactly 0 in float: recomputed from the same 2x2
+// products in double, where they are exact. Shared by the single-ray and packet kernels,
+// which must agree bit for bit.
+template <int W>
+inline void exact_edges(unsigned lanes, simd::vfloat<W> Ax, simd::vfloat<W> Ay, simd::vfloat<W> Bx,
+                        simd::vfloat<W> By, simd::vfloat<W> Cx, simd::vfloat<W> Cy, simd::vfloat<W>& U,
+                        simd::vfloat<W>& V, simd::vfloat<W>& Wf) {
+  alignas(32) float ax[W], ay[W], bx[W], by[W], cx[W], cy[W], u[W], v[W], w[W];
+  simd::store(ax, Ax), simd::store(ay, Ay), simd::store(bx, Bx), simd::store(by, By);
+  simd::store(cx, Cx), simd::store(cy, Cy), simd::store(u, U), simd::store(v, V), simd::store(w, Wf);
+  for (unsigned m = lanes; m != 0; m &= m - 1) {
+    const int i = __builtin_ctz(m);
+    u[i] = static_cast<float>(double(cx[i]) * double(by[i]) - double(cy[i]) * double(bx[i]));
+    v[i] = static_cast<float>(double(ax[i]) * double(cy[i]) - double(ay[i]) * double(cx[i]));
+    w[i] = static_cast<float>(double(bx[i]) * double(ay[i]) - double(by[i]) * double(ax[i]));
+  }
+  U = simd::vfloat<W>::load(u), V = simd::vfloat<W>::load(v), Wf = simd::vfloat<W>::load(w);
+}
+
 // The watertight test (intersect_watertight, the same operations in the same order) on
 // the triangles of one leaf, W at a time. The leaf's `count` triangles are stored as
 // nine runs of `count` floats (v0.x, v0.y, v0.z, v1.x, ... v2.z; TraceGeometry), then
@@ -175,17 +195,7 @@ bool intersect_leaf(const WatertightRay& r, const float* leaf, std::uint32_t cou
     vf U = Cx * By - Cy * Bx, V = Ax * Cy - Ay * Cx, Wf = Bx * Ay - By * Ax;
     const simd::vmask<W> exact = valid & ((U == zero) | (V == zero) | (Wf == zero));
     if (simd::any(exact)) {
-      // The paper's fallback, lane by lane: the 2x2 products are exact in double.
-      float ax[W], ay[W], bx[W], by[W], cx[W], cy[W], u[W], v[W], w[W];
-      simd::store(ax, Ax), simd::store(ay, Ay), simd::store(bx, Bx), simd::store(by, By);
-      simd::store(cx, Cx), simd::store(cy, Cy), simd::store(u, U), simd::store(v, V), simd::store(w, Wf);
-      for (unsigned m = simd::bits(exact); m != 0; m &= m - 1) {
-        const int i = __builtin_ctz(m);
-        u[i] = static_cast<float>(double(cx[i]) * double(by[i]) - double(cy[i]) * double(bx[i]));
-        v[i] = static_cast<float>(double(ax[i]) * double(cy[i]) - double(ay[i]) * double(cx[i]));
-        w[i] = static_cast<float>(double(bx[i]) * double(ay[i]) - double(by[i]) * double(ax[i]));
-      }
-      U = vf::load(u), V = vf::load(v), Wf = vf::load(w);
+      exact_edges<W>(simd::bits(exact), Ax, Ay, Bx, By, Cx, Cy, U, V, Wf);
     }
     const simd::vmask<W> outside =
         ((U < zero) | (V < zero) | (Wf < zero)) & ((U > zero) | (V > zero) | (Wf > zero));

@@ -263,17 +263,7 @@ void packet_leaf(const Packet<W>& p, PacketState<W>& st, const float* leaf, std:
     vf U = Cx * By - Cy * Bx, V = Ax * Cy - Ay * Cx, Wf = Bx * Ay - By * Ax;
     const unsigned exact = simd::bits((U == zero) | (V == zero) | (Wf == zero)) & mask;
     if (exact != 0) {
-      // The paper's fallback, lane by lane: the 2x2 products are exact in double.
-      alignas(32) float ax[W], ay[W], bx[W], by[W], cx[W], cy[W], u[W], v[W], w[W];
-      simd::store(ax, Ax), simd::store(ay, Ay), simd::store(bx, Bx), simd::store(by, By);
-      simd::store(cx, Cx), simd::store(cy, Cy), simd::store(u, U), simd::store(v, V), simd::store(w, Wf);
-      for (unsigned m = exact; m != 0; m &= m - 1) {
-        const int i = __builtin_ctz(m);
-        u[i] = static_cast<float>(double(cx[i]) * double(by[i]) - double(cy[i]) * double(bx[i]));
-        v[i] = static_cast<float>(double(ax[i]) * double(cy[i]) - double(ay[i]) * double(cx[i]));
-        w[i] = static_cast<float>(double(bx[i]) * double(ay[i]) - double(by[i]) * double(ax[i]));
-      }
-      U = vf::load(u), V = vf::load(v), Wf = vf::load(w);
+      exact_edges<W>(exact, Ax, Ay, Bx, By, Cx, Cy, U, V, Wf);
     }
     const simd::vmask<W> outside =
         ((U < zero) | (V < zero) | (Wf < zero)) & ((U > zero) | (V > zero) | (Wf > zero));
