@@ -182,30 +182,10 @@ nb::dict light_dict(const SceneLight& l) {
   return d;
 }
 
-// The camera-to-world matrix of a camera at `eye` looking at `target`.
+// The camera-to-world matrix of a camera at `eye` looking at `target`: the inverse of the
+// view matrix (look_at checks the arguments).
 Mat4 camera_frame(std::array<double, 3> eye, std::array<double, 3> target, std::array<double, 3> up) {
-  auto sub = [](std::array<double, 3> a, std::array<double, 3> b) {
-    return std::array<double, 3>{a[0] - b[0], a[1] - b[1], a[2] - b[2]};
-  };
-  auto cross = [](std::array<double, 3> a, std::array<double, 3> b) {
-    return std::array<double, 3>{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-  };
-  auto normalize = [](std::array<double, 3> a, const char* what) {
-    const double len = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
-    if (!(len > 0.0) || !std::isfinite(len)) throw std::invalid_argument(std::string("Camera.look_at(): ") + what);
-    return std::array<double, 3>{a[0] / len, a[1] / len, a[2] / len};
-  };
-  const auto back = normalize(sub(eye, target), "eye and target must be distinct finite points");
-  const auto right = normalize(cross(up, back), "up must not be parallel to the view direction");
-  const auto true_up = cross(back, right);
-  Mat4 m = Mat4::identity();
-  for (int r = 0; r < 3; ++r) {
-    m(r, 0) = right[r];
-    m(r, 1) = true_up[r];
-    m(r, 2) = back[r];
-    m(r, 3) = eye[r];
-  }
-  return m;
+  return inverse_affine(look_at({eye[0], eye[1], eye[2]}, {target[0], target[1], target[2]}, {up[0], up[1], up[2]}));
 }
 
 void check_camera(const Camera& c) {

@@ -364,7 +364,7 @@ def test_bad_arguments_raise_clear_errors(default):
         gc.Camera(yfov=180.0)
     with pytest.raises(ValueError, match="znear"):
         gc.Camera(znear=0.0)
-    with pytest.raises(ValueError, match="up must not be parallel"):
+    with pytest.raises(ValueError, match="not parallel"):
         gc.Camera.look_at(eye=(0, 1, 0), target=(0, 0, 0), up=(0, 1, 0))
 
 

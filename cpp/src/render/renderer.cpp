@@ -1001,22 +1001,8 @@ Camera default_camera(const RenderScene& scene) {
   const double dist = radius / std::sin(c.yfov_deg * 3.14159265358979323846 / 360.0);
   const double dir[3] = {0.0, 0.25, 1.0};
   const double dl = std::sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
-  const double eye[3] = {cx + dist * dir[0] / dl, cy + dist * dir[1] / dl, cz + dist * dir[2] / dl};
-  // camera_to_world of a look-at: columns right, up, back, eye.
-  double back[3] = {dir[0] / dl, dir[1] / dl, dir[2] / dl};
-  double right[3] = {back[2], 0.0, -back[0]};  // up (0, 1, 0) x back
-  const double rl = std::sqrt(right[0] * right[0] + right[2] * right[2]);
-  for (double& r : right) r /= rl;
-  const double up[3] = {back[1] * right[2] - back[2] * right[1], back[2] * right[0] - back[0] * right[2],
-                        back[0] * right[1] - back[1] * right[0]};
-  Mat4 m = Mat4::identity();
-  for (int r = 0; r < 3; ++r) {
-    m(r, 0) = right[r];
-    m(r, 1) = up[r];
-    m(r, 2) = back[r];
-    m(r, 3) = eye[r];
-  }
-  c.camera_to_world = m;
+  c.camera_to_world = inverse_affine(
+      look_at({cx + dist * dir[0] / dl, cy + dist * dir[1] / dl, cz + dist * dir[2] / dl}, {cx, cy, cz}, {0, 1, 0}));
   c.znear = std::max(1e-4, (dist - radius) * 0.5);
   c.zfar = kInf;
   return c;
