@@ -18,8 +18,9 @@ def data_path(*parts: str) -> Path:
 
 
 def icosphere(subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
-    """Unit geodesic sphere: vertices (N, 3) float32 (also its normals) and counter-clockwise
-    (outward) triangles (M, 3) int32, 20 * 4^subdivisions of them."""
+    """Unit geodesic sphere: vertices (N, 3) float64 (also its normals) and counter-clockwise
+    (outward) triangles (M, 3) int32, 20 * 4^subdivisions of them, every edge shared by two
+    triangles through shared vertex indices (closed)."""
     t = (1.0 + 5.0**0.5) / 2.0
     v = [(-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t), (0, -1, -t), (0, 1, -t),
          (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1)]
@@ -44,7 +45,7 @@ def icosphere(subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
             ab, bc, ca = mid(a, b), mid(b, c), mid(c, a)
             new_faces += [(a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca)]
         faces = new_faces
-    return np.asarray(verts, np.float32), np.asarray(faces, np.int32)
+    return np.asarray(verts, np.float64), np.asarray(faces, np.int32)
 
 
 def quad(width: float, height: float, uv_repeat: float = 1.0) -> dict[str, np.ndarray]:
@@ -117,7 +118,8 @@ def default_scene() -> tuple[_core.RenderScene, _core.Camera]:
     s.add_instance(frame, _core.translate(-0.3, 1.45, -1.9) @ _core.rotate(18.0, (0.0, 1.0, 0.0))
                    @ _core.translate(0.0, 0.0, -0.01), name="mirror frame")
     # Glass sphere.
-    v, f = icosphere(5)
+    v64, f = icosphere(5)
+    v = v64.astype(np.float32)
     glass_mat = s.add_material(name="glass", base_color=(1.0, 1.0, 1.0, 1.0), roughness=0.0, transmission=1.0,
                                ior=1.5)
     glass = s.add_mesh(v, f, normals=v, material=glass_mat, name="glass sphere")
