@@ -263,9 +263,8 @@ class RendererImpl {
 
  private:
   struct FrameContext;
-  Surface surface(const FrameContext& f, const HitRecord& h, const Path& path, bool textures) const;
-  std::array<float, 4> fetch(const TextureRef& ref, const float uv[2][2], const float duv[2][2][2],
-                             bool derivatives) const;
+  Surface surface(const FrameContext& f, const HitRecord& h, const Path& path) const;
+  std::array<float, 4> fetch(const TextureRef& ref, const float uv[2][2], const float duv[2][2][2]) const;
   float shade(const FrameContext& f, const Path& path, const HitRecord& h, V3& emitted, ShadowRay* shadows,
               Path* children) const;
   void transmit_shadows(const FrameContext& f, std::vector<ShadowRay>& rays, RenderStats& st) const;
@@ -290,8 +289,8 @@ const Vec2f* uv_set(const Mesh& m, int set) {
 
 }  // namespace
 
-std::array<float, 4> RendererImpl::fetch(const TextureRef& ref, const float uv[2][2], const float duv[2][2][2],
-                                         bool derivatives) const {
+std::array<float, 4> RendererImpl::fetch(const TextureRef& ref, const float uv[2][2],
+                                         const float duv[2][2][2]) const {
   const SceneTexture& st = scene.textures[std::size_t(ref.texture)];
   const Texture& tex = *st.texture;
   const int set = ref.texcoord;
@@ -299,7 +298,6 @@ std::array<float, 4> RendererImpl::fetch(const TextureRef& ref, const float uv[2
   const Vec2f dx{duv[set][0][0], duv[set][0][1]}, dy{duv[set][1][0], duv[set][1][1]};
   float out[4] = {0, 0, 0, 1};
   const Filter filter = st.nearest && tex.mip_level(dx, dy) <= 0.0f ? Filter::nearest
-                        : !derivatives                              ? Filter::bilinear
                         : max_anisotropy > 1                        ? Filter::anisotropic
                                                                     : Filter::trilinear;
   tex.sample(1, {&p, 1}, {&dx, 1}, {&dy, 1}, filter, std::max(1, max_anisotropy), out);
@@ -313,7 +311,7 @@ std::array<float, 4> RendererImpl::fetch(const TextureRef& ref, const float uv[2
   return r;
 }
 
-Surface RendererImpl::surface(const FrameContext& f, const HitRecord& h, const Path& path, bool textures) const {
+Surface RendererImpl::surface(const FrameContext& f, const HitRecord& h, const Path& path) const {
   const InstanceInfo& I = instances[std::size_t(h.inst)];
   const Mesh& mesh = scene.meshes[I.mesh];
   const auto& tri = mesh.triangles[std::size_t(h.prim)];
@@ -339,49 +337,46 @@ Surface RendererImpl::surface(const FrameContext& f, const HitRecord& h, const P
   const float dist = length(s.p - path.o);
   const CameraRays& cam = *f.camera;
   s.width = path.camera && cam.ortho ? 2.0f * cam.ymag / float(cam.height) : path.cone_width + cam.spread * dist;
-  if (textures) {
-    // Barycentric differentials: a world offset D in the plane moves (b1, b2) by
-    // (dot(D x e2, ngw), dot(e1 x D, ngw)) / |ngw|^2.
-    float db[2][2] = {};
-    bool have_db = false;
-    if (path.camera && ngw2 > 0.0f) {
-      const CameraRays& c = cam;
-      const V3 dpx = c.ortho ? c.right * (2.0f * c.xmag / float(c.width)) : V3();
-      const V3 dpy = c.ortho ? c.up * (-2.0f * c.ymag / float(c.height)) : V3();
-      const V3 ddx = c.ortho ? V3() : c.right * (2.0f * c.tan_x / float(c.width));
-      const V3 ddy = c.ortho ? V3() : c.up * (-2.0f * c.tan_y / float(c.height));
-      const V3 offs_o[2] = {dpx, dpy}, offs_d[2] = {ddx, ddy};
-      for (int k = 0; k < 2; ++k) {
-        const V3 o = path.o + offs_o[k], d = path.d + offs_d[k];
-        const float denom = dot(d, ngw);
-        if (denom == 0.0f) continue;
-        const float t = dot(s.p - o, ngw) / denom;
-        const V3 D = o + d * t - s.p;
-        db[k][0] = dot(cross(D, e2), ngw) / ngw2;
-        db[k][1] = dot(cross(e1, D), ngw) / ngw2;
-      }
-      have_db = true;
+  // Barycentric differentials: a world offset D in the plane moves (b1, b2) by
+  // (dot(D x e2, ngw), dot(e1 x D, ngw)) / |ngw|^2.
+  float db[2][2] = {};
+  bool have_db = false;
+  if (path.camera && ngw2 > 0.0f) {
+    const CameraRays& c = cam;
+    const V3 dpx = c.ortho ? c.right * (2.0f * c.xmag / float(c.width)) : V3();
+    const V3 dpy = c.ortho ? c.up * (-2.0f * c.ymag / float(c.height)) : V3();
+    const V3 ddx = c.ortho ? V3() : c.right * (2.0f * c.tan_x / float(c.width));
+    const V3 ddy = c.ortho ? V3() : c.up * (-2.0f * c.tan_y / float(c.height));
+    const V3 offs_o[2] = {dpx, dpy}, offs_d[2] = {ddx, ddy};
+    for (int k = 0; k < 2; ++k) {
+      const V3 o = path.o + offs_o[k], d = path.d + offs_d[k];
+      const float denom = dot(d, ngw);
+      if (denom == 0.0f) continue;
+      const float t = dot(s.p - o, ngw) / denom;
+      const V3 D = o + d * t - s.p;
+      db[k][0] = dot(cross(D, e2), ngw) / ngw2;
+      db[k][1] = dot(cross(e1, D), ngw) / ngw2;
     }
-    for (int set = 0; set < 2; ++set) {
-      const Vec2f* t = uv_set(mesh, set);
-      if (!t) continue;
-      const Vec2f a = t[tri[0]], b = t[tri[1]], c = t[tri[2]];
-      uv[set][0] = a.x * b0 + b.x * h.u + c.x * h.v;
-      uv[set][1] = a.y * b0 + b.y * h.u + c.y * h.v;
-      const float du1 = b.x - a.x, dv1 = b.y - a.y, du2 = c.x - a.x, dv2 = c.y - a.y;
-      if (have_db) {
-        for (int k = 0; k < 2; ++k) {
-          duv[set][k][0] = du1 * db[k][0] + du2 * db[k][1];
-          duv[set][k][1] = dv1 * db[k][0] + dv2 * db[k][1];
-        }
-      } else if (ngw2 > 0.0f) {
-        // Ray cone: the footprint's width in uv units, isotropic.
-        const float w = s.width * std::sqrt(std::fabs(du1 * dv2 - du2 * dv1) / std::sqrt(ngw2));
-        duv[set][0][0] = w, duv[set][1][1] = w;
+    have_db = true;
+  }
+  for (int set = 0; set < 2; ++set) {
+    const Vec2f* t = uv_set(mesh, set);
+    if (!t) continue;
+    const Vec2f a = t[tri[0]], b = t[tri[1]], c = t[tri[2]];
+    uv[set][0] = a.x * b0 + b.x * h.u + c.x * h.v;
+    uv[set][1] = a.y * b0 + b.y * h.u + c.y * h.v;
+    const float du1 = b.x - a.x, dv1 = b.y - a.y, du2 = c.x - a.x, dv2 = c.y - a.y;
+    if (have_db) {
+      for (int k = 0; k < 2; ++k) {
+        duv[set][k][0] = du1 * db[k][0] + du2 * db[k][1];
+        duv[set][k][1] = dv1 * db[k][0] + dv2 * db[k][1];
       }
+    } else if (ngw2 > 0.0f) {
+      // Ray cone: the footprint's width in uv units, isotropic.
+      const float w = s.width * std::sqrt(std::fabs(du1 * dv2 - du2 * dv1) / std::sqrt(ngw2));
+      duv[set][0][0] = w, duv[set][1][1] = w;
     }
   }
-  const bool derivatives = textures;
 
   // Material inputs.
   std::array<float, 4> base = m.base_color;
@@ -389,26 +384,26 @@ Surface RendererImpl::surface(const FrameContext& f, const HitRecord& h, const P
     const auto &c0 = mesh.colors[tri[0]], &c1 = mesh.colors[tri[1]], &c2 = mesh.colors[tri[2]];
     for (int k = 0; k < 4; ++k) base[std::size_t(k)] *= c0[k] * b0 + c1[k] * h.u + c2[k] * h.v;
   }
-  if (textures && m.base_color_texture.valid()) {
-    const auto t = fetch(m.base_color_texture, uv, duv, derivatives);
+  if (m.base_color_texture.valid()) {
+    const auto t = fetch(m.base_color_texture, uv, duv);
     for (int k = 0; k < 4; ++k) base[std::size_t(k)] *= t[std::size_t(k)];
   }
   s.base = V3(base[0], base[1], base[2]);
   s.alpha = base[3];
   s.metallic = m.metallic;
   s.roughness = m.roughness;
-  if (textures && m.metallic_roughness_texture.valid()) {
-    const auto t = fetch(m.metallic_roughness_texture, uv, duv, derivatives);
+  if (m.metallic_roughness_texture.valid()) {
+    const auto t = fetch(m.metallic_roughness_texture, uv, duv);
     s.roughness *= t[1];
     s.metallic *= t[2];
   }
   s.emissive = V3(m.emissive[0], m.emissive[1], m.emissive[2]);
-  if (textures && m.emissive_texture.valid() && max_component(s.emissive) > 0.0f) {
-    const auto t = fetch(m.emissive_texture, uv, duv, derivatives);
+  if (m.emissive_texture.valid() && max_component(s.emissive) > 0.0f) {
+    const auto t = fetch(m.emissive_texture, uv, duv);
     s.emissive = s.emissive * V3(t[0], t[1], t[2]);
   }
-  if (textures && m.occlusion_texture.valid()) {
-    const auto t = fetch(m.occlusion_texture, uv, duv, derivatives);
+  if (m.occlusion_texture.valid()) {
+    const auto t = fetch(m.occlusion_texture, uv, duv);
     s.occlusion = 1.0f + m.occlusion_strength * (t[0] - 1.0f);
   }
 
@@ -419,7 +414,7 @@ Surface RendererImpl::surface(const FrameContext& f, const HitRecord& h, const P
     const V3 no = V3(mesh.normals[tri[0]]) * b0 + V3(mesh.normals[tri[1]]) * h.u + V3(mesh.normals[tri[2]]) * h.v;
     n = render::normalize(I.to_object.transposed(no), ng);
   }
-  if (textures && m.normal_texture.valid()) {
+  if (m.normal_texture.valid()) {
     V3 T, B;
     bool frame = false;
     if (!mesh.tangents.empty()) {
@@ -445,7 +440,7 @@ Surface RendererImpl::surface(const FrameContext& f, const HitRecord& h, const P
         T = T * (1.0f / tl);
         const V3 nt = cross(n, T);
         B = dot(nt, B) < 0.0f ? -nt : nt;
-        const auto c = fetch(m.normal_texture, uv, duv, derivatives);
+        const auto c = fetch(m.normal_texture, uv, duv);
         const float x = (2.0f * c[0] - 1.0f) * m.normal_scale, y = (2.0f * c[1] - 1.0f) * m.normal_scale;
         const float z = 2.0f * c[2] - 1.0f;
         n = render::normalize(T * x + B * y + n * z, n);
@@ -465,7 +460,7 @@ float RendererImpl::shade(const FrameContext& f, const Path& path, const HitReco
   emitted = V3();
   for (int k = 0; k < f.light_count; ++k) shadows[k].pixel = -1;
   for (int k = 0; k < 3; ++k) children[k].pixel = -1;
-  const Surface s = surface(f, h, path, true);
+  const Surface s = surface(f, h, path);
   const SurfaceMaterial& m = *s.material;
   const V3 d = render::normalize(path.d);
   const V3 v = -d;
@@ -636,7 +631,7 @@ void RendererImpl::transmit_shadows(const FrameContext& f, std::vector<ShadowRay
                             hits.t[j], false};
           Path probe{};
           probe.o = work[j].o, probe.d = work[j].d;
-          const Surface s = surface(f, h, probe, true);
+          const Surface s = surface(f, h, probe);
           const SurfaceMaterial& m = *s.material;
           const float coverage = m.alpha_mode == AlphaMode::opaque ? 1.0f
                                  : m.alpha_mode == AlphaMode::mask ? (s.alpha >= m.alpha_cutoff ? 1.0f : 0.0f)
