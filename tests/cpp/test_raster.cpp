@@ -11,8 +11,10 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <random>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 using namespace gfxcore;
@@ -447,4 +449,34 @@ TEST(RasterApi, BadInput) {
   d.triangles = {&t, 1};
   EXPECT_THROW(r.draw(d), std::invalid_argument);  // object space without an mvp
   EXPECT_EQ(r.draw_count(), 0);
+}
+
+// Attributes are checked in the channels the draw names, not in the rest of a row's
+// stride: padding may hold anything. A non-finite named channel rejects the draw.
+TEST(RasterApi, StridedAttributesAreCheckedInTheirChannelsOnly) {
+  Rasterizer r(8, 8, 2);
+  const std::vector<ClipPoint> pts = {{-1, -1, 0, 1}, {3, -1, 0, 1}, {-1, 3, 0, 1}};
+  const Triangle t{{0, 1, 2}};
+  // Two channels per vertex, three floats apart; the third is padding.
+  std::vector<float> attr = {1, 2, NAN, 3, 4, INFINITY, 5, 6, NAN};
+  DrawCall c;
+  c.clip_positions = {pts.data(), 3};
+  c.triangles = {&t, 1};
+  c.attributes = attr.data();
+  c.attribute_count = 2;
+  c.attribute_stride = 3;
+  c.cull = CullMode::none;
+  ASSERT_NO_THROW(r.draw(c));
+  const std::shared_ptr<const float[]> a = r.attributes();
+  const float b1 = r.barycentrics()[0], b2 = r.barycentrics()[1], b0 = 1.0f - b1 - b2;
+  EXPECT_EQ(a[0], b0 * 1 + b1 * 3 + b2 * 5);
+  EXPECT_EQ(a[1], b0 * 2 + b1 * 4 + b2 * 6);
+  attr[7] = NAN;  // vertex 2, channel 1
+  try {
+    r.draw(c);
+    ADD_FAILURE() << "a NaN attribute was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("attribute 1 of vertex 2"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(r.draw_count(), 1);
 }

@@ -247,6 +247,8 @@ def test_draws_accumulate_and_uint32_indices(sphere):
     ({"indices": np.array([0, 1, 2], np.int32)}, ValueError, ["indices", "dimensions"]),
     ({"positions": np.array([[0, 0, 0], [np.nan, 0, 0], [0, 1, 0]], np.float32)}, ValueError, ["not finite"]),
     ({"attributes": np.zeros((2, 1), np.float32)}, ValueError, ["attributes", "row"]),
+    ({"attributes": np.array([[0, 0], [0, 0], [0, np.nan]], np.float32)}, ValueError, ["attribute 1 of vertex 2"]),
+    ({"attributes": np.array([[0, -np.inf], [0, 0], [0, 0]], np.float32)}, ValueError, ["attribute 1 of vertex 0"]),
     ({"cull": "sideways"}, ValueError, ["cull"]),
     ({"depth_test": "lequal"}, ValueError, ["depth_test"]),
 ])

@@ -280,14 +280,21 @@ void Rasterizer::Impl::validate(const DrawCall& c) {
     if (attribute_channels != 0 && c.attribute_count != attribute_channels)
       invalid("this draw has " + std::to_string(c.attribute_count) + " attribute channels, earlier draws since clear() had " +
               std::to_string(attribute_channels));
-    bad = 0;
-    for (std::size_t i = 0; i < n; ++i)
-      for (std::size_t k = 0; k < c.attribute_count; ++k) bad |= nonfinite_bit(c.attributes[i * c.attribute_stride + k]);
+    const std::size_t k = c.attribute_count, stride = c.attribute_stride;
+    bad = reduce_chunks(
+        arena, n,
+        [&](std::size_t b, std::size_t e) {
+          if (stride == k) return nonfinite_bits(c.attributes + b * k, (e - b) * k);
+          std::uint32_t r = 0;
+          for (std::size_t i = b; i < e; ++i) r |= nonfinite_bits(c.attributes + i * stride, k);
+          return r;
+        },
+        bit_or);
     if (bad >> 31)
       for (std::size_t i = 0; i < n; ++i)
-        for (std::size_t k = 0; k < c.attribute_count; ++k)
-          if (!std::isfinite(c.attributes[i * c.attribute_stride + k]))
-            invalid("attribute " + std::to_string(k) + " of vertex " + std::to_string(i) + " is not finite");
+        for (std::size_t ch = 0; ch < k; ++ch)
+          if (!std::isfinite(c.attributes[i * stride + ch]))
+            invalid("attribute " + std::to_string(ch) + " of vertex " + std::to_string(i) + " is not finite");
   }
 }
 
