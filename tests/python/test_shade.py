@@ -140,3 +140,29 @@ def test_bad_input():
         r.shade(normal=0, position=3, eye=(0, 0, 1), lights=[{"type": "spot"}])
     with pytest.raises(ValueError, match="tone_map"):
         r.shade(normal=0, position=3, eye=(0, 0, 1), tone_map="aces")
+
+
+@pytest.mark.parametrize("transfer", ["srgb", "gamma2.2"])
+def test_encoding_rounds_at_every_code_boundary(transfer, isa):
+    # The 8-bit code of a linear value is the number of decoded midpoints at or below it.
+    # Each value here is a midpoint or its float neighbour, shaded as ambient * base color
+    # (so hdr is the value itself) and encoded by the pass's lanes.
+    mid = (np.arange(255) + 0.5) / 255
+    if transfer == "srgb":
+        thresholds = gc.shading.srgb_decode(mid.astype(np.float32)).astype(np.float32)
+    else:
+        thresholds = (mid ** 2.2).astype(np.float32)
+    values = np.concatenate([thresholds, np.nextafter(thresholds, 0), np.nextafter(thresholds, 1)])
+    values = values[(values > 0) & (values < 1)]
+    pos = np.array([[-1, -1, 0, 1], [3, -1, 0, 1], [-1, 3, 0, 1]], np.float32)
+    attr = np.tile([0, 0, 1, 0, 0, 0], (3, 1)).astype(np.float32)
+    r = gc.Rasterizer(9, 1)  # an 8-lane span and a single pixel
+    r.draw(pos, np.array([[0, 1, 2]], np.int32), attributes=attr, cull="none")
+    got = []
+    for v in values:
+        r.shade(normal=0, position=3, eye=(0, 0, 5), base_color=(float(v), 0, 1), ambient=(1, 1, 1), tone_map="none",
+                transfer=transfer)
+        assert r.hdr[0, 0, 0] == v and (r.color[0, :, 0] == r.color[0, 0, 0]).all()
+        got.append(r.color[0, 0, 0])
+    want = np.searchsorted(thresholds, values, side="right")
+    np.testing.assert_array_equal(np.array(got), want)

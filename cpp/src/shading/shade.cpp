@@ -22,15 +22,17 @@ namespace gfxcore::shading::detail {
 // gives the code at each bucket's start. Neighbouring thresholds are at least 0.87% apart
 // (the top codes of sRGB; gamma 2.2 near black is much wider in relative terms) and a
 // bucket is at most 0.79% wide, so at most one threshold falls inside a bucket and a
-// single comparison finishes the rounding (debug builds check it). (The table of 2^16
-// equal buckets of [0, 1] used before had t_0 and t_1 of gamma 2.2, 1.1e-6 and 1.24e-5,
-// in one bucket, so v in [1.24e-5, 1.53e-5) got code 1 instead of 2.)
-Encoder::Encoder(const ShadeParams& p) : m_reinhard(p.tone_map == ToneMap::reinhard), m_start(kBuckets) {
+// single comparison finishes the rounding (checked here). The threshold's low 16 bits
+// share the bucket's entry with the code, so one lookup per value does. (The table of
+// 2^16 equal buckets of [0, 1] used before had t_0 and t_1 of gamma 2.2, 1.1e-6 and
+// 1.24e-5, in one bucket, so v in [1.24e-5, 1.53e-5) got code 1 instead of 2.)
+Encoder::Encoder(const ShadeParams& p) : m_reinhard(p.tone_map == ToneMap::reinhard), m_table(kBuckets) {
+  float threshold[256];
   for (int j = 0; j < 255; ++j) {
     const double e = (j + 0.5) / 255.0;
-    m_threshold[j] = float(p.transfer == Transfer::srgb ? srgb_decode(float(e)) : std::pow(e, 2.2));
+    threshold[j] = float(p.transfer == Transfer::srgb ? srgb_decode(float(e)) : std::pow(e, 2.2));
   }
-  m_threshold[255] = std::numeric_limits<float>::infinity();
+  threshold[255] = std::numeric_limits<float>::infinity();
   auto bucket_start = [](int b) {
     const std::int32_t bits = (b + kBucketBase) << 16;
     float lo;
@@ -40,13 +42,17 @@ Encoder::Encoder(const ShadeParams& p) : m_reinhard(p.tone_map == ToneMap::reinh
   int code = 0;
   for (int b = 0; b < kBuckets; ++b) {
     const float lo = bucket_start(b), hi = b + 1 < kBuckets ? bucket_start(b + 1) : 1.0f;
-    while (code < 255 && m_threshold[code] <= lo) ++code;
-    m_start[std::size_t(b)] = code;
-#ifndef NDEBUG
-    if (code + 1 < 255 && m_threshold[code + 1] < hi) throw std::logic_error("Encoder: two thresholds in one bucket");
-#else
-    (void)hi;
-#endif
+    while (code < 255 && threshold[code] <= lo) ++code;
+    std::int32_t low = kNoThreshold;
+    if (threshold[code] < hi) {
+      // Bucket 0 also holds everything below 2^-30, whose high bits differ.
+      if (b == 0) throw std::logic_error("Encoder: a threshold below 2^-30");
+      std::int32_t bits;
+      std::memcpy(&bits, &threshold[code], sizeof bits);
+      low = bits & 0xffff;
+    }
+    if (code + 1 < 255 && threshold[code + 1] < hi) throw std::logic_error("Encoder: two thresholds in one bucket");
+    m_table[std::size_t(b)] = code | (low << 8);
   }
 }
 
@@ -57,8 +63,8 @@ std::uint8_t Encoder::operator()(float v) const {
   std::int32_t bits;
   std::memcpy(&bits, &v, sizeof bits);
   const int b = (bits >> 16) - kBucketBase;
-  const int code = m_start[std::size_t(b > 0 ? b : 0)];
-  return static_cast<std::uint8_t>(code + (m_threshold[code] <= v ? 1 : 0));
+  const std::int32_t e = m_table[std::size_t(b > 0 ? b : 0)];
+  return static_cast<std::uint8_t>((e & 255) + ((bits & 0xffff) >= (e >> 8) ? 1 : 0));
 }
 
 namespace {

@@ -20,16 +20,18 @@ class Encoder {
   explicit Encoder(const ShadeParams& p);
   std::uint8_t operator()(float v) const;
 
-  // The tables, for the shading kernels (which do the same per lane): code k is
-  // start[bucket(v)] plus one where threshold[k] <= v.
+  // The table, for the shading kernels (which do the same per lane): entry e of
+  // bucket(v) holds the code at the bucket's start in bits 0-7 and, above, the low 16 bits
+  // of the one threshold inside the bucket (kNoThreshold if none): the code of v is
+  // (e & 255) plus one where (bits(v) & 0xffff) >= e >> 8 (in one bucket, v and the
+  // threshold share their high 16 bits, so comparing the low ones compares the floats).
+  static constexpr std::int32_t kNoThreshold = 0x10000;
   bool reinhard() const { return m_reinhard; }
-  const float* threshold() const { return m_threshold; }
-  const std::int32_t* start() const { return m_start.data(); }
+  const std::int32_t* table() const { return m_table.data(); }
 
  private:
-  float m_threshold[256];
   bool m_reinhard;
-  std::vector<std::int32_t> m_start;
+  std::vector<std::int32_t> m_table;
 };
 
 // A texture as the shading kernels sample it: per level its size and the offset of its

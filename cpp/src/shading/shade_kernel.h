@@ -248,9 +248,11 @@ struct ShadeSpan {
     if (e.reinhard()) v = v / (one + v);
     const vm saturated = !(v < one);
     v = simd::select(saturated, zero, v);
-    const vi bucket = simd::shift_right<16>(simd::as_int(v)) - vi::broadcast(shading::detail::Encoder::kBucketBase);
-    const vi code = simd::gather(e.start(), simd::max(bucket, vi::broadcast(0)));
-    const vm up = simd::gather(e.threshold(), code) <= v;
+    const vi bits = simd::as_int(v);
+    const vi bucket = simd::shift_right<16>(bits) - vi::broadcast(shading::detail::Encoder::kBucketBase);
+    const vi entry = simd::gather(e.table(), simd::max(bucket, vi::broadcast(0)));
+    const vi code = entry & vi::broadcast(255);
+    const vm up = (bits & vi::broadcast(0xffff)) > simd::shift_right<8>(entry) - vi::broadcast(1);  // low >= threshold's
     return simd::select(saturated, vi::broadcast(255), simd::select(up, code + vi::broadcast(1), code));
   }
 
