@@ -17,6 +17,8 @@
 #include <tbb/parallel_reduce.h>
 #include <tbb/task_arena.h>
 
+#include <emmintrin.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -156,16 +158,36 @@ void Rasterizer::shade(const ShadeParams& p) {
   });
 }
 
+namespace {
+// p[0, n) = the 32-bit pattern `bits`, with non-temporal stores where 16-byte aligned: a
+// clear writes every buffer whole (41 MB at 1920 x 1080) and reads none of it, so its
+// lines need not be fetched first (half the memory traffic of ordinary stores).
+void stream_fill(void* p, std::size_t n, std::uint32_t bits) {
+  auto* w = static_cast<std::uint32_t*>(p);
+  std::size_t i = 0;
+  for (; i < n && (reinterpret_cast<std::uintptr_t>(w + i) & 15) != 0; ++i) w[i] = bits;
+  const __m128i v = _mm_set1_epi32(static_cast<int>(bits));
+  for (; i + 4 <= n; i += 4) _mm_stream_si128(reinterpret_cast<__m128i*>(w + i), v);
+  for (; i < n; ++i) w[i] = bits;
+  _mm_sfence();  // the streamed stores are visible before the caller's join
+}
+std::uint32_t bits_of(float f) {
+  std::uint32_t u;
+  std::memcpy(&u, &f, sizeof u);
+  return u;
+}
+}  // namespace
+
 void Rasterizer::clear(float depth) {
   Impl& s = *m_impl;
   std::lock_guard<std::mutex> lock(s.mutex);
   const std::size_t n = s.depth.size();
   s.arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 16), [&](const tbb::blocked_range<std::size_t>& r) {
-      std::fill(s.depth.begin() + r.begin(), s.depth.begin() + r.end(), depth);
-      std::fill(s.triangle_id.begin() + r.begin(), s.triangle_id.begin() + r.end(), -1);
-      std::fill(s.draw_id.begin() + r.begin(), s.draw_id.begin() + r.end(), -1);
-      std::fill(s.barycentrics.begin() + 2 * r.begin(), s.barycentrics.begin() + 2 * r.end(), 0.0f);
+      stream_fill(s.depth.data() + r.begin(), r.size(), bits_of(depth));
+      stream_fill(s.triangle_id.data() + r.begin(), r.size(), 0xffffffffu);
+      stream_fill(s.draw_id.data() + r.begin(), r.size(), 0xffffffffu);
+      stream_fill(s.barycentrics.data() + 2 * r.begin(), 2 * r.size(), 0u);
     });
   });
   std::fill(s.block_min.begin(), s.block_min.end(), depth);
