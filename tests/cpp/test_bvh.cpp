@@ -208,6 +208,70 @@ TEST(Bvh, BinCountAndLeafSizeAreHonoured) {
   check_invariants(b2, same_boxes, kDefaultMaxLeafSize);
 }
 
+// The SAH cost of the tree a top-down builder makes when every node takes the best of
+// all splits of its set in two (A_L N_L + A_R N_R, in double), with the seed's leaf rule;
+// normalised by the root's area as BvhStats::sah_cost. Brute force over subsets.
+double best_split_tree_cost(const std::vector<Aabb>& boxes, const std::vector<int>& set, const BuildOptions& o,
+                            double root_area) {
+  auto half = [](const Aabb& b) {
+    const double dx = double(b.hi.x) - b.lo.x, dy = double(b.hi.y) - b.lo.y, dz = double(b.hi.z) - b.lo.z;
+    return dx * dy + dy * dz + dz * dx;
+  };
+  auto bound = [&](const std::vector<int>& s) {
+    Aabb b;
+    for (int i : s) b = merge(b, boxes[i]);
+    return b;
+  };
+  const std::size_t n = set.size();
+  const double a = half(bound(set));
+  const double leaf = a / root_area * double(n) * o.intersection_cost;
+  if (n == 1) return leaf;
+  double best = kInf;
+  std::vector<int> best_l, best_r;
+  for (unsigned m = 1; m + 1 < (1u << n); ++m) {
+    std::vector<int> l, r;
+    for (std::size_t i = 0; i < n; ++i) (m >> i & 1 ? l : r).push_back(set[i]);
+    const double metric = half(bound(l)) * double(l.size()) + half(bound(r)) * double(r.size());
+    if (metric < best) best = metric, best_l = l, best_r = r;
+  }
+  const bool fits = n <= std::size_t(o.max_leaf_size);
+  if (fits && !(o.traversal_cost * a + o.intersection_cost * best < o.intersection_cost * double(n) * a)) return leaf;
+  return a / root_area * o.traversal_cost + best_split_tree_cost(boxes, best_l, o, root_area) +
+         best_split_tree_cost(boxes, best_r, o, root_area);
+}
+
+TEST(Bvh, SmallSetsTakeTheBestOfAllSplits) {
+  // Up to 4 primitives the binned builder scores every split of the set (build_exact).
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<float> pos(-1, 1), size(0.01f, 3.0f);
+  const float traversal[3] = {0.25f, 1.0f, 4.0f};
+  std::size_t split_roots = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const std::size_t n = 2 + trial % 3;
+    std::vector<Aabb> boxes;
+    for (std::size_t i = 0; i < n; ++i) {
+      const float x = pos(rng), y = pos(rng), z = pos(rng);
+      boxes.push_back(box(x, y, z, x + size(rng), y + size(rng), z + size(rng)));
+    }
+    BuildOptions o;
+    o.max_leaf_size = 1 + trial % 4;
+    o.traversal_cost = traversal[trial / 3 % 3];
+    const Bvh bvh = Bvh::build({boxes.data(), boxes.size()}, o);
+    check_invariants(bvh, boxes, o.max_leaf_size);
+    std::vector<int> all(n);
+    for (std::size_t i = 0; i < n; ++i) all[i] = int(i);
+    Aabb root;
+    for (const Aabb& b : boxes) root = merge(root, b);
+    const double a = surface_area(root) / 2;
+    const double want = best_split_tree_cost(boxes, all, o, a);
+    ASSERT_NEAR(bvh.stats().sah_cost, want, 1e-6 * want) << "trial " << trial;
+    split_roots += !bvh.nodes()[0].is_leaf();
+  }
+  std::printf("small sets: %zu of 3000 roots split\n", split_roots);
+  EXPECT_GT(split_roots, 1000u);  // both outcomes of the leaf rule are exercised
+  EXPECT_LT(split_roots, 2800u);
+}
+
 TEST(Bvh, RefitEqualsBruteForceAndRebuildBounds) {
   Soup soup = random_soup(5000, 11);
   BuildOptions o;

@@ -65,11 +65,6 @@ struct Bounds {
   void add(V4 l, V4 h, V4 c) { lo = vmin(lo, l), hi = vmax(hi, h), clo = vmin(clo, c), chi = vmax(chi, c); }
   void add(const PrimRef& r) { add(r.lo3(), r.hi, r.centroid()); }
   void merge(const Bounds& o) { lo = vmin(lo, o.lo), hi = vmax(hi, o.hi), clo = vmin(clo, o.clo), chi = vmax(chi, o.chi); }
-  static Bounds of(const PrimRef& r) {
-    Bounds b;
-    b.add(r);
-    return b;
-  }
   Aabb box() const { return {{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}}; }
 };
 
@@ -156,6 +151,12 @@ struct Bins {
 
 // Nodes this small bin without clearing every bin first: only the bins they fall into.
 constexpr std::uint32_t kSmallNode = 32;
+// Subtrees of at most this many references score every split of their set instead of
+// binning (build_exact): 2^(n-1) - 1 splits from 2^n - 1 subset boxes. On S1 nearly half
+// of the interior nodes hold 3 or 4 triangles; callgrind counts for the whole build:
+// 3.96 G instructions binning them all, 3.73 G with this at 4, 3.76 G at 5, 3.79 G at 6
+// (benchmarks/RESULTS.md, branch build).
+constexpr std::uint32_t kExactNode = 4;
 
 struct Split {
   int axis = -1;
@@ -333,7 +334,7 @@ class BinnedBuilder {
     const std::uint32_t n = end - begin;
     const BuildOptions& o = m_s.options;
     if (n == 1) return make_leaf(node, begin, end, b);
-    if (n == 2 && depth < kMaxSahDepth) return split_pair(node, begin, b);
+    if (n <= kExactNode && depth + int(n) <= kMaxSahDepth) return build_exact(node, begin, n, b.lo, b.hi);
     Bounds left, right;
     std::uint32_t mid = 0;
     if (depth < kMaxSahDepth) {
@@ -362,28 +363,52 @@ class BinnedBuilder {
     }
   }
 
-  // A node of two, as find_split and partition would treat it without binning: the
-  // bins of two centroids that differ on an axis are 0 and bins - 1 (the extent times
-  // bins / extent rounds to within an ulp of bins), so every axis that separates them
-  // offers the same split, and the first one is taken with the lower centroid left.
-  void split_pair(std::uint32_t node, std::uint32_t begin, const Bounds& b) {
+  // A subtree of at most kExactNode references, whose box is (lo, hi): each node takes
+  // the best of all 2^(n-1) - 1 ways to split its set in two (no bins, no sweep, no
+  // partition pass), by the same A_L N_L + A_R N_R and the same leaf rule as the binned
+  // nodes. The boxes of every subset are built once per node from smaller ones.
+  void build_exact(std::uint32_t node, std::uint32_t begin, std::uint32_t n, V4 lo, V4 hi) {
     const BuildOptions& o = m_s.options;
-    PrimRef* p = m_refs.get() + begin;
-    int axis = 0;
-    while (axis < 3 && !(b.chi[axis] - b.clo[axis] > 0)) ++axis;
-    const bool fits = o.max_leaf_size >= 2;
-    if (axis < 3) {
-      const double cost = o.traversal_cost * half_area(b.lo, b.hi) +
-                          o.intersection_cost * (half_area(p[0].lo3(), p[0].hi) + half_area(p[1].lo3(), p[1].hi));
-      if (fits && !(cost < o.intersection_cost * 2.0 * half_area(b.lo, b.hi))) return make_leaf(node, begin, begin + 2, b);
-      if (p[1].centroid()[axis] < p[0].centroid()[axis]) std::swap(p[0], p[1]);
-    } else if (fits) {
-      return make_leaf(node, begin, begin + 2, b);
+    const Aabb box{{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}};
+    if (n == 1) {
+      m_s.nodes[node] = BvhNode{box, begin, 1};
+      return;
     }
+    PrimRef* p = m_refs.get() + begin;
+    constexpr std::uint32_t kSubsets = 1u << kExactNode;
+    constexpr float kCount[kSubsets] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};  // members
+    V4 sub_lo[kSubsets], sub_hi[kSubsets];
+    float area[kSubsets];
+    const std::uint32_t all = (1u << n) - 1;
+    sub_lo[0] = splat(kInf), sub_hi[0] = splat(-kInf);
+    for (std::uint32_t set = 1; set <= all; ++set) {  // a set = a smaller set + its lowest member
+      const PrimRef& r = p[__builtin_ctz(set)];
+      sub_lo[set] = vmin(sub_lo[set & (set - 1)], r.lo3()), sub_hi[set] = vmax(sub_hi[set & (set - 1)], r.hi);
+      area[set] = half_area_f(sub_lo[set], sub_hi[set]);
+    }
+    float best = kInf;
+    std::uint32_t left = 0;
+    for (std::uint32_t set = 1; set < (1u << (n - 1)); ++set) {  // the last member always goes right
+      const float metric = area[set] * kCount[set] + area[all ^ set] * kCount[all ^ set];
+      if (metric < best) best = metric, left = set;
+    }
+    const double a = half_area(lo, hi);
+    const bool fits = n <= static_cast<std::uint32_t>(o.max_leaf_size);
+    if (fits && !(o.traversal_cost * a + o.intersection_cost * double(best) < o.intersection_cost * double(n) * a)) {
+      m_s.nodes[node] = BvhNode{box, begin, n};
+      return;
+    }
+    PrimRef sorted[kExactNode];  // the left set first, each side in its current order
+    std::uint32_t k = 0;
+    for (std::uint32_t i = 0; i < n; ++i)
+      if (left >> i & 1) sorted[k++] = p[i];
+    for (std::uint32_t i = 0, j = k; i < n; ++i)
+      if (!(left >> i & 1)) sorted[j++] = p[i];
+    std::copy(sorted, sorted + n, p);
     const std::uint32_t child = m_s.allocate_pair();
-    m_s.nodes[node] = BvhNode{b.box(), child, 0};
-    m_s.nodes[child] = BvhNode{Bounds::of(p[0]).box(), begin, 1};
-    m_s.nodes[child + 1] = BvhNode{Bounds::of(p[1]).box(), begin + 1, 1};
+    m_s.nodes[node] = BvhNode{box, child, 0};
+    build_exact(child, begin, k, sub_lo[left], sub_hi[left]);
+    build_exact(child + 1, begin + k, n - k, sub_lo[all ^ left], sub_hi[all ^ left]);
   }
 
   void make_leaf(std::uint32_t node, std::uint32_t begin, std::uint32_t end, const Bounds& b) {
