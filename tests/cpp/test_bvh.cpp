@@ -193,6 +193,24 @@ TEST(Bvh, InvariantsAndSweepQuality) {
   EXPECT_GT(cost[1], cost[0] * 0.85);
 }
 
+TEST(Bvh, ManyBinsApproachTheSweep) {
+  // More than 64 bins take the heap-allocated bin sets; 256 bins land within a small
+  // fraction of the full sweep's cost (16 bins: within 1%, InvariantsAndSweepQuality).
+  const auto boxes = random_soup(20000, 9).boxes();
+  BuildOptions o;
+  o.method = BuildMethod::sweep;
+  const double sweep = Bvh::build({boxes.data(), boxes.size()}, o).stats().sah_cost;
+  o.method = BuildMethod::binned;
+  for (int bins : {65, 256}) {
+    o.bins = bins;
+    const Bvh bvh = Bvh::build({boxes.data(), boxes.size()}, o);
+    check_invariants(bvh, boxes, o.max_leaf_size);
+    std::printf("SAH cost, 20000 random triangles: binned(%d) %.3f sweep %.3f\n", bins, bvh.stats().sah_cost, sweep);
+    EXPECT_LE(bvh.stats().sah_cost, sweep * 1.005);
+    EXPECT_GE(bvh.stats().sah_cost, sweep * 0.99);
+  }
+}
+
 TEST(Bvh, BinCountAndLeafSizeAreHonoured) {
   const auto boxes = random_soup(3000, 3).boxes();
   BuildOptions o;

@@ -98,23 +98,34 @@ struct BinMap {
   V4i bin(V4 c) const { return __builtin_convertvector(vmax(vmin((c - lo) * scale, top), splat(0.0f)), V4i); }
 };
 
-// Per axis, Cap bins (the first `bins` used) and the set of non-empty ones as a bit mask.
+// Per axis, Cap bins (the first `bins` used) and the set of non-empty ones as a bit mask
+// (kept only by small nodes, which clear just the bins they use). A bin's counts of
+// the three axes are one vector (lane = axis), for the sweep of all axes at once.
 template <int Cap>
 struct Bins {
   static constexpr int kWords = Cap / 64;
   V4 lo[3][Cap], hi[3][Cap];
-  std::uint32_t count[3][Cap];
+  std::uint32_t count[Cap][4];
   std::uint64_t used[3][kWords];
 
-  void clear_bin(int a, int k) { lo[a][k] = splat(kInf), hi[a][k] = splat(-kInf), count[a][k] = 0; }
+  V4i counts(int k) const {
+    V4i c;
+    std::memcpy(&c, count[k], sizeof c);
+    return c;
+  }
+  void clear_bin(int a, int k) { lo[a][k] = splat(kInf), hi[a][k] = splat(-kInf), count[k][a] = 0; }
   void clear(int bins) {
     for (int a = 0; a < 3; ++a)
       for (int k = 0; k < bins; ++k) clear_bin(a, k);
   }
   void add(V4i b, V4 l, V4 h) {
+    const V4i offset = b << 4;  // bytes from bin 0, for all axes at once (16 = sizeof(V4) = sizeof count[0])
     for (int a = 0; a < 3; ++a) {
-      lo[a][b[a]] = vmin(lo[a][b[a]], l), hi[a][b[a]] = vmax(hi[a][b[a]], h);
-      ++count[a][b[a]];
+      const std::uint32_t o = std::uint32_t(offset[a]);
+      V4& bin_lo = *reinterpret_cast<V4*>(reinterpret_cast<char*>(lo[a]) + o);
+      V4& bin_hi = *reinterpret_cast<V4*>(reinterpret_cast<char*>(hi[a]) + o);
+      bin_lo = vmin(bin_lo, l), bin_hi = vmax(bin_hi, h);
+      ++*reinterpret_cast<std::uint32_t*>(reinterpret_cast<char*>(count) + o + 4 * a);
     }
   }
   // Two sets taking alternate references, so that runs of neighbours falling into the
@@ -132,13 +143,7 @@ struct Bins {
   void merge(const Bins& o, int bins) {
     for (int a = 0; a < 3; ++a)
       for (int k = 0; k < bins; ++k)
-        lo[a][k] = vmin(lo[a][k], o.lo[a][k]), hi[a][k] = vmax(hi[a][k], o.hi[a][k]), count[a][k] += o.count[a][k];
-  }
-  void mark_used(int bins) {
-    std::memset(used, 0, sizeof used);
-    for (int a = 0; a < 3; ++a)
-      for (int k = 0; k < bins; ++k)
-        if (count[a][k] != 0) used[a][k / 64] |= std::uint64_t(1) << (k % 64);
+        lo[a][k] = vmin(lo[a][k], o.lo[a][k]), hi[a][k] = vmax(hi[a][k], o.hi[a][k]), count[k][a] += o.count[k][a];
   }
   // The non-empty bins of `axis`, ascending; returns how many.
   int used_bins(int axis, std::uint8_t* out) const {
@@ -150,7 +155,7 @@ struct Bins {
 };
 
 // Nodes this small bin without clearing every bin first: only the bins they fall into.
-constexpr std::uint32_t kSmallNode = 32;
+constexpr std::uint32_t kSmallNode = 16;
 // Subtrees of at most this many references score every split of their set instead of
 // binning (build_exact): 2^(n-1) - 1 splits from 2^n - 1 subset boxes. On S1 nearly half
 // of the interior nodes hold 3 or 4 triangles; callgrind counts for the whole build:
@@ -239,7 +244,6 @@ class BinnedBuilder {
       });
       for (const Bins<Cap>& p : part) bins.merge(p, nb);
     }
-    bins.mark_used(nb);
   }
 
   // The best plane of one axis by A_L N_L + A_R N_R (in float: it only ranks the planes
@@ -255,16 +259,59 @@ class BinnedBuilder {
     std::uint32_t cnt = 0;
     for (int j = m - 1; j > 0; --j) {  // right side: bins e[j] ..
       lo = vmin(lo, bins.lo[axis][e[j]]), hi = vmax(hi, bins.hi[axis][e[j]]);
-      cnt += bins.count[axis][e[j]];
+      cnt += bins.count[e[j]][axis];
       right_area[j] = half_area_f(lo, hi), right_count[j] = float(cnt);
     }
     lo = splat(kInf), hi = splat(-kInf), cnt = 0;
     for (int j = 0; j + 1 < m; ++j) {  // left side: bins .. e[j], the plane e[j] + 1
       lo = vmin(lo, bins.lo[axis][e[j]]), hi = vmax(hi, bins.hi[axis][e[j]]);
-      cnt += bins.count[axis][e[j]];
+      cnt += bins.count[e[j]][axis];
       const float metric = half_area_f(lo, hi) * float(cnt) + right_area[j + 1] * right_count[j + 1];
       if (metric < best.metric) best = {axis, e[j] + 1, metric};
     }
+  }
+
+  // The same choice as sweep_axis on each axis, with the three axes in the lanes of one
+  // vector and every plane scored, for nodes that clear and fill all bins: a plane after
+  // an empty bin repeats its predecessor's metric (not taken: the first of equal ones
+  // wins), a plane with an empty side scores inf * 0 = NaN (never taken), and each
+  // lane's arithmetic is half_area_f's, so the metrics are bit for bit sweep_axis'.
+  template <int Cap>
+  void sweep_all_axes(const Bins<Cap>& bins, const BinMap& map, Split& best) const {
+    const int nb = m_s.options.bins;
+    V4 right_area[Cap], right_count[Cap];
+    V4 lo[3], hi[3];
+    auto areas = [&]() {  // half_area_f of the boxes (lo[a], hi[a]) in lane a
+      V4 p[3];
+      for (int a = 0; a < 3; ++a) {
+        const V4 d = hi[a] - lo[a];
+        p[a] = d * __builtin_shufflevector(d, d, 1, 2, 0, 3);
+      }
+      const V4 xy = __builtin_shufflevector(p[0], p[1], 0, 4, 1, 5), z = __builtin_shufflevector(p[0], p[1], 2, 6, 2, 6);
+      return (__builtin_shufflevector(xy, p[2], 0, 1, 4, 4) + __builtin_shufflevector(xy, p[2], 2, 3, 5, 5)) +
+             __builtin_shufflevector(z, p[2], 0, 1, 6, 6);
+    };
+    for (int a = 0; a < 3; ++a) lo[a] = splat(kInf), hi[a] = splat(-kInf);
+    V4i cnt = V4i{0, 0, 0, 0};
+    for (int k = nb - 1; k > 0; --k) {  // right side: bins k ..
+      for (int a = 0; a < 3; ++a) lo[a] = vmin(lo[a], bins.lo[a][k]), hi[a] = vmax(hi[a], bins.hi[a][k]);
+      cnt += bins.counts(k);
+      right_area[k] = areas(), right_count[k] = __builtin_convertvector(cnt, V4);
+    }
+    for (int a = 0; a < 3; ++a) lo[a] = splat(kInf), hi[a] = splat(-kInf);
+    cnt = V4i{0, 0, 0, 0};
+    V4 best_metric = splat(kInf);
+    V4i best_plane = V4i{0, 0, 0, 0};
+    for (int k = 1; k < nb; ++k) {  // left side: bins .. k - 1, the plane k
+      for (int a = 0; a < 3; ++a) lo[a] = vmin(lo[a], bins.lo[a][k - 1]), hi[a] = vmax(hi[a], bins.hi[a][k - 1]);
+      cnt += bins.counts(k - 1);
+      const V4 metric = areas() * __builtin_convertvector(cnt, V4) + right_area[k] * right_count[k];
+      const V4i better = metric < best_metric;
+      best_metric = better ? metric : best_metric;
+      best_plane = better ? V4i{k, k, k, k} : best_plane;
+    }
+    for (int axis = 0; axis < 3; ++axis)
+      if (map.splits(axis) && best_metric[axis] < best.metric) best = {axis, best_plane[axis], best_metric[axis]};
   }
 
   template <int Cap>
@@ -272,8 +319,12 @@ class BinnedBuilder {
                       const BinMap& map) const {
     bin(begin, end, map, bins);
     Split best;
-    for (int axis = 0; axis < 3; ++axis)
-      if (map.splits(axis)) sweep_axis(bins, axis, best);
+    if (Cap == 64 && end - begin <= kSmallNode) {
+      for (int axis = 0; axis < 3; ++axis)
+        if (map.splits(axis)) sweep_axis(bins, axis, best);
+    } else {
+      sweep_all_axes(bins, map, best);
+    }
     const BuildOptions& o = m_s.options;
     best.cost = o.traversal_cost * half_area(b.lo, b.hi) + o.intersection_cost * double(best.metric);
     return best;
