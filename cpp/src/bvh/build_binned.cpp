@@ -346,9 +346,21 @@ class BinnedBuilder {
   // classified once) and accumulates both sides' bounds. Returns the first on the right.
   std::uint32_t partition(std::uint32_t begin, std::uint32_t end, const BinMap& map, const Split& s,
                           Bounds& left, Bounds& right) {
+    switch (s.axis) {
+      case 0: return partition_on<0>(begin, end, map, s.plane, left, right);
+      case 1: return partition_on<1>(begin, end, map, s.plane, left, right);
+      default: return partition_on<2>(begin, end, map, s.plane, left, right);
+    }
+  }
+  // The axis as a constant, so that its lane is taken in a register; the bounds are
+  // accumulated in locals, which the swaps through m_refs cannot alias.
+  template <int Axis>
+  std::uint32_t partition_on(std::uint32_t begin, std::uint32_t end, const BinMap& map, int plane, Bounds& left_out,
+                             Bounds& right_out) {
     PrimRef* l = m_refs.get() + begin;
     PrimRef* r = m_refs.get() + end;
-    auto goes_left = [&](const PrimRef& p) { return map.bin(p.centroid())[s.axis] < s.plane; };
+    Bounds left, right;
+    auto goes_left = [&](const PrimRef& p) { return map.bin(p.centroid())[Axis] < plane; };
     for (;;) {
       while (l < r && goes_left(*l)) left.add(*l++);
       while (l < r && !goes_left(r[-1])) right.add(*--r);
@@ -357,6 +369,7 @@ class BinnedBuilder {
       left.add(*l++);
       right.add(*r);
     }
+    left_out = left, right_out = right;
     return std::uint32_t(l - m_refs.get());
   }
 
