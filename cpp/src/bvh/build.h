@@ -12,7 +12,27 @@
 #include <cstdint>
 #include <vector>
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 namespace gfxcore::detail {
+
+// Asks for transparent huge pages on [p, p + bytes) before it is first written: the
+// builders' arrays are tens of MB of fresh memory, faulted in one 4 KB page at a time
+// otherwise (S1: 34 K faults and about 40 ms of system time per build; 1.7 K faults and
+// about 15 ms with the hint, where THP is in "madvise" mode). A hint only: without it
+// (or off Linux) the memory is the same, in small pages.
+inline void advise_huge_pages(void* p, std::size_t bytes) {
+#if defined(MADV_HUGEPAGE)
+  constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20;
+  const std::uintptr_t first = (reinterpret_cast<std::uintptr_t>(p) + kHuge - 1) & ~(kHuge - 1);
+  const std::uintptr_t last = (reinterpret_cast<std::uintptr_t>(p) + bytes) & ~(kHuge - 1);
+  if (last > first) (void)madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+#else
+  (void)p, (void)bytes;
+#endif
+}
 
 // Below this depth splits follow the SAH; deeper nodes split at the object median of
 // their widest centroid axis, so a tree is at most kMaxSahDepth + 32 levels deep

@@ -182,6 +182,7 @@ class BinnedBuilder {
   void run() {
     const std::size_t n = m_s.boxes.size();
     m_refs.reset(new PrimRef[n]);  // default-initialised: written once below, never zeroed
+    advise_huge_pages(m_refs.get(), n * sizeof(PrimRef));
     const Bounds root = make_refs();
     recurse(0, 0, std::uint32_t(n), root, 1);
     m_prims.resize(n);

@@ -82,10 +82,14 @@ Bvh Bvh::build(StridedView<const Aabb> prim_bounds, const BuildOptions& options)
   std::allocator<BvhNode> alloc;
   const std::unique_ptr<BvhNode, std::function<void(BvhNode*)>> nodes(
       alloc.allocate(2 * n - 1), [&](BvhNode* p) { alloc.deallocate(p, 2 * n - 1); });
+  detail::advise_huge_pages(nodes.get(), (2 * n - 1) * sizeof(BvhNode));
   detail::BuildState state(options, prim_bounds, nodes.get());
   if (options.method == BuildMethod::sweep) detail::build_sweep(state, bvh.m_prims);
   else detail::build_binned(state, bvh.m_prims);
-  bvh.m_nodes.assign(nodes.get(), nodes.get() + state.next_node.load());
+  const std::size_t count = state.next_node.load();
+  bvh.m_nodes.reserve(count);
+  detail::advise_huge_pages(bvh.m_nodes.data(), count * sizeof(BvhNode));
+  bvh.m_nodes.assign(nodes.get(), nodes.get() + count);
   return bvh;
 }
 
