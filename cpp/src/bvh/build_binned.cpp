@@ -128,17 +128,19 @@ struct Bins {
       ++*reinterpret_cast<std::uint32_t*>(reinterpret_cast<char*>(count) + o + 4 * a);
     }
   }
-  // Two sets taking alternate references, so that runs of neighbours falling into the
-  // same bins do not chain every update through the previous one's store.
-  void add_interleaved(const PrimRef* refs, std::size_t n, const BinMap& map, Bins& other, int bins) {
-    other.clear(bins);
+  // 1 + Others sets taking references in turn, so that runs of neighbours falling into
+  // the same bins do not chain every update through the previous one's store.
+  template <int Others>
+  void add_interleaved(const PrimRef* refs, std::size_t n, const BinMap& map, Bins (&other)[Others], int bins) {
+    for (Bins& o : other) o.clear(bins);
     std::size_t i = 0;
-    for (; i + 1 < n; i += 2) {
+    for (; i + Others < n; i += Others + 1) {
       add(map.bin(refs[i].centroid()), refs[i].lo3(), refs[i].hi);
-      other.add(map.bin(refs[i + 1].centroid()), refs[i + 1].lo3(), refs[i + 1].hi);
+      for (int j = 0; j < Others; ++j)
+        other[j].add(map.bin(refs[i + 1 + j].centroid()), refs[i + 1 + j].lo3(), refs[i + 1 + j].hi);
     }
-    if (i < n) add(map.bin(refs[i].centroid()), refs[i].lo3(), refs[i].hi);
-    merge(other, bins);
+    for (; i < n; ++i) add(map.bin(refs[i].centroid()), refs[i].lo3(), refs[i].hi);
+    for (const Bins& o : other) merge(o, bins);
   }
   void merge(const Bins& o, int bins) {
     for (int a = 0; a < 3; ++a)
@@ -172,6 +174,8 @@ struct Split {
   double cost = std::numeric_limits<double>::infinity();
 };
 
+// Runs at least this long bin into four sets in turn instead of two.
+constexpr std::size_t kManySets = 1024;
 // Runs at least this long are binned in parallel chunks of at least half of it.
 constexpr std::size_t kParallelBinning = std::size_t(1) << 16;
 
@@ -231,8 +235,13 @@ class BinnedBuilder {
     }
     bins.clear(nb);
     if (n < kParallelBinning) {
-      Bins<Cap> odd;
-      bins.add_interleaved(refs, n, map, odd, nb);
+      if (n < kManySets) {
+        Bins<Cap> other[1];
+        bins.add_interleaved(refs, n, map, other, nb);
+      } else {
+        Bins<Cap> other[3];
+        bins.add_interleaved(refs, n, map, other, nb);
+      }
     } else {
       const std::size_t chunks = std::min<std::size_t>(n / (kParallelBinning / 2),
                                                        4 * std::size_t(tbb::this_task_arena::max_concurrency()));
@@ -240,8 +249,8 @@ class BinnedBuilder {
       tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
         part[c].clear(nb);
         const std::size_t first = n * c / chunks, last = n * (c + 1) / chunks;
-        Bins<Cap> odd;
-        part[c].add_interleaved(refs + first, last - first, map, odd, nb);
+        Bins<Cap> other[3];
+        part[c].add_interleaved(refs + first, last - first, map, other, nb);
       });
       for (const Bins<Cap>& p : part) bins.merge(p, nb);
     }
