@@ -14,6 +14,7 @@
 #include <memory>
 #include <random>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 using namespace gfxcore;
@@ -317,6 +318,31 @@ TEST(Bvh, RefitEqualsBruteForceAndRebuildBounds) {
   }
   EXPECT_TRUE(same(bvh.bounds(), Bvh::build({moved.data(), moved.size()}, o).bounds()));
   EXPECT_THROW(bvh.refit({moved.data(), 10}), std::invalid_argument);
+}
+
+TEST(Bvh, TheFirstBadBoxIsReported) {
+  // The binned builder checks the boxes while it copies them, in parallel chunks; the
+  // sweep checks them first. Both name the lowest bad index.
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (BuildMethod m : {BuildMethod::binned, BuildMethod::sweep}) {
+    for (int kind = 0; kind < 4; ++kind) {
+      std::vector<Aabb> boxes = random_soup(20000, 5).boxes();
+      Aabb& bad = boxes[13001];
+      if (kind == 0) bad.lo.y = nan;
+      if (kind == 1) bad.hi.z = kInf;
+      if (kind == 2) bad.lo.x = -kInf;
+      if (kind == 3) std::swap(bad.lo.x, bad.hi.x);  // empty
+      boxes[17777].hi.x = nan;
+      BuildOptions o;
+      o.method = m;
+      try {
+        (void)Bvh::build({boxes.data(), boxes.size()}, o);
+        ADD_FAILURE() << "no exception, kind " << kind;
+      } catch (const std::invalid_argument& e) {
+        EXPECT_NE(std::string(e.what()).find("primitive 13001 "), std::string::npos) << e.what();
+      }
+    }
+  }
 }
 
 TEST(Bvh, BadInputsThrow) {

@@ -44,12 +44,15 @@ inline constexpr std::size_t kParallelThreshold = 4096;
 
 struct BuildState {
   const BuildOptions& options;
-  StridedView<const Aabb> boxes;        // per primitive (the caller's, validated)
+  StridedView<const Aabb> boxes;        // per primitive (the caller's)
   BvhNode* nodes;                       // room for 2N - 1
   std::atomic<std::uint32_t> next_node{1};
+  // build_binned checks the boxes as it copies them: the lowest index of an empty or
+  // non-finite one (nothing is built then), else N. build_sweep expects checked boxes.
+  std::size_t first_bad;
 
   BuildState(const BuildOptions& o, StridedView<const Aabb> b, BvhNode* n)
-      : options(o), boxes(b), nodes(n) {}
+      : options(o), boxes(b), nodes(n), first_bad(b.size()) {}
   std::uint32_t allocate_pair() { return next_node.fetch_add(2, std::memory_order_relaxed); }
 };
 

@@ -187,8 +187,10 @@ class BinnedBuilder {
     const std::size_t n = m_s.boxes.size();
     m_refs.reset(new PrimRef[n]);  // default-initialised: written once below, never zeroed
     advise_huge_pages(m_refs.get(), n * sizeof(PrimRef));
-    const Bounds root = make_refs();
-    recurse(0, 0, std::uint32_t(n), root, 1);
+    const RootScan root = make_refs();
+    m_s.first_bad = root.first_bad;
+    if (root.first_bad < n) return;  // the caller throws
+    recurse(0, 0, std::uint32_t(n), root.bounds, 1);
     m_prims.resize(n);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
       for (std::size_t i = r.begin(); i < r.end(); ++i) m_prims[i] = m_refs[i].id();
@@ -196,24 +198,37 @@ class BinnedBuilder {
   }
 
  private:
-  // The references in input order, and the root's bounds.
-  Bounds make_refs() {
+  struct RootScan {
+    Bounds bounds;
+    std::size_t first_bad;  // lowest index of an empty or non-finite box, or N
+  };
+
+  // The references in input order, the root's bounds, and the check of every box
+  // (in the same pass: lo <= hi and x - x == 0 on every axis fail for NaN and +-inf).
+  RootScan make_refs() {
+    const std::size_t n = m_s.boxes.size();
     return tbb::parallel_reduce(
-        tbb::blocked_range<std::size_t>(0, m_s.boxes.size(), 4096), Bounds{},
-        [&](const tbb::blocked_range<std::size_t>& r, Bounds b) {
+        tbb::blocked_range<std::size_t>(0, n, 4096), RootScan{Bounds{}, n},
+        [&](const tbb::blocked_range<std::size_t>& r, RootScan scan) {
+          V4i good = V4i{-1, -1, -1, -1};
           for (std::size_t i = r.begin(); i < r.end(); ++i) {
             const Aabb& box = m_s.boxes[i];
             PrimRef& ref = m_refs[i];
             ref.lo = V4{box.lo.x, box.lo.y, box.lo.z, 0.0f};
             ref.hi = V4{box.hi.x, box.hi.y, box.hi.z, 0.0f};
+            good &= (ref.lo <= ref.hi) & (ref.lo - ref.lo == splat(0.0f)) & (ref.hi - ref.hi == splat(0.0f));
             const std::uint32_t id = std::uint32_t(i);
             std::memcpy(reinterpret_cast<char*>(&ref.lo) + 12, &id, sizeof id);
-            b.add(ref);
+            scan.bounds.add(ref);
           }
-          return b;
+          if (!(good[0] & good[1] & good[2]))
+            for (std::size_t i = r.begin(); i < r.end() && i < scan.first_bad; ++i)
+              if (!is_finite(m_s.boxes[i]) || is_empty(m_s.boxes[i])) scan.first_bad = i;
+          return scan;
         },
-        [](Bounds a, const Bounds& b) {
-          a.merge(b);
+        [](RootScan a, const RootScan& b) {
+          a.bounds.merge(b.bounds);
+          a.first_bad = std::min(a.first_bad, b.first_bad);
           return a;
         });
   }

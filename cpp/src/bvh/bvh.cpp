@@ -51,6 +51,11 @@ std::string box_text(const Aabb& b) {
          std::to_string(b.hi.x) + ", " + std::to_string(b.hi.y) + ", " + std::to_string(b.hi.z) + ")]";
 }
 
+[[noreturn]] void throw_bad_box(StridedView<const Aabb> boxes, std::size_t bad, const char* fn) {
+  throw std::invalid_argument(std::string(fn) + ": primitive " + std::to_string(bad) +
+                              " has an empty or non-finite box " + box_text(boxes[bad]));
+}
+
 // In parallel; the first bad box (lowest index) is the one reported.
 void check_boxes(StridedView<const Aabb> boxes, const char* fn) {
   const std::size_t bad = tbb::parallel_reduce(
@@ -61,9 +66,7 @@ void check_boxes(StridedView<const Aabb> boxes, const char* fn) {
         return first;
       },
       [](std::size_t a, std::size_t b) { return std::min(a, b); });
-  if (bad < boxes.size())
-    throw std::invalid_argument(std::string(fn) + ": primitive " + std::to_string(bad) +
-                                " has an empty or non-finite box " + box_text(boxes[bad]));
+  if (bad < boxes.size()) throw_bad_box(boxes, bad, fn);
 }
 
 }  // namespace
@@ -73,7 +76,7 @@ Bvh Bvh::build(StridedView<const Aabb> prim_bounds, const BuildOptions& options)
   const std::size_t n = prim_bounds.size();
   if (n == 0) throw std::invalid_argument("Bvh::build: no primitives");
   if (n > 0x7fffffffu) throw std::invalid_argument("Bvh::build: too many primitives (" + std::to_string(n) + ")");
-  check_boxes(prim_bounds, "Bvh::build");
+  if (options.method == BuildMethod::sweep) check_boxes(prim_bounds, "Bvh::build");  // binned: as it copies them
 
   Bvh bvh;
   bvh.m_options = options;
@@ -86,6 +89,7 @@ Bvh Bvh::build(StridedView<const Aabb> prim_bounds, const BuildOptions& options)
   detail::BuildState state(options, prim_bounds, nodes.get());
   if (options.method == BuildMethod::sweep) detail::build_sweep(state, bvh.m_prims);
   else detail::build_binned(state, bvh.m_prims);
+  if (state.first_bad < n) throw_bad_box(prim_bounds, state.first_bad, "Bvh::build");
   const std::size_t count = state.next_node.load();
   bvh.m_nodes.reserve(count);
   detail::advise_huge_pages(bvh.m_nodes.data(), count * sizeof(BvhNode));
