@@ -378,14 +378,18 @@ class BinnedBuilder {
     }
   }
   // The axis as a constant, so that its lane is taken in a register; the bounds are
-  // accumulated in locals, which the swaps through m_refs cannot alias.
+  // accumulated in locals, which the swaps through m_refs cannot alias. The side test
+  // is map.bin(c)[Axis] < plane without the clamps and the conversion: for v = (c - lo)
+  // scale on that axis, trunc(clamp(v, 0, bins - 1)) < plane exactly when v < plane
+  // (plane is whole, 1 <= plane <= bins - 1; a NaN v goes right in both).
   template <int Axis>
   std::uint32_t partition_on(std::uint32_t begin, std::uint32_t end, const BinMap& map, int plane, Bounds& left_out,
                              Bounds& right_out) {
     PrimRef* l = m_refs.get() + begin;
     PrimRef* r = m_refs.get() + end;
     Bounds left, right;
-    auto goes_left = [&](const PrimRef& p) { return map.bin(p.centroid())[Axis] < plane; };
+    const float lo = map.lo[Axis], scale = map.scale[Axis], limit = float(plane);
+    auto goes_left = [&](const PrimRef& p) { return (p.centroid()[Axis] - lo) * scale < limit; };
     for (;;) {
       while (l < r && goes_left(*l)) left.add(*l++);
       while (l < r && !goes_left(r[-1])) right.add(*--r);
