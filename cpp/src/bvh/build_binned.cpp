@@ -95,7 +95,9 @@ struct BinMap {
   }
   bool splits(int axis) const { return scale[axis] > 0; }
   // Truncating the clamped float equals clamping the truncated integer (top is whole).
-  V4i bin(V4 c) const { return __builtin_convertvector(vmax(vmin((c - lo) * scale, top), splat(0.0f)), V4i); }
+  // Only the node's own centroids are binned: c >= lo exactly (lo is their minimum), so
+  // (c - lo) scale >= 0 and only the top needs a clamp.
+  V4i bin(V4 c) const { return __builtin_convertvector(vmin((c - lo) * scale, top), V4i); }
 };
 
 // Per axis, Cap bins (the first `bins` used) and the set of non-empty ones as a bit mask
