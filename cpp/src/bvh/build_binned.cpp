@@ -23,6 +23,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <cstddef>
 #include <cstring>
 #include <limits>
 #include <memory>
@@ -122,12 +123,12 @@ struct Bins {
   }
   void add(V4i b, V4 l, V4 h) {
     const V4i offset = b << 4;  // bytes from bin 0, for all axes at once (16 = sizeof(V4) = sizeof count[0])
-    for (int a = 0; a < 3; ++a) {
-      const std::uint32_t o = std::uint32_t(offset[a]);
-      V4& bin_lo = *reinterpret_cast<V4*>(reinterpret_cast<char*>(lo[a]) + o);
-      V4& bin_hi = *reinterpret_cast<V4*>(reinterpret_cast<char*>(hi[a]) + o);
+    for (int a = 0; a < 3; ++a) {  // one address, this + offset, and constant displacements
+      char* const cell = reinterpret_cast<char*>(this) + std::uint32_t(offset[a]);
+      V4& bin_lo = *reinterpret_cast<V4*>(cell + offsetof(Bins, lo) + a * sizeof lo[0]);
+      V4& bin_hi = *reinterpret_cast<V4*>(cell + offsetof(Bins, hi) + a * sizeof hi[0]);
       bin_lo = vmin(bin_lo, l), bin_hi = vmax(bin_hi, h);
-      ++*reinterpret_cast<std::uint32_t*>(reinterpret_cast<char*>(count) + o + 4 * a);
+      ++*reinterpret_cast<std::uint32_t*>(cell + offsetof(Bins, count) + 4 * a);
     }
   }
   // 1 + Others sets taking references in turn, so that runs of neighbours falling into
