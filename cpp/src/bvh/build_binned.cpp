@@ -1,7 +1,9 @@
 // Binned SAH builder (Wald, "On fast Construction of SAH-based Bounding Volume
 // Hierarchies", IRT 2007): per node, the centroids are binned into `bins` equal
 // buckets along each axis of the centroid bounds, and the bins - 1 planes between
-// buckets are scored with the SAH from prefix and suffix sweeps over the bins.
+// buckets are scored with the SAH from prefix and suffix sweeps over the bins. Subtrees
+// of at most kExactNode primitives are not binned: each of their nodes takes the best of
+// all splits of its set in two (build_exact).
 //
 // Layout for speed (the structure of Wald's builder and of Embree's): each primitive is
 // a 32-byte reference (its box, with its id in the box's fourth lane), and the
@@ -163,9 +165,9 @@ struct Bins {
 constexpr std::uint32_t kSmallNode = 16;
 // Subtrees of at most this many references score every split of their set instead of
 // binning (build_exact): 2^(n-1) - 1 splits from 2^n - 1 subset boxes. On S1 nearly half
-// of the interior nodes hold 3 or 4 triangles; callgrind counts for the whole build:
-// 3.96 G instructions binning them all, 3.73 G with this at 4, 3.76 G at 5, 3.79 G at 6
-// (benchmarks/RESULTS.md, branch build).
+// of the interior nodes hold 3 or 4 triangles; callgrind counts for the whole build when
+// this was introduced: 3.96 G instructions binning them all, 3.73 G with this at 4,
+// 3.76 G at 5, 3.79 G at 6 (benchmarks/RESULTS.md, branch build).
 constexpr std::uint32_t kExactNode = 4;
 
 struct Split {
