@@ -122,6 +122,7 @@ struct Bins {
   void clear(int bins) {
     for (int a = 0; a < 3; ++a)
       for (int k = 0; k < bins; ++k) clear_bin(a, k);
+    for (int k = 0; k < bins; ++k) count[k][3] = 0;  // the unused lane of counts(k)
   }
   void add(V4i b, V4 l, V4 h) {
     const V4i offset = b << 4;  // bytes from bin 0, for all axes at once (16 = sizeof(V4) = sizeof count[0])
