@@ -14,6 +14,7 @@
 #include <memory>
 #include <random>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 using namespace gfxcore;
@@ -193,6 +194,24 @@ TEST(Bvh, InvariantsAndSweepQuality) {
   EXPECT_GT(cost[1], cost[0] * 0.85);
 }
 
+TEST(Bvh, ManyBinsApproachTheSweep) {
+  // More than 64 bins take the heap-allocated bin sets; 256 bins land within a small
+  // fraction of the full sweep's cost (16 bins: within 1%, InvariantsAndSweepQuality).
+  const auto boxes = random_soup(20000, 9).boxes();
+  BuildOptions o;
+  o.method = BuildMethod::sweep;
+  const double sweep = Bvh::build({boxes.data(), boxes.size()}, o).stats().sah_cost;
+  o.method = BuildMethod::binned;
+  for (int bins : {65, 256}) {
+    o.bins = bins;
+    const Bvh bvh = Bvh::build({boxes.data(), boxes.size()}, o);
+    check_invariants(bvh, boxes, o.max_leaf_size);
+    std::printf("SAH cost, 20000 random triangles: binned(%d) %.3f sweep %.3f\n", bins, bvh.stats().sah_cost, sweep);
+    EXPECT_LE(bvh.stats().sah_cost, sweep * 1.005);
+    EXPECT_GE(bvh.stats().sah_cost, sweep * 0.99);
+  }
+}
+
 TEST(Bvh, BinCountAndLeafSizeAreHonoured) {
   const auto boxes = random_soup(3000, 3).boxes();
   BuildOptions o;
@@ -206,6 +225,70 @@ TEST(Bvh, BinCountAndLeafSizeAreHonoured) {
   std::vector<Aabb> same_boxes(100, box(0, 0, 0, 1, 1, 1));
   const Bvh b2 = Bvh::build({same_boxes.data(), same_boxes.size()});
   check_invariants(b2, same_boxes, kDefaultMaxLeafSize);
+}
+
+// The SAH cost of the tree a top-down builder makes when every node takes the best of
+// all splits of its set in two (A_L N_L + A_R N_R, in double), with the seed's leaf rule;
+// normalised by the root's area as BvhStats::sah_cost. Brute force over subsets.
+double best_split_tree_cost(const std::vector<Aabb>& boxes, const std::vector<int>& set, const BuildOptions& o,
+                            double root_area) {
+  auto half = [](const Aabb& b) {
+    const double dx = double(b.hi.x) - b.lo.x, dy = double(b.hi.y) - b.lo.y, dz = double(b.hi.z) - b.lo.z;
+    return dx * dy + dy * dz + dz * dx;
+  };
+  auto bound = [&](const std::vector<int>& s) {
+    Aabb b;
+    for (int i : s) b = merge(b, boxes[i]);
+    return b;
+  };
+  const std::size_t n = set.size();
+  const double a = half(bound(set));
+  const double leaf = a / root_area * double(n) * o.intersection_cost;
+  if (n == 1) return leaf;
+  double best = kInf;
+  std::vector<int> best_l, best_r;
+  for (unsigned m = 1; m + 1 < (1u << n); ++m) {
+    std::vector<int> l, r;
+    for (std::size_t i = 0; i < n; ++i) (m >> i & 1 ? l : r).push_back(set[i]);
+    const double metric = half(bound(l)) * double(l.size()) + half(bound(r)) * double(r.size());
+    if (metric < best) best = metric, best_l = l, best_r = r;
+  }
+  const bool fits = n <= std::size_t(o.max_leaf_size);
+  if (fits && !(o.traversal_cost * a + o.intersection_cost * best < o.intersection_cost * double(n) * a)) return leaf;
+  return a / root_area * o.traversal_cost + best_split_tree_cost(boxes, best_l, o, root_area) +
+         best_split_tree_cost(boxes, best_r, o, root_area);
+}
+
+TEST(Bvh, SmallSetsTakeTheBestOfAllSplits) {
+  // Up to 4 primitives the binned builder scores every split of the set (build_exact).
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<float> pos(-1, 1), size(0.01f, 3.0f);
+  const float traversal[3] = {0.25f, 1.0f, 4.0f};
+  std::size_t split_roots = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const std::size_t n = 2 + trial % 3;
+    std::vector<Aabb> boxes;
+    for (std::size_t i = 0; i < n; ++i) {
+      const float x = pos(rng), y = pos(rng), z = pos(rng);
+      boxes.push_back(box(x, y, z, x + size(rng), y + size(rng), z + size(rng)));
+    }
+    BuildOptions o;
+    o.max_leaf_size = 1 + trial % 4;
+    o.traversal_cost = traversal[trial / 3 % 3];
+    const Bvh bvh = Bvh::build({boxes.data(), boxes.size()}, o);
+    check_invariants(bvh, boxes, o.max_leaf_size);
+    std::vector<int> all(n);
+    for (std::size_t i = 0; i < n; ++i) all[i] = int(i);
+    Aabb root;
+    for (const Aabb& b : boxes) root = merge(root, b);
+    const double a = surface_area(root) / 2;
+    const double want = best_split_tree_cost(boxes, all, o, a);
+    ASSERT_NEAR(bvh.stats().sah_cost, want, 1e-6 * want) << "trial " << trial;
+    split_roots += !bvh.nodes()[0].is_leaf();
+  }
+  std::printf("small sets: %zu of 3000 roots split\n", split_roots);
+  EXPECT_GT(split_roots, 1000u);  // both outcomes of the leaf rule are exercised
+  EXPECT_LT(split_roots, 2800u);
 }
 
 TEST(Bvh, RefitEqualsBruteForceAndRebuildBounds) {
@@ -235,6 +318,31 @@ TEST(Bvh, RefitEqualsBruteForceAndRebuildBounds) {
   }
   EXPECT_TRUE(same(bvh.bounds(), Bvh::build({moved.data(), moved.size()}, o).bounds()));
   EXPECT_THROW(bvh.refit({moved.data(), 10}), std::invalid_argument);
+}
+
+TEST(Bvh, TheFirstBadBoxIsReported) {
+  // The binned builder checks the boxes while it copies them, in parallel chunks; the
+  // sweep checks them first. Both name the lowest bad index.
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (BuildMethod m : {BuildMethod::binned, BuildMethod::sweep}) {
+    for (int kind = 0; kind < 4; ++kind) {
+      std::vector<Aabb> boxes = random_soup(20000, 5).boxes();
+      Aabb& bad = boxes[13001];
+      if (kind == 0) bad.lo.y = nan;
+      if (kind == 1) bad.hi.z = kInf;
+      if (kind == 2) bad.lo.x = -kInf;
+      if (kind == 3) std::swap(bad.lo.x, bad.hi.x);  // empty
+      boxes[17777].hi.x = nan;
+      BuildOptions o;
+      o.method = m;
+      try {
+        (void)Bvh::build({boxes.data(), boxes.size()}, o);
+        ADD_FAILURE() << "no exception, kind " << kind;
+      } catch (const std::invalid_argument& e) {
+        EXPECT_NE(std::string(e.what()).find("primitive 13001 "), std::string::npos) << e.what();
+      }
+    }
+  }
 }
 
 TEST(Bvh, BadInputsThrow) {

@@ -1,7 +1,9 @@
 // Binned SAH builder (Wald, "On fast Construction of SAH-based Bounding Volume
 // Hierarchies", IRT 2007): per node, the centroids are binned into `bins` equal
 // buckets along each axis of the centroid bounds, and the bins - 1 planes between
-// buckets are scored with the SAH from prefix and suffix sweeps over the bins.
+// buckets are scored with the SAH from prefix and suffix sweeps over the bins. Subtrees
+// of at most kExactNode primitives are not binned: each of their nodes takes the best of
+// all splits of its set in two (build_exact).
 //
 // Layout for speed (the structure of Wald's builder and of Embree's): each primitive is
 // a 32-byte reference (its box, with its id in the box's fourth lane), and the
@@ -23,6 +25,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <cstddef>
 #include <cstring>
 #include <limits>
 #include <memory>
@@ -65,11 +68,6 @@ struct Bounds {
   void add(V4 l, V4 h, V4 c) { lo = vmin(lo, l), hi = vmax(hi, h), clo = vmin(clo, c), chi = vmax(chi, c); }
   void add(const PrimRef& r) { add(r.lo3(), r.hi, r.centroid()); }
   void merge(const Bounds& o) { lo = vmin(lo, o.lo), hi = vmax(hi, o.hi), clo = vmin(clo, o.clo), chi = vmax(chi, o.chi); }
-  static Bounds of(const PrimRef& r) {
-    Bounds b;
-    b.add(r);
-    return b;
-  }
   Aabb box() const { return {{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}}; }
 };
 
@@ -100,50 +98,60 @@ struct BinMap {
   }
   bool splits(int axis) const { return scale[axis] > 0; }
   // Truncating the clamped float equals clamping the truncated integer (top is whole).
-  V4i bin(V4 c) const { return __builtin_convertvector(vmax(vmin((c - lo) * scale, top), splat(0.0f)), V4i); }
+  // Only the node's own centroids are binned: c >= lo exactly (lo is their minimum), so
+  // (c - lo) scale >= 0 and only the top needs a clamp.
+  V4i bin(V4 c) const { return __builtin_convertvector(vmin((c - lo) * scale, top), V4i); }
 };
 
-// Per axis, Cap bins (the first `bins` used) and the set of non-empty ones as a bit mask.
+// Per axis, Cap bins (the first `bins` used) and the set of non-empty ones as a bit mask
+// (kept only by small nodes, which clear just the bins they use). A bin's counts of
+// the three axes are one vector (lane = axis), for the sweep of all axes at once.
 template <int Cap>
 struct Bins {
   static constexpr int kWords = Cap / 64;
   V4 lo[3][Cap], hi[3][Cap];
-  std::uint32_t count[3][Cap];
+  std::uint32_t count[Cap][4];
   std::uint64_t used[3][kWords];
 
-  void clear_bin(int a, int k) { lo[a][k] = splat(kInf), hi[a][k] = splat(-kInf), count[a][k] = 0; }
+  V4i counts(int k) const {
+    V4i c;
+    std::memcpy(&c, count[k], sizeof c);
+    return c;
+  }
+  void clear_bin(int a, int k) { lo[a][k] = splat(kInf), hi[a][k] = splat(-kInf), count[k][a] = 0; }
   void clear(int bins) {
     for (int a = 0; a < 3; ++a)
       for (int k = 0; k < bins; ++k) clear_bin(a, k);
+    for (int k = 0; k < bins; ++k) count[k][3] = 0;  // the unused lane of counts(k)
   }
   void add(V4i b, V4 l, V4 h) {
-    for (int a = 0; a < 3; ++a) {
-      lo[a][b[a]] = vmin(lo[a][b[a]], l), hi[a][b[a]] = vmax(hi[a][b[a]], h);
-      ++count[a][b[a]];
+    const V4i offset = b << 4;  // bytes from bin 0, for all axes at once (16 = sizeof(V4) = sizeof count[0])
+    for (int a = 0; a < 3; ++a) {  // one address, this + offset, and constant displacements
+      char* const cell = reinterpret_cast<char*>(this) + std::uint32_t(offset[a]);
+      V4& bin_lo = *reinterpret_cast<V4*>(cell + offsetof(Bins, lo) + a * sizeof lo[0]);
+      V4& bin_hi = *reinterpret_cast<V4*>(cell + offsetof(Bins, hi) + a * sizeof hi[0]);
+      bin_lo = vmin(bin_lo, l), bin_hi = vmax(bin_hi, h);
+      ++*reinterpret_cast<std::uint32_t*>(cell + offsetof(Bins, count) + 4 * a);
     }
   }
-  // Two sets taking alternate references, so that runs of neighbours falling into the
-  // same bins do not chain every update through the previous one's store.
-  void add_interleaved(const PrimRef* refs, std::size_t n, const BinMap& map, Bins& other, int bins) {
-    other.clear(bins);
+  // 1 + Others sets taking references in turn, so that runs of neighbours falling into
+  // the same bins do not chain every update through the previous one's store.
+  template <int Others>
+  void add_interleaved(const PrimRef* refs, std::size_t n, const BinMap& map, Bins (&other)[Others], int bins) {
+    for (Bins& o : other) o.clear(bins);
     std::size_t i = 0;
-    for (; i + 1 < n; i += 2) {
+    for (; i + Others < n; i += Others + 1) {
       add(map.bin(refs[i].centroid()), refs[i].lo3(), refs[i].hi);
-      other.add(map.bin(refs[i + 1].centroid()), refs[i + 1].lo3(), refs[i + 1].hi);
+      for (int j = 0; j < Others; ++j)
+        other[j].add(map.bin(refs[i + 1 + j].centroid()), refs[i + 1 + j].lo3(), refs[i + 1 + j].hi);
     }
-    if (i < n) add(map.bin(refs[i].centroid()), refs[i].lo3(), refs[i].hi);
-    merge(other, bins);
+    for (; i < n; ++i) add(map.bin(refs[i].centroid()), refs[i].lo3(), refs[i].hi);
+    for (const Bins& o : other) merge(o, bins);
   }
   void merge(const Bins& o, int bins) {
     for (int a = 0; a < 3; ++a)
       for (int k = 0; k < bins; ++k)
-        lo[a][k] = vmin(lo[a][k], o.lo[a][k]), hi[a][k] = vmax(hi[a][k], o.hi[a][k]), count[a][k] += o.count[a][k];
-  }
-  void mark_used(int bins) {
-    std::memset(used, 0, sizeof used);
-    for (int a = 0; a < 3; ++a)
-      for (int k = 0; k < bins; ++k)
-        if (count[a][k] != 0) used[a][k / 64] |= std::uint64_t(1) << (k % 64);
+        lo[a][k] = vmin(lo[a][k], o.lo[a][k]), hi[a][k] = vmax(hi[a][k], o.hi[a][k]), count[k][a] += o.count[k][a];
   }
   // The non-empty bins of `axis`, ascending; returns how many.
   int used_bins(int axis, std::uint8_t* out) const {
@@ -155,7 +163,13 @@ struct Bins {
 };
 
 // Nodes this small bin without clearing every bin first: only the bins they fall into.
-constexpr std::uint32_t kSmallNode = 32;
+constexpr std::uint32_t kSmallNode = 16;
+// Subtrees of at most this many references score every split of their set instead of
+// binning (build_exact): 2^(n-1) - 1 splits from 2^n - 1 subset boxes. On S1 nearly half
+// of the interior nodes hold 3 or 4 triangles; callgrind counts for the whole build when
+// this was introduced: 3.96 G instructions binning them all, 3.73 G with this at 4,
+// 3.76 G at 5, 3.79 G at 6 (benchmarks/RESULTS.md, branch build).
+constexpr std::uint32_t kExactNode = 4;
 
 struct Split {
   int axis = -1;
@@ -166,6 +180,8 @@ struct Split {
   double cost = std::numeric_limits<double>::infinity();
 };
 
+// Runs at least this long bin into four sets in turn instead of two.
+constexpr std::size_t kManySets = 1024;
 // Runs at least this long are binned in parallel chunks of at least half of it.
 constexpr std::size_t kParallelBinning = std::size_t(1) << 16;
 
@@ -176,8 +192,11 @@ class BinnedBuilder {
   void run() {
     const std::size_t n = m_s.boxes.size();
     m_refs.reset(new PrimRef[n]);  // default-initialised: written once below, never zeroed
-    const Bounds root = make_refs();
-    recurse(0, 0, std::uint32_t(n), root, 1);
+    advise_huge_pages(m_refs.get(), n * sizeof(PrimRef));
+    const RootScan root = make_refs();
+    m_s.first_bad = root.first_bad;
+    if (root.first_bad < n) return;  // the caller throws
+    recurse(0, 0, std::uint32_t(n), root.bounds, 1);
     m_prims.resize(n);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
       for (std::size_t i = r.begin(); i < r.end(); ++i) m_prims[i] = m_refs[i].id();
@@ -185,24 +204,37 @@ class BinnedBuilder {
   }
 
  private:
-  // The references in input order, and the root's bounds.
-  Bounds make_refs() {
+  struct RootScan {
+    Bounds bounds;
+    std::size_t first_bad;  // lowest index of an empty or non-finite box, or N
+  };
+
+  // The references in input order, the root's bounds, and the check of every box
+  // (in the same pass: lo <= hi and x - x == 0 on every axis fail for NaN and +-inf).
+  RootScan make_refs() {
+    const std::size_t n = m_s.boxes.size();
     return tbb::parallel_reduce(
-        tbb::blocked_range<std::size_t>(0, m_s.boxes.size(), 4096), Bounds{},
-        [&](const tbb::blocked_range<std::size_t>& r, Bounds b) {
+        tbb::blocked_range<std::size_t>(0, n, 4096), RootScan{Bounds{}, n},
+        [&](const tbb::blocked_range<std::size_t>& r, RootScan scan) {
+          V4i good = V4i{-1, -1, -1, -1};
           for (std::size_t i = r.begin(); i < r.end(); ++i) {
             const Aabb& box = m_s.boxes[i];
             PrimRef& ref = m_refs[i];
             ref.lo = V4{box.lo.x, box.lo.y, box.lo.z, 0.0f};
             ref.hi = V4{box.hi.x, box.hi.y, box.hi.z, 0.0f};
+            good &= (ref.lo <= ref.hi) & (ref.lo - ref.lo == splat(0.0f)) & (ref.hi - ref.hi == splat(0.0f));
             const std::uint32_t id = std::uint32_t(i);
             std::memcpy(reinterpret_cast<char*>(&ref.lo) + 12, &id, sizeof id);
-            b.add(ref);
+            scan.bounds.add(ref);
           }
-          return b;
+          if (!(good[0] & good[1] & good[2]))
+            for (std::size_t i = r.begin(); i < r.end() && i < scan.first_bad; ++i)
+              if (!is_finite(m_s.boxes[i]) || is_empty(m_s.boxes[i])) scan.first_bad = i;
+          return scan;
         },
-        [](Bounds a, const Bounds& b) {
-          a.merge(b);
+        [](RootScan a, const RootScan& b) {
+          a.bounds.merge(b.bounds);
+          a.first_bad = std::min(a.first_bad, b.first_bad);
           return a;
         });
   }
@@ -224,8 +256,13 @@ class BinnedBuilder {
     }
     bins.clear(nb);
     if (n < kParallelBinning) {
-      Bins<Cap> odd;
-      bins.add_interleaved(refs, n, map, odd, nb);
+      if (n < kManySets) {
+        Bins<Cap> other[1];
+        bins.add_interleaved(refs, n, map, other, nb);
+      } else {
+        Bins<Cap> other[3];
+        bins.add_interleaved(refs, n, map, other, nb);
+      }
     } else {
       const std::size_t chunks = std::min<std::size_t>(n / (kParallelBinning / 2),
                                                        4 * std::size_t(tbb::this_task_arena::max_concurrency()));
@@ -233,12 +270,11 @@ class BinnedBuilder {
       tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
         part[c].clear(nb);
         const std::size_t first = n * c / chunks, last = n * (c + 1) / chunks;
-        Bins<Cap> odd;
-        part[c].add_interleaved(refs + first, last - first, map, odd, nb);
+        Bins<Cap> other[3];
+        part[c].add_interleaved(refs + first, last - first, map, other, nb);
       });
       for (const Bins<Cap>& p : part) bins.merge(p, nb);
     }
-    bins.mark_used(nb);
   }
 
   // The best plane of one axis by A_L N_L + A_R N_R (in float: it only ranks the planes
@@ -254,16 +290,59 @@ class BinnedBuilder {
     std::uint32_t cnt = 0;
     for (int j = m - 1; j > 0; --j) {  // right side: bins e[j] ..
       lo = vmin(lo, bins.lo[axis][e[j]]), hi = vmax(hi, bins.hi[axis][e[j]]);
-      cnt += bins.count[axis][e[j]];
+      cnt += bins.count[e[j]][axis];
       right_area[j] = half_area_f(lo, hi), right_count[j] = float(cnt);
     }
     lo = splat(kInf), hi = splat(-kInf), cnt = 0;
     for (int j = 0; j + 1 < m; ++j) {  // left side: bins .. e[j], the plane e[j] + 1
       lo = vmin(lo, bins.lo[axis][e[j]]), hi = vmax(hi, bins.hi[axis][e[j]]);
-      cnt += bins.count[axis][e[j]];
+      cnt += bins.count[e[j]][axis];
       const float metric = half_area_f(lo, hi) * float(cnt) + right_area[j + 1] * right_count[j + 1];
       if (metric < best.metric) best = {axis, e[j] + 1, metric};
     }
+  }
+
+  // The same choice as sweep_axis on each axis, with the three axes in the lanes of one
+  // vector and every plane scored, for nodes that clear and fill all bins: a plane after
+  // an empty bin repeats its predecessor's metric (not taken: the first of equal ones
+  // wins), a plane with an empty side scores inf * 0 = NaN (never taken), and each
+  // lane's arithmetic is half_area_f's, so the metrics are bit for bit sweep_axis'.
+  template <int Cap>
+  void sweep_all_axes(const Bins<Cap>& bins, const BinMap& map, Split& best) const {
+    const int nb = m_s.options.bins;
+    V4 right_area[Cap], right_count[Cap];
+    V4 lo[3], hi[3];
+    auto areas = [&]() {  // half_area_f of the boxes (lo[a], hi[a]) in lane a
+      V4 p[3];
+      for (int a = 0; a < 3; ++a) {
+        const V4 d = hi[a] - lo[a];
+        p[a] = d * __builtin_shufflevector(d, d, 1, 2, 0, 3);
+      }
+      const V4 xy = __builtin_shufflevector(p[0], p[1], 0, 4, 1, 5), z = __builtin_shufflevector(p[0], p[1], 2, 6, 2, 6);
+      return (__builtin_shufflevector(xy, p[2], 0, 1, 4, 4) + __builtin_shufflevector(xy, p[2], 2, 3, 5, 5)) +
+             __builtin_shufflevector(z, p[2], 0, 1, 6, 6);
+    };
+    for (int a = 0; a < 3; ++a) lo[a] = splat(kInf), hi[a] = splat(-kInf);
+    V4i cnt = V4i{0, 0, 0, 0};
+    for (int k = nb - 1; k > 0; --k) {  // right side: bins k ..
+      for (int a = 0; a < 3; ++a) lo[a] = vmin(lo[a], bins.lo[a][k]), hi[a] = vmax(hi[a], bins.hi[a][k]);
+      cnt += bins.counts(k);
+      right_area[k] = areas(), right_count[k] = __builtin_convertvector(cnt, V4);
+    }
+    for (int a = 0; a < 3; ++a) lo[a] = splat(kInf), hi[a] = splat(-kInf);
+    cnt = V4i{0, 0, 0, 0};
+    V4 best_metric = splat(kInf);
+    V4i best_plane = V4i{0, 0, 0, 0};
+    for (int k = 1; k < nb; ++k) {  // left side: bins .. k - 1, the plane k
+      for (int a = 0; a < 3; ++a) lo[a] = vmin(lo[a], bins.lo[a][k - 1]), hi[a] = vmax(hi[a], bins.hi[a][k - 1]);
+      cnt += bins.counts(k - 1);
+      const V4 metric = areas() * __builtin_convertvector(cnt, V4) + right_area[k] * right_count[k];
+      const V4i better = metric < best_metric;
+      best_metric = better ? metric : best_metric;
+      best_plane = better ? V4i{k, k, k, k} : best_plane;
+    }
+    for (int axis = 0; axis < 3; ++axis)
+      if (map.splits(axis) && best_metric[axis] < best.metric) best = {axis, best_plane[axis], best_metric[axis]};
   }
 
   template <int Cap>
@@ -271,8 +350,12 @@ class BinnedBuilder {
                       const BinMap& map) const {
     bin(begin, end, map, bins);
     Split best;
-    for (int axis = 0; axis < 3; ++axis)
-      if (map.splits(axis)) sweep_axis(bins, axis, best);
+    if (Cap == 64 && end - begin <= kSmallNode) {
+      for (int axis = 0; axis < 3; ++axis)
+        if (map.splits(axis)) sweep_axis(bins, axis, best);
+    } else {
+      sweep_all_axes(bins, map, best);
+    }
     const BuildOptions& o = m_s.options;
     best.cost = o.traversal_cost * half_area(b.lo, b.hi) + o.intersection_cost * double(best.metric);
     return best;
@@ -294,9 +377,25 @@ class BinnedBuilder {
   // classified once) and accumulates both sides' bounds. Returns the first on the right.
   std::uint32_t partition(std::uint32_t begin, std::uint32_t end, const BinMap& map, const Split& s,
                           Bounds& left, Bounds& right) {
+    switch (s.axis) {
+      case 0: return partition_on<0>(begin, end, map, s.plane, left, right);
+      case 1: return partition_on<1>(begin, end, map, s.plane, left, right);
+      default: return partition_on<2>(begin, end, map, s.plane, left, right);
+    }
+  }
+  // The axis as a constant, so that its lane is taken in a register; the bounds are
+  // accumulated in locals, which the swaps through m_refs cannot alias. The side test
+  // is map.bin(c)[Axis] < plane without the clamps and the conversion: for v = (c - lo)
+  // scale on that axis, trunc(clamp(v, 0, bins - 1)) < plane exactly when v < plane
+  // (plane is whole, 1 <= plane <= bins - 1; a NaN v goes right in both).
+  template <int Axis>
+  std::uint32_t partition_on(std::uint32_t begin, std::uint32_t end, const BinMap& map, int plane, Bounds& left_out,
+                             Bounds& right_out) {
     PrimRef* l = m_refs.get() + begin;
     PrimRef* r = m_refs.get() + end;
-    auto goes_left = [&](const PrimRef& p) { return map.bin(p.centroid())[s.axis] < s.plane; };
+    Bounds left, right;
+    const float lo = map.lo[Axis], scale = map.scale[Axis], limit = float(plane);
+    auto goes_left = [&](const PrimRef& p) { return (p.centroid()[Axis] - lo) * scale < limit; };
     for (;;) {
       while (l < r && goes_left(*l)) left.add(*l++);
       while (l < r && !goes_left(r[-1])) right.add(*--r);
@@ -305,6 +404,7 @@ class BinnedBuilder {
       left.add(*l++);
       right.add(*r);
     }
+    left_out = left, right_out = right;
     return std::uint32_t(l - m_refs.get());
   }
 
@@ -333,7 +433,7 @@ class BinnedBuilder {
     const std::uint32_t n = end - begin;
     const BuildOptions& o = m_s.options;
     if (n == 1) return make_leaf(node, begin, end, b);
-    if (n == 2 && depth < kMaxSahDepth) return split_pair(node, begin, b);
+    if (n <= kExactNode && depth + int(n) <= kMaxSahDepth) return build_exact(node, begin, n, b.lo, b.hi);
     Bounds left, right;
     std::uint32_t mid = 0;
     if (depth < kMaxSahDepth) {
@@ -362,28 +462,52 @@ class BinnedBuilder {
     }
   }
 
-  // A node of two, as find_split and partition would treat it without binning: the
-  // bins of two centroids that differ on an axis are 0 and bins - 1 (the extent times
-  // bins / extent rounds to within an ulp of bins), so every axis that separates them
-  // offers the same split, and the first one is taken with the lower centroid left.
-  void split_pair(std::uint32_t node, std::uint32_t begin, const Bounds& b) {
+  // A subtree of at most kExactNode references, whose box is (lo, hi): each node takes
+  // the best of all 2^(n-1) - 1 ways to split its set in two (no bins, no sweep, no
+  // partition pass), by the same A_L N_L + A_R N_R and the same leaf rule as the binned
+  // nodes. The boxes of every subset are built once per node from smaller ones.
+  void build_exact(std::uint32_t node, std::uint32_t begin, std::uint32_t n, V4 lo, V4 hi) {
     const BuildOptions& o = m_s.options;
-    PrimRef* p = m_refs.get() + begin;
-    int axis = 0;
-    while (axis < 3 && !(b.chi[axis] - b.clo[axis] > 0)) ++axis;
-    const bool fits = o.max_leaf_size >= 2;
-    if (axis < 3) {
-      const double cost = o.traversal_cost * half_area(b.lo, b.hi) +
-                          o.intersection_cost * (half_area(p[0].lo3(), p[0].hi) + half_area(p[1].lo3(), p[1].hi));
-      if (fits && !(cost < o.intersection_cost * 2.0 * half_area(b.lo, b.hi))) return make_leaf(node, begin, begin + 2, b);
-      if (p[1].centroid()[axis] < p[0].centroid()[axis]) std::swap(p[0], p[1]);
-    } else if (fits) {
-      return make_leaf(node, begin, begin + 2, b);
+    const Aabb box{{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}};
+    if (n == 1) {
+      m_s.nodes[node] = BvhNode{box, begin, 1};
+      return;
     }
+    PrimRef* p = m_refs.get() + begin;
+    constexpr std::uint32_t kSubsets = 1u << kExactNode;
+    constexpr float kCount[kSubsets] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};  // members
+    V4 sub_lo[kSubsets], sub_hi[kSubsets];
+    float area[kSubsets];
+    const std::uint32_t all = (1u << n) - 1;
+    sub_lo[0] = splat(kInf), sub_hi[0] = splat(-kInf);
+    for (std::uint32_t set = 1; set <= all; ++set) {  // a set = a smaller set + its lowest member
+      const PrimRef& r = p[__builtin_ctz(set)];
+      sub_lo[set] = vmin(sub_lo[set & (set - 1)], r.lo3()), sub_hi[set] = vmax(sub_hi[set & (set - 1)], r.hi);
+      area[set] = half_area_f(sub_lo[set], sub_hi[set]);
+    }
+    float best = kInf;
+    std::uint32_t left = 0;
+    for (std::uint32_t set = 1; set < (1u << (n - 1)); ++set) {  // the last member always goes right
+      const float metric = area[set] * kCount[set] + area[all ^ set] * kCount[all ^ set];
+      if (metric < best) best = metric, left = set;
+    }
+    const double a = half_area(lo, hi);
+    const bool fits = n <= static_cast<std::uint32_t>(o.max_leaf_size);
+    if (fits && !(o.traversal_cost * a + o.intersection_cost * double(best) < o.intersection_cost * double(n) * a)) {
+      m_s.nodes[node] = BvhNode{box, begin, n};
+      return;
+    }
+    PrimRef sorted[kExactNode];  // the left set first, each side in its current order
+    std::uint32_t k = 0;
+    for (std::uint32_t i = 0; i < n; ++i)
+      if (left >> i & 1) sorted[k++] = p[i];
+    for (std::uint32_t i = 0, j = k; i < n; ++i)
+      if (!(left >> i & 1)) sorted[j++] = p[i];
+    std::copy(sorted, sorted + n, p);
     const std::uint32_t child = m_s.allocate_pair();
-    m_s.nodes[node] = BvhNode{b.box(), child, 0};
-    m_s.nodes[child] = BvhNode{Bounds::of(p[0]).box(), begin, 1};
-    m_s.nodes[child + 1] = BvhNode{Bounds::of(p[1]).box(), begin + 1, 1};
+    m_s.nodes[node] = BvhNode{box, child, 0};
+    build_exact(child, begin, k, sub_lo[left], sub_hi[left]);
+    build_exact(child + 1, begin + k, n - k, sub_lo[all ^ left], sub_hi[all ^ left]);
   }
 
   void make_leaf(std::uint32_t node, std::uint32_t begin, std::uint32_t end, const Bounds& b) {
