@@ -7,6 +7,8 @@
 
 #include <gfxcore/bvh.h>
 
+#include "bvh/huge_pages.h"
+
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -66,7 +68,7 @@ class WideBvh {
   std::uint32_t emit(const std::vector<BvhNode>& binary, std::uint32_t index);
   void set_slot(std::size_t node, int slot, const Aabb& b);
 
-  std::vector<WideNode> m_nodes;
+  std::vector<WideNode, HugePageAllocator<WideNode>> m_nodes;
   std::vector<std::uint32_t> m_source;  // kWide per node: the binary node behind each slot
   std::vector<Span> m_spans;            // per binary node, during collapse
 };

@@ -86,7 +86,7 @@ class NativeBackend final : public SceneBackend {
   struct Bottom {
     Bvh bvh;
     WideBvh wide;
-    std::vector<float> triangles;  // meshes: kLeafWords per leaf position (TraceGeometry)
+    std::vector<float, HugePageAllocator<float>> triangles;  // meshes: kLeafWords per leaf position (TraceGeometry)
   };
 
   // The binary tree is built (or refit) first; the wide tree is collapsed from it (or
