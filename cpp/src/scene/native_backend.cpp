@@ -58,7 +58,13 @@ class NativeBackend final : public SceneBackend {
       m_trace[g] = {b.wide.nodes(), b.bvh.prim_indices().data(), b.triangles.empty() ? nullptr : b.triangles.data(),
                     data.geoms[g]->kind == GeomKind::spheres ? data.geoms[g]->spheres.data() : nullptr};
     }
-    m_scene = {m_trace.data(), m_top_wide.nodes(), m_top.prim_indices().data(), data.traced.data()};
+    m_scene = {m_trace.data(), m_top_wide.nodes(), m_top.prim_indices().data(), data.traced.data(), false};
+    if (m_top_wide.node_count() != 0) {
+      const WideNode& root = m_top_wide.nodes()[0];
+      bool single = root.count[0] == 1 && data.traced[m_top.prim_indices()[root.child[0]]].identity;
+      for (int c = 1; c < kWide; ++c) single = single && root.empty_slot(c);
+      m_scene.single = single;
+    }
   }
 
   void intersect(const Ray* rays, Hit* hits, std::size_t n) const override {

@@ -33,6 +33,11 @@ struct TraceScene {
   const WideNode* top;
   const std::uint32_t* top_prims;  // leaf position -> index into traced
   const TracedInstance* traced;
+  // The top level is a root with one slot, a leaf of one in-place (identity) instance:
+  // rays go straight to its bottom level. Its box is the bottom root's, and a box inside
+  // another is never entered by a ray the outer one rejects (the slab distances round
+  // monotonically), so skipping the top test changes no hit.
+  bool single;
 };
 
 }  // namespace gfxcore::detail

@@ -296,6 +296,7 @@ bool trace_ray(const detail::TraceScene& s, const detail::Ray& ray, detail::Hit&
     }
     return false;
   };
+  if (s.single) return instances(s.top[0].child[0], 1, tfar) || best.geom_id >= 0;  // TraceScene::single
   return traverse<W, !AnyHit>(s.top, ray.o, ray.d, ray.tnear, tfar, nullptr, 0, instances) || best.geom_id >= 0;
 }
 

@@ -368,14 +368,7 @@ bool trace_packet(const detail::TraceScene& s, const detail::Ray* rays, detail::
       if (lanes != 0) packet_geometry<W, AnyHit>(g, std::int32_t(ti.geom), ti.inst_id, oo, od, lanes, st, nullptr);
     }
   };
-  // One geometry traced in place (the top level is a root with one leaf of one entry):
-  // straight to its bottom level. Its box is the bottom root's, and a box inside another
-  // is never entered by a ray the outer one rejects (the slab distances round
-  // monotonically), so skipping the top test changes no hit.
-  const WideNode& root = s.top[0];
-  bool single = root.count[0] == 1 && s.traced[s.top_prims[root.child[0]]].identity;
-  for (int c = 1; c < kWide; ++c) single = single && root.empty_slot(c);
-  if (single) instances(root.child[0], 1, kAll);
+  if (s.single) instances(s.top[0].child[0], 1, kAll);  // TraceScene::single
   else traverse_packet<W>(s.top, world, st, kAll, nullptr, 0, instances);
   for (int i = 0; i < W; ++i) {
     if (AnyHit) occluded[i] = (st.live >> i & 1u) == 0;
