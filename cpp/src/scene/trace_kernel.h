@@ -200,11 +200,13 @@ bool intersect_leaf(const WatertightRay& r, const float* leaf, std::uint32_t cou
     const simd::vmask<W> outside =
         ((U < zero) | (V < zero) | (Wf < zero)) & ((U > zero) | (V > zero) | (Wf > zero));
     const vf det = U + V + Wf;
+    const simd::vmask<W> inside = valid & !outside & (det != zero);
+    if (!simd::any(inside)) continue;  // the usual case: no division for a leaf the ray misses
     const vf T = U * (sz * Akz) + V * (sz * Bkz) + Wf * (sz * Ckz);
     const vf rcp = vf::broadcast(1.0f) / det;
     const vf t = T * rcp;
     const vf vfar = vf::broadcast(tmax);
-    const simd::vmask<W> hit = valid & !outside & (det != zero) & (vnear <= t) & (t <= vfar);
+    const simd::vmask<W> hit = inside & (vnear <= t) & (t <= vfar);
     if (!simd::any(hit)) continue;
     float ts[W];
     simd::store(ts, t);

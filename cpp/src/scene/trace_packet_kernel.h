@@ -268,11 +268,12 @@ void packet_leaf(const Packet<W>& p, PacketState<W>& st, const float* leaf, std:
     const simd::vmask<W> outside =
         ((U < zero) | (V < zero) | (Wf < zero)) & ((U > zero) | (V > zero) | (Wf > zero));
     const vf det = U + V + Wf;
+    const simd::vmask<W> inside = (!outside) & (det != zero);
+    if ((simd::bits(inside) & mask) == 0) continue;  // no division when every ray misses
     const vf T = U * (p.sz * Akz) + V * (p.sz * Bkz) + Wf * (p.sz * Ckz);
     const vf rcp = vf::broadcast(1.0f) / det;
     const vf t = T * rcp;
-    const simd::vmask<W> inside = !outside;
-    const unsigned hit = simd::bits(inside & (det != zero) & (vnear <= t) & (t <= vf::load(st.tfar))) & mask;
+    const unsigned hit = simd::bits(inside & (vnear <= t) & (t <= vf::load(st.tfar))) & mask;
     if (hit == 0) continue;
     alignas(32) float ts[W], us[W], vs[W];
     simd::store(ts, t), simd::store(us, V * rcp), simd::store(vs, Wf * rcp);
