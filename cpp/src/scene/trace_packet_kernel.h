@@ -337,11 +337,15 @@ void packet_to_object(const detail::Affine& a, const Packet<W>& world, simd::vfl
 
 // W prepared rays as one packet through the top level and the geometries' bottom
 // levels; `hits` come in as misses. Closest hits into hits, or any hit into occluded
-// (AnyHit). False, with nothing written, when the world rays do not form a packet.
+// (AnyHit). False, with nothing written, when the world rays do not form a packet
+// (detail::coherent_packet).
 template <int W, bool AnyHit>
 bool trace_packet(const detail::TraceScene& s, const detail::Ray* rays, detail::Hit* hits, bool* occluded) {
   using vf = simd::vfloat<W>;
   constexpr unsigned kAll = W == 32 ? ~0u : (1u << W) - 1;
+  // Random directions mostly differ in some sign already between the first and last ray.
+  for (int k = 0; k < 3; ++k)
+    if (__builtin_signbit(rays[0].d[k]) != __builtin_signbit(rays[W - 1].d[k])) return false;
   PacketState<W> st;
   alignas(32) float lo[3][W], ld[3][W];
   for (int i = 0; i < W; ++i) {
@@ -352,6 +356,13 @@ bool trace_packet(const detail::TraceScene& s, const detail::Ray* rays, detail::
   st.live = kAll;
   const vf o[3] = {vf::load(lo[0]), vf::load(lo[1]), vf::load(lo[2])};
   const vf d[3] = {vf::load(ld[0]), vf::load(ld[1]), vf::load(ld[2])};
+  // detail::coherent_packet's cone (each direction within acos(kCoherentCos) of the first),
+  // lane by lane with its float operations; its sign and dominant-axis tests are make_packet's.
+  const float len0 = ld[0][0] * ld[0][0] + ld[1][0] * ld[1][0] + ld[2][0] * ld[2][0];
+  const vf dot = d[0] * vf::broadcast(ld[0][0]) + d[1] * vf::broadcast(ld[1][0]) + d[2] * vf::broadcast(ld[2][0]);
+  const vf len = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+  const vf bound = vf::broadcast(detail::kCoherentCos * detail::kCoherentCos * len0) * len;
+  if (simd::bits(dot * dot >= bound) != kAll) return false;
   Packet<W> world;
   if (!make_packet<W>(o, d, kAll, world)) return false;
   auto instances = [&](std::uint32_t first, std::uint32_t count, unsigned mask) {
@@ -379,12 +390,13 @@ bool trace_packet(const detail::TraceScene& s, const detail::Ray* rays, detail::
 }
 
 // The batch entry points: each group of W consecutive rays that detail::coherent_packet
-// accepts is traced as a packet, the other rays (and a tail of fewer than W) one by one.
+// accepts (checked by trace_packet, in SIMD) is traced as a packet, the other rays (and a
+// tail of fewer than W) one by one.
 template <int W>
 void trace_intersect_packets(const detail::TraceScene& s, const detail::Ray* rays, detail::Hit* hits, std::size_t n) {
   std::size_t i = 0;
   for (; i + W <= n; i += W) {
-    if (detail::coherent_packet(rays + i, W) && trace_packet<W, false>(s, rays + i, hits + i, nullptr)) continue;
+    if (trace_packet<W, false>(s, rays + i, hits + i, nullptr)) continue;
     for (std::size_t k = i; k < i + W; ++k) trace_ray<W, false>(s, rays[k], hits[k]);
   }
   for (; i < n; ++i) trace_ray<W, false>(s, rays[i], hits[i]);
@@ -397,7 +409,7 @@ void trace_occluded_packets(const detail::TraceScene& s, const detail::Ray* rays
   std::size_t i = 0;
   for (; i + W <= n; i += W) {
     for (auto& x : h) x = {kInf, 0, 0, -1, -1, -1};
-    if (detail::coherent_packet(rays + i, W) && trace_packet<W, true>(s, rays + i, h, out + i)) continue;
+    if (trace_packet<W, true>(s, rays + i, h, out + i)) continue;
     trace_occluded<W>(s, rays + i, out + i, W);
   }
   trace_occluded<W>(s, rays + i, out + i, n - i);
