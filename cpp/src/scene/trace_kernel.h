@@ -85,10 +85,12 @@ struct StackEntry {
   float entry;
 };
 
-// Starts the memory loads of `bytes` at p, so that the misses of several children overlap.
+// Starts the memory loads of the cache lines of [p, p + bytes), so that the misses of
+// several children overlap.
 inline void prefetch(const void* p, std::size_t bytes) {
-  const char* c = static_cast<const char*>(p);
-  for (std::size_t line = 0; line < bytes; line += 64) __builtin_prefetch(c + line);
+  const std::uintptr_t first = reinterpret_cast<std::uintptr_t>(p) & ~std::uintptr_t(63);
+  const std::uintptr_t end = reinterpret_cast<std::uintptr_t>(p) + bytes;
+  for (std::uintptr_t line = first; line < end; line += 64) __builtin_prefetch(reinterpret_cast<const void*>(line));
 }
 
 // Traversal from the root of `nodes`, nearest child first when Ordered. `leaf(first,
@@ -117,6 +119,9 @@ bool traverse(const WideNode* nodes, const float o[3], const float d[3], float t
         for (; mask != 0; mask &= mask - 1) {
           const int i = __builtin_ctz(mask);
           if (n.empty_slot(i)) continue;  // entered only by a ray with an infinite origin
+          // The loads of every child entered start now, before the ordering.
+          if (n.count[i] == 0) prefetch(nodes + n.child[i], sizeof(WideNode));
+          else if (leaf_data != nullptr) prefetch(leaf_data + n.child[i] * leaf_bytes, n.count[i] * leaf_bytes);
           if (!Ordered) {
             order[hits++] = i;
             continue;
@@ -124,11 +129,6 @@ bool traverse(const WideNode* nodes, const float o[3], const float d[3], float t
           int j = hits++;
           for (; j > 0 && dist[order[j - 1]] <= dist[i]; --j) order[j] = order[j - 1];
           order[j] = i;
-        }
-        for (int j = 0; j < hits; ++j) {
-          const int i = order[j];
-          if (n.count[i] == 0) prefetch(nodes + n.child[i], sizeof(WideNode));
-          else if (leaf_data != nullptr) prefetch(leaf_data + n.child[i] * leaf_bytes, n.count[i] * leaf_bytes);
         }
         // The nearest is visited next, the others deferred on the stack.
         for (int j = 0; j + 1 < hits; ++j) stack[top++] = {n.child[order[j]], n.count[order[j]], dist[order[j]]};
