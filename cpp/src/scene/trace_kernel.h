@@ -93,55 +93,86 @@ inline void prefetch(const void* p, std::size_t bytes) {
   for (std::uintptr_t line = first; line < end; line += 64) __builtin_prefetch(reinterpret_cast<const void*>(line));
 }
 
-// Traversal from the root of `nodes`, nearest child first when Ordered. `leaf(first,
-// count, tfar)` tests a leaf, shrinks tfar on a hit and returns true to stop (any-hit
-// queries, which need no order: any hit in [tnear, tfar] answers them, so they skip the
-// sort). `leaf_data`, when not null, holds `leaf_bytes` per leaf position (prefetched
-// when a leaf is pushed).
+// One ray's traversal state: the slab test's constants, its [tnear, tfar] (tfar shrinks
+// with the closest hit), the entry visited next and the deferred ones.
+template <int W>
+struct Walk {
+  WideBoxRay<W> r;
+  float tnear, tfar;
+  StackEntry e;
+  int top;
+  StackEntry stack[kWideStackSize];
+};
+
+template <int W>
+inline void walk_start(Walk<W>& w, const float o[3], const float d[3], float tnear, float tfar) {
+  w.r = make_wide_box_ray<W>(o, d);
+  w.tnear = tnear, w.tfar = tfar;
+  w.e = {0, 0, tnear};  // the root
+  w.top = 0;
+}
+
+enum class WalkStep { more, done, stopped };
+
+// One step of the traversal from the root of `nodes`, nearest child first when Ordered:
+// visits w.e (a leaf, or a node whose children are tested, the nearest visited next and
+// the others deferred) and picks the entry after it. `leaf(first, count, tfar)` tests a
+// leaf, shrinks tfar on a hit and returns true to stop (any-hit queries, which need no
+// order: any hit in [tnear, tfar] answers them, so they skip the sort). `leaf_data`,
+// when not null, holds `leaf_bytes` per leaf position (prefetched with the box test).
+template <int W, bool Ordered, class Leaf>
+inline WalkStep walk_step(const WideNode* nodes, Walk<W>& w, const char* leaf_data, std::size_t leaf_bytes,
+                          Leaf&& leaf) {
+  const StackEntry e = w.e;
+  if (e.entry <= cull_far(w.tfar)) {
+    if (e.count != 0) {
+      if (leaf(e.child, e.count, w.tfar)) return WalkStep::stopped;
+    } else {
+      const WideNode& n = nodes[e.child];
+      alignas(32) float dist[kWide];
+      unsigned mask = intersect_children<W>(n, w.r, w.tnear, cull_far(w.tfar), dist);
+      // Children hit, farthest first; among equal distances the lower slot is nearer.
+      int order[kWide];
+      int hits = 0;
+      for (; mask != 0; mask &= mask - 1) {
+        const int i = __builtin_ctz(mask);
+        if (n.empty_slot(i)) continue;  // entered only by a ray with an infinite origin
+        // The loads of every child entered start now, before the ordering.
+        if (n.count[i] == 0) prefetch(nodes + n.child[i], sizeof(WideNode));
+        else if (leaf_data != nullptr) prefetch(leaf_data + n.child[i] * leaf_bytes, n.count[i] * leaf_bytes);
+        if (!Ordered) {
+          order[hits++] = i;
+          continue;
+        }
+        int j = hits++;
+        for (; j > 0 && dist[order[j - 1]] <= dist[i]; --j) order[j] = order[j - 1];
+        order[j] = i;
+      }
+      // The nearest is visited next, the others deferred on the stack.
+      for (int j = 0; j + 1 < hits; ++j) w.stack[w.top++] = {n.child[order[j]], n.count[order[j]], dist[order[j]]};
+      if (hits > 0) {
+        const int i = order[hits - 1];
+        w.e = {n.child[i], n.count[i], dist[i]};
+        return WalkStep::more;
+      }
+    }
+  }
+  if (w.top == 0) return WalkStep::done;
+  w.e = w.stack[--w.top];
+  return WalkStep::more;
+}
+
+// The whole traversal of one ray (walk_step until done); true when a leaf stopped it.
 template <int W, bool Ordered = true, class Leaf>
 bool traverse(const WideNode* nodes, const float o[3], const float d[3], float tnear, float& tfar,
               const char* leaf_data, std::size_t leaf_bytes, Leaf&& leaf) {
-  const WideBoxRay<W> r = make_wide_box_ray<W>(o, d);
-  StackEntry stack[kWideStackSize];
-  int top = 0;
-  StackEntry e{0, 0, tnear};
-  for (;;) {
-    if (e.entry <= cull_far(tfar)) {
-      if (e.count != 0) {
-        if (leaf(e.child, e.count, tfar)) return true;
-      } else {
-        const WideNode& n = nodes[e.child];
-        alignas(32) float dist[kWide];
-        unsigned mask = intersect_children<W>(n, r, tnear, cull_far(tfar), dist);
-        // Children hit, farthest first; among equal distances the lower slot is nearer.
-        int order[kWide];
-        int hits = 0;
-        for (; mask != 0; mask &= mask - 1) {
-          const int i = __builtin_ctz(mask);
-          if (n.empty_slot(i)) continue;  // entered only by a ray with an infinite origin
-          // The loads of every child entered start now, before the ordering.
-          if (n.count[i] == 0) prefetch(nodes + n.child[i], sizeof(WideNode));
-          else if (leaf_data != nullptr) prefetch(leaf_data + n.child[i] * leaf_bytes, n.count[i] * leaf_bytes);
-          if (!Ordered) {
-            order[hits++] = i;
-            continue;
-          }
-          int j = hits++;
-          for (; j > 0 && dist[order[j - 1]] <= dist[i]; --j) order[j] = order[j - 1];
-          order[j] = i;
-        }
-        // The nearest is visited next, the others deferred on the stack.
-        for (int j = 0; j + 1 < hits; ++j) stack[top++] = {n.child[order[j]], n.count[order[j]], dist[order[j]]};
-        if (hits > 0) {
-          const int i = order[hits - 1];
-          e = {n.child[i], n.count[i], dist[i]};
-          continue;
-        }
-      }
-    }
-    if (top == 0) return false;
-    e = stack[--top];
+  Walk<W> w;
+  walk_start<W>(w, o, d, tnear, tfar);
+  WalkStep step;
+  while ((step = walk_step<W, Ordered>(nodes, w, leaf_data, leaf_bytes, leaf)) == WalkStep::more) {
   }
+  tfar = w.tfar;
+  return step == WalkStep::stopped;
 }
 
 // The watertight test's fallback (Woop, Benthin and Wald), for the lanes in `lanes` whose
@@ -235,6 +266,25 @@ inline bool better(const detail::Hit& best, float t, std::int32_t inst, std::int
   return prim < best.prim_id;
 }
 
+// The triangles of one mesh leaf for a ray: on a hit that `better` accepts (any hit for
+// AnyHit) records it in best, shrinks tmax and sets found; returns true to stop (AnyHit).
+template <int W, bool AnyHit>
+inline bool mesh_leaf(const detail::TraceGeometry& g, const WatertightRay& wr, std::int32_t geom_id,
+                      std::int32_t inst_id, float tnear, std::uint32_t first, std::uint32_t count, float& tmax,
+                      detail::Hit& best, bool& found) {
+  std::uint32_t k;
+  float t, u, v;
+  const float* leaf = g.triangles + detail::kLeafWords * std::size_t(first);
+  if (!intersect_leaf<W>(wr, leaf, count, tnear, tmax, k, t, u, v)) return false;
+  std::int32_t prim;
+  __builtin_memcpy(&prim, leaf + 9 * std::size_t(count) + k, sizeof prim);  // the id run
+  if (!AnyHit && !better(best, t, inst_id, geom_id, prim)) return false;
+  best = {t, u, v, prim, geom_id, inst_id};
+  tmax = t;
+  found = true;
+  return AnyHit;
+}
+
 // One geometry in object space; true when it was hit (meaningful for AnyHit).
 template <int W, bool AnyHit>
 bool trace_geometry(const detail::TraceGeometry& g, std::int32_t geom_id, std::int32_t inst_id, const float o[3],
@@ -243,17 +293,7 @@ bool trace_geometry(const detail::TraceGeometry& g, std::int32_t geom_id, std::i
   if (g.triangles != nullptr) {
     const WatertightRay wr = make_watertight_ray(o, d);
     auto triangles = [&](std::uint32_t first, std::uint32_t count, float& tmax) {
-      std::uint32_t k;
-      float t, u, v;
-      const float* leaf = g.triangles + detail::kLeafWords * std::size_t(first);
-      if (!intersect_leaf<W>(wr, leaf, count, tnear, tmax, k, t, u, v)) return false;
-      std::int32_t prim;
-      __builtin_memcpy(&prim, leaf + 9 * std::size_t(count) + k, sizeof prim);  // the id run
-      if (!AnyHit && !better(best, t, inst_id, geom_id, prim)) return false;
-      best = {t, u, v, prim, geom_id, inst_id};
-      tmax = t;
-      found = true;
-      return AnyHit;
+      return mesh_leaf<W, AnyHit>(g, wr, geom_id, inst_id, tnear, first, count, tmax, best, found);
     };
     const char* data = reinterpret_cast<const char*>(g.triangles);
     return traverse<W, !AnyHit>(g.nodes, o, d, tnear, tfar, data, detail::kLeafWords * sizeof(float), triangles) ||
@@ -302,17 +342,79 @@ bool trace_ray(const detail::TraceScene& s, const detail::Ray& ray, detail::Hit&
   return traverse<W, !AnyHit>(s.top, ray.o, ray.d, ray.tnear, tfar, nullptr, 0, instances) || best.geom_id >= 0;
 }
 
+// Rays walked in turns through a scene of one mesh in place (TraceScene::single): one
+// step each (a node or a leaf), so that while one ray waits for its next node from memory
+// the others compute. Each ray's own traversal, and so its hit, is that of trace_ray.
+inline constexpr int kInterleave = 8;
+
+// The rays rays[index[j]], j < n (with hits[index[j]] coming in as misses), closest hit
+// into hits, or any hit into occluded (AnyHit). False when the scene is not one mesh in
+// place (nothing traced).
+template <int W, bool AnyHit>
+bool trace_interleaved(const detail::TraceScene& s, const detail::Ray* rays, const std::uint32_t* index, std::size_t n,
+                       detail::Hit* hits, bool* occluded) {
+  if (!s.single) return false;
+  const detail::TracedInstance& ti = s.traced[s.top_prims[s.top[0].child[0]]];
+  const detail::TraceGeometry& g = s.geoms[ti.geom];
+  if (g.triangles == nullptr) return false;
+  const std::int32_t geom = std::int32_t(ti.geom), inst = ti.inst_id;
+  const char* data = reinterpret_cast<const char*>(g.triangles);
+  Walk<W> walk[kInterleave];
+  WatertightRay wr[kInterleave];
+  std::size_t ray[kInterleave];
+  bool found[kInterleave];
+  std::size_t next = 0;
+  int live = 0;
+  auto start = [&](int k) {
+    if (next == n) return false;
+    const detail::Ray& r = rays[index[next]];
+    ray[k] = index[next++];
+    walk_start<W>(walk[k], r.o, r.d, r.tnear, r.tfar);
+    wr[k] = make_watertight_ray(r.o, r.d);
+    found[k] = false;
+    return true;
+  };
+  bool busy[kInterleave];
+  for (int k = 0; k < kInterleave; ++k) live += (busy[k] = start(k)) ? 1 : 0;
+  while (live > 0) {
+    for (int k = 0; k < kInterleave; ++k) {
+      if (!busy[k]) continue;
+      auto leaf = [&](std::uint32_t first, std::uint32_t count, float& tmax) {
+        return mesh_leaf<W, AnyHit>(g, wr[k], geom, inst, walk[k].tnear, first, count, tmax, hits[ray[k]], found[k]);
+      };
+      const WalkStep step = walk_step<W, !AnyHit>(g.nodes, walk[k], data, detail::kLeafWords * sizeof(float), leaf);
+      if (step == WalkStep::more) continue;
+      if (AnyHit) occluded[ray[k]] = found[k];
+      if (!start(k)) busy[k] = false, --live;
+    }
+  }
+  return true;
+}
+
 template <int W>
 void trace_intersect(const detail::TraceScene& s, const detail::Ray* rays, detail::Hit* hits, std::size_t n) {
-  for (std::size_t i = 0; i < n; ++i) trace_ray<W, false>(s, rays[i], hits[i]);
+  std::uint32_t index[64];
+  for (std::size_t first = 0; first < n; first += 64) {
+    const std::size_t m = n - first < 64 ? n - first : 64;
+    for (std::size_t i = 0; i < m; ++i) index[i] = std::uint32_t(first + i);
+    if (trace_interleaved<W, false>(s, rays, index, m, hits, nullptr)) continue;
+    for (std::size_t i = first; i < first + m; ++i) trace_ray<W, false>(s, rays[i], hits[i]);
+  }
 }
 
 template <int W>
 void trace_occluded(const detail::TraceScene& s, const detail::Ray* rays, bool* out, std::size_t n) {
   constexpr float kInf = __builtin_inff();
-  for (std::size_t i = 0; i < n; ++i) {
-    detail::Hit h{kInf, 0, 0, -1, -1, -1};
-    out[i] = trace_ray<W, true>(s, rays[i], h);
+  std::uint32_t index[64];
+  detail::Hit h[64];
+  for (std::size_t first = 0; first < n; first += 64) {
+    const std::size_t m = n - first < 64 ? n - first : 64;
+    for (std::size_t i = 0; i < m; ++i) index[i] = std::uint32_t(i), h[i] = {kInf, 0, 0, -1, -1, -1};
+    if (trace_interleaved<W, true>(s, rays + first, index, m, h, out + first)) continue;
+    for (std::size_t i = first; i < first + m; ++i) {
+      detail::Hit x{kInf, 0, 0, -1, -1, -1};
+      out[i] = trace_ray<W, true>(s, rays[i], x);
+    }
   }
 }
 

@@ -394,25 +394,39 @@ bool trace_packet(const detail::TraceScene& s, const detail::Ray* rays, detail::
 // tail of fewer than W) one by one.
 template <int W>
 void trace_intersect_packets(const detail::TraceScene& s, const detail::Ray* rays, detail::Hit* hits, std::size_t n) {
-  std::size_t i = 0;
-  for (; i + W <= n; i += W) {
-    if (trace_packet<W, false>(s, rays + i, hits + i, nullptr)) continue;
-    for (std::size_t k = i; k < i + W; ++k) trace_ray<W, false>(s, rays[k], hits[k]);
+  constexpr std::size_t kBlock = 64;
+  std::uint32_t rest[kBlock];  // rays not traced as packets
+  for (std::size_t first = 0; first < n; first += kBlock) {
+    const std::size_t m = n - first < kBlock ? n - first : kBlock;
+    std::size_t count = 0, i = 0;
+    for (; i + W <= m; i += W) {
+      if (trace_packet<W, false>(s, rays + first + i, hits + first + i, nullptr)) continue;
+      for (std::size_t k = i; k < i + W; ++k) rest[count++] = std::uint32_t(k);
+    }
+    for (; i < m; ++i) rest[count++] = std::uint32_t(i);
+    if (trace_interleaved<W, false>(s, rays + first, rest, count, hits + first, nullptr)) continue;
+    for (std::size_t k = 0; k < count; ++k) trace_ray<W, false>(s, rays[first + rest[k]], hits[first + rest[k]]);
   }
-  for (; i < n; ++i) trace_ray<W, false>(s, rays[i], hits[i]);
 }
 
 template <int W>
 void trace_occluded_packets(const detail::TraceScene& s, const detail::Ray* rays, bool* out, std::size_t n) {
   constexpr float kInf = __builtin_inff();
-  detail::Hit h[W];
-  std::size_t i = 0;
-  for (; i + W <= n; i += W) {
-    for (auto& x : h) x = {kInf, 0, 0, -1, -1, -1};
-    if (trace_packet<W, true>(s, rays + i, h, out + i)) continue;
-    trace_occluded<W>(s, rays + i, out + i, W);
+  constexpr std::size_t kBlock = 64;
+  std::uint32_t rest[kBlock];
+  detail::Hit h[kBlock];
+  for (std::size_t first = 0; first < n; first += kBlock) {
+    const std::size_t m = n - first < kBlock ? n - first : kBlock;
+    for (std::size_t k = 0; k < m; ++k) h[k] = {kInf, 0, 0, -1, -1, -1};
+    std::size_t count = 0, i = 0;
+    for (; i + W <= m; i += W) {
+      if (trace_packet<W, true>(s, rays + first + i, h + i, out + first + i)) continue;
+      for (std::size_t k = i; k < i + W; ++k) rest[count++] = std::uint32_t(k);
+    }
+    for (; i < m; ++i) rest[count++] = std::uint32_t(i);
+    if (trace_interleaved<W, true>(s, rays + first, rest, count, h, out + first)) continue;
+    for (std::size_t k = 0; k < count; ++k) out[first + rest[k]] = trace_ray<W, true>(s, rays[first + rest[k]], h[rest[k]]);
   }
-  trace_occluded<W>(s, rays + i, out + i, n - i);
 }
 
 }  // namespace gfxcore::GFXCORE_ISA
