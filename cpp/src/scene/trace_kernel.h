@@ -3,7 +3,8 @@
 // alone through 8-wide nodes (bvh/wide_bvh.h): the 8 child boxes of a node are tested
 // kWide / W lanes at a time with Ize's robust slab test (bvh/intersect.h), the children
 // hit are visited nearest first (sorted by entry distance, on an explicit stack), and
-// entries farther than the closest hit found when they pop are skipped. The lane
+// entries farther than the closest hit found when they pop are skipped (in a scene of
+// one mesh, 8 rays' walks advance in turns to overlap their memory waits). The lane
 // operations round identically in every width, so both variants visit the same nodes
 // in the same order and return bit-identical hits. Among hits at equal t the least
 // (inst_id, geom_id, prim_id) wins (`better`), whatever the visiting order, so the
