@@ -633,6 +633,52 @@ TEST_P(NativeIsa, WideTraversalEqualsBruteForceAndAfterRefit) {
   }
 }
 
+// A mesh large enough (800,000 triangles: 32 MB of leaf triangles, 40 bytes each, plus
+// the nodes) that a scene of it alone walks rays in turns (TraceScene::interleave), against
+// the same mesh beside a second, unreachable geometry, which takes the top level and
+// traces rays one after the other: the same hits, bit for bit, for random rays and for
+// coherent groups (AVX2: packets, with the rays left over interleaved out of order).
+TEST_P(NativeIsa, InterleavedWalksEqualTheOneByOneTraversal) {
+  const Soup soup = random_soup(800000, 91, 10.0f, 0.05f);
+  Scene alone, beside;
+  alone.add_mesh({soup.v.data(), soup.v.size()}, {soup.f.data(), soup.f.size()});
+  beside.add_mesh({soup.v.data(), soup.v.size()}, {soup.f.data(), soup.f.size()});
+  const std::vector<Point3f> far_v{{1000, 0, 0}, {1001, 0, 0}, {1000, 1, 0}};
+  const std::vector<Tri> far_f{{0, 1, 2}};
+  beside.add_mesh({far_v.data(), far_v.size()}, {far_f.data(), far_f.size()});
+  alone.commit();
+  beside.commit();
+  std::vector<Point3f> o;
+  std::vector<Vector3f> d;
+  random_rays(6000, 93, 12.0f, o, d);
+  for (int i = 0; i < 4000; ++i) {  // groups of 8 within a few degrees, then a stray ray every 24
+    o.push_back({0.5f, -0.5f, 14.0f});
+    d.push_back(i % 24 == 23 ? Vector3f{1, 2, 0.5f} : Vector3f{(i % 64) * 0.002f - 0.06f, (i / 64) * 0.002f - 0.06f, -1});
+  }
+  for (const float tfar : {50.0f, 6.0f}) {  // the far triangle is beyond either
+    const float tnear = 0;
+    Hits a, b;
+    alone.intersect(rows(o, d, tnear, tfar), a);
+    beside.intersect(rows(o, d, tnear, tfar), b);
+    std::unique_ptr<bool[]> occ_a(new bool[o.size()]), occ_b(new bool[o.size()]);
+    alone.occluded(rows(o, d, tnear, tfar), {occ_a.get(), o.size()});
+    beside.occluded(rows(o, d, tnear, tfar), {occ_b.get(), o.size()});
+    std::size_t hit_count = 0;
+    for (std::size_t i = 0; i < o.size(); ++i) {
+      ASSERT_EQ(a.prim_id[i], b.prim_id[i]) << "ray " << i;
+      ASSERT_EQ(a.geom_id[i], b.geom_id[i]) << "ray " << i;
+      ASSERT_EQ(std::memcmp(&a.t[i], &b.t[i], 4), 0) << "ray " << i;
+      ASSERT_EQ(std::memcmp(&a.u[i], &b.u[i], 4), 0) << "ray " << i;
+      ASSERT_EQ(std::memcmp(&a.v[i], &b.v[i], 4), 0) << "ray " << i;
+      ASSERT_EQ(occ_a[i], occ_b[i]) << "ray " << i;
+      ASSERT_EQ(bool(occ_a[i]), a.prim_id[i] >= 0) << "ray " << i;
+      hit_count += a.prim_id[i] >= 0;
+    }
+    EXPECT_GT(hit_count, o.size() / 8);
+    EXPECT_LT(hit_count, o.size());
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Isas, NativeIsa, ::testing::Values(Isa::scalar, Isa::avx2),
                          [](const auto& info) { return std::string(isa_name(info.param)); });
 

@@ -58,12 +58,16 @@ class NativeBackend final : public SceneBackend {
       m_trace[g] = {b.wide.nodes(), b.bvh.prim_indices().data(), b.triangles.empty() ? nullptr : b.triangles.data(),
                     data.geoms[g]->kind == GeomKind::spheres ? data.geoms[g]->spheres.data() : nullptr};
     }
-    m_scene = {m_trace.data(), m_top_wide.nodes(), m_top.prim_indices().data(), data.traced.data(), false};
+    m_scene = {m_trace.data(), m_top_wide.nodes(), m_top.prim_indices().data(), data.traced.data(), false, false};
     if (m_top_wide.node_count() != 0) {
       const WideNode& root = m_top_wide.nodes()[0];
-      bool single = root.count[0] == 1 && data.traced[m_top.prim_indices()[root.child[0]]].identity;
+      const TracedInstance& only = data.traced[m_top.prim_indices()[root.child[0]]];
+      bool single = root.count[0] == 1 && only.identity;
       for (int c = 1; c < kWide; ++c) single = single && root.empty_slot(c);
       m_scene.single = single;
+      const Bottom& b = m_bottom[only.geom];
+      const std::size_t bytes = b.wide.node_count() * sizeof(WideNode) + b.triangles.size() * sizeof(float);
+      m_scene.interleave = single && !b.triangles.empty() && bytes >= kInterleaveBytes;
     }
   }
 

@@ -38,7 +38,18 @@ struct TraceScene {
   // another is never entered by a ray the outer one rejects (the slab distances round
   // monotonically), so skipping the top test changes no hit.
   bool single;
+  // single, a mesh, and its nodes and leaf triangles take at least kInterleaveBytes: the
+  // single-ray kernel walks rays in turns (trace_kernel.h, trace_interleaved).
+  bool interleave;
 };
+
+// Interleaving rays pays where their walks wait for memory: measured at 1 thread (CPU
+// time, R2 / R3 of bench_bvh and benchmarks/bvh_scenes.py, this branch's RESULTS.md), it
+// cut S1 (64 MB of nodes and leaf triangles) by 30% / 40%, S2 (52 MB) by 24% / 25%, the
+// armadillo (19 MB) by 13% / 17%, and slowed the conference room (17 MB) by 23% / 34%.
+// Below this size the rays are traced one after the other (the armadillo's gain is given
+// up so that no scene measured is slower).
+inline constexpr std::size_t kInterleaveBytes = std::size_t(32) << 20;
 
 }  // namespace gfxcore::detail
 

@@ -4,7 +4,7 @@
 // kWide / W lanes at a time with Ize's robust slab test (bvh/intersect.h), the children
 // hit are visited nearest first (sorted by entry distance, on an explicit stack), and
 // entries farther than the closest hit found when they pop are skipped (in a scene of
-// one mesh, 8 rays' walks advance in turns to overlap their memory waits). The lane
+// one large mesh, 8 rays' walks advance in turns to overlap their memory waits). The lane
 // operations round identically in every width, so both variants visit the same nodes
 // in the same order and return bit-identical hits. Among hits at equal t the least
 // (inst_id, geom_id, prim_id) wins (`better`), whatever the visiting order, so the
@@ -105,33 +105,45 @@ struct Walk {
   StackEntry stack[kWideStackSize];
 };
 
+// Starts a walk at the root; false when there is nothing to visit (tnear beyond the cull
+// distance of tfar).
 template <int W>
-inline void walk_start(Walk<W>& w, const float o[3], const float d[3], float tnear, float tfar) {
+inline bool walk_start(Walk<W>& w, const float o[3], const float d[3], float tnear, float tfar) {
   w.r = make_wide_box_ray<W>(o, d);
   w.tnear = tnear, w.tfar = tfar;
   w.e = {0, 0, tnear};  // the root
   w.top = 0;
+  return tnear <= cull_far(tfar);
 }
 
 enum class WalkStep { more, done, stopped };
 
-// One step of the traversal from the root of `nodes`, nearest child first when Ordered:
-// visits w.e (a leaf, or a node whose children are tested, the nearest visited next and
-// the others deferred) and picks the entry after it. `leaf(first, count, tfar)` tests a
-// leaf, shrinks tfar on a hit and returns true to stop (any-hit queries, which need no
-// order: any hit in [tnear, tfar] answers them, so they skip the sort). `leaf_data`,
-// when not null, holds `leaf_bytes` per leaf position (prefetched with the box test).
+// The traversal from the root of `nodes`, nearest child first when Ordered, for up to
+// `steps` visits (a node or a leaf each) from w.e; false from walk_start means there is
+// nothing to visit. A visit tests a leaf, or a node's children (the nearest is visited
+// next, the others deferred), then picks the next entry, dropping deferred ones beyond
+// the cull distance. `leaf(first, count, tfar)` tests a leaf, shrinks tfar on a hit and
+// returns true to stop (any-hit queries, which need no order: any hit in [tnear, tfar]
+// answers them, so they skip the sort). `leaf_data`, when not null, holds `leaf_bytes`
+// per leaf position (prefetched with the box test). The walk's scalars live in locals
+// during the visits (stack stores could alias them in w).
 template <int W, bool Ordered, class Leaf>
-inline WalkStep walk_step(const WideNode* nodes, Walk<W>& w, const char* leaf_data, std::size_t leaf_bytes,
-                          Leaf&& leaf) {
-  const StackEntry e = w.e;
-  if (e.entry <= cull_far(w.tfar)) {
+inline WalkStep walk(const WideNode* nodes, Walk<W>& w, const char* leaf_data, std::size_t leaf_bytes, Leaf&& leaf,
+                     int steps) {
+  StackEntry e = w.e;  // within the cull distance (walk_start, and below)
+  float tfar = w.tfar;
+  int top = w.top;
+  WalkStep result = WalkStep::more;
+  for (;;) {
     if (e.count != 0) {
-      if (leaf(e.child, e.count, w.tfar)) return WalkStep::stopped;
+      if (leaf(e.child, e.count, tfar)) {
+        result = WalkStep::stopped;
+        break;
+      }
     } else {
       const WideNode& n = nodes[e.child];
       alignas(32) float dist[kWide];
-      unsigned mask = intersect_children<W>(n, w.r, w.tnear, cull_far(w.tfar), dist);
+      unsigned mask = intersect_children<W>(n, w.r, w.tnear, cull_far(tfar), dist);
       // Children hit, farthest first; among equal distances the lower slot is nearer.
       int order[kWide];
       int hits = 0;
@@ -149,29 +161,34 @@ inline WalkStep walk_step(const WideNode* nodes, Walk<W>& w, const char* leaf_da
         for (; j > 0 && dist[order[j - 1]] <= dist[i]; --j) order[j] = order[j - 1];
         order[j] = i;
       }
-      // The nearest is visited next, the others deferred on the stack.
-      for (int j = 0; j + 1 < hits; ++j) w.stack[w.top++] = {n.child[order[j]], n.count[order[j]], dist[order[j]]};
-      if (hits > 0) {
+      for (int j = 0; j + 1 < hits; ++j) w.stack[top++] = {n.child[order[j]], n.count[order[j]], dist[order[j]]};
+      if (hits > 0) {  // entered within cull_far(tfar), which has not changed since
         const int i = order[hits - 1];
-        w.e = {n.child[i], n.count[i], dist[i]};
-        return WalkStep::more;
+        e = {n.child[i], n.count[i], dist[i]};
+        if (--steps == 0) break;
+        continue;
       }
     }
+    const float cull = cull_far(tfar);
+    while (top > 0 && !(w.stack[top - 1].entry <= cull)) --top;
+    if (top == 0) {
+      result = WalkStep::done;
+      break;
+    }
+    e = w.stack[--top];
+    if (--steps == 0) break;
   }
-  if (w.top == 0) return WalkStep::done;
-  w.e = w.stack[--w.top];
-  return WalkStep::more;
+  w.e = e, w.tfar = tfar, w.top = top;
+  return result;
 }
 
-// The whole traversal of one ray (walk_step until done); true when a leaf stopped it.
+// The whole traversal of one ray; true when a leaf stopped it.
 template <int W, bool Ordered = true, class Leaf>
 bool traverse(const WideNode* nodes, const float o[3], const float d[3], float tnear, float& tfar,
               const char* leaf_data, std::size_t leaf_bytes, Leaf&& leaf) {
   Walk<W> w;
-  walk_start<W>(w, o, d, tnear, tfar);
-  WalkStep step;
-  while ((step = walk_step<W, Ordered>(nodes, w, leaf_data, leaf_bytes, leaf)) == WalkStep::more) {
-  }
+  if (!walk_start<W>(w, o, d, tnear, tfar)) return false;
+  const WalkStep step = walk<W, Ordered>(nodes, w, leaf_data, leaf_bytes, leaf, -1);  // -1: no step limit
   tfar = w.tfar;
   return step == WalkStep::stopped;
 }
@@ -343,37 +360,43 @@ bool trace_ray(const detail::TraceScene& s, const detail::Ray& ray, detail::Hit&
   return traverse<W, !AnyHit>(s.top, ray.o, ray.d, ray.tnear, tfar, nullptr, 0, instances) || best.geom_id >= 0;
 }
 
-// Rays walked in turns through a scene of one mesh in place (TraceScene::single): one
-// step each (a node or a leaf), so that while one ray waits for its next node from memory
-// the others compute. Each ray's own traversal, and so its hit, is that of trace_ray.
+// Rays walked in turns through a scene of one large mesh in place (TraceScene::interleave):
+// one step each (a node or a leaf), so that while one ray waits for its next node from
+// memory the others compute. Each ray's own traversal, and so its hit, is that of
+// trace_ray. 8 in turns: 4 gave 25% less of the gain on S1, 16 only 3% more for twice
+// the stack.
 inline constexpr int kInterleave = 8;
 
 // The rays rays[index[j]], j < n (with hits[index[j]] coming in as misses), closest hit
-// into hits, or any hit into occluded (AnyHit). False when the scene is not one mesh in
-// place (nothing traced).
+// into hits, or any hit into occluded (AnyHit). False when the scene is not one large
+// mesh in place (nothing traced).
 template <int W, bool AnyHit>
 bool trace_interleaved(const detail::TraceScene& s, const detail::Ray* rays, const std::uint32_t* index, std::size_t n,
                        detail::Hit* hits, bool* occluded) {
-  if (!s.single) return false;
+  if (!s.interleave) return false;
   const detail::TracedInstance& ti = s.traced[s.top_prims[s.top[0].child[0]]];
   const detail::TraceGeometry& g = s.geoms[ti.geom];
-  if (g.triangles == nullptr) return false;
   const std::int32_t geom = std::int32_t(ti.geom), inst = ti.inst_id;
   const char* data = reinterpret_cast<const char*>(g.triangles);
-  Walk<W> walk[kInterleave];
+  Walk<W> walks[kInterleave];
   WatertightRay wr[kInterleave];
   std::size_t ray[kInterleave];
   bool found[kInterleave];
   std::size_t next = 0;
   int live = 0;
-  auto start = [&](int k) {
-    if (next == n) return false;
-    const detail::Ray& r = rays[index[next]];
-    ray[k] = index[next++];
-    walk_start<W>(walk[k], r.o, r.d, r.tnear, r.tfar);
-    wr[k] = make_watertight_ray(r.o, r.d);
-    found[k] = false;
-    return true;
+  auto start = [&](int k) {  // the next ray with something to visit into walk k
+    for (; next < n; ++next) {
+      const detail::Ray& r = rays[index[next]];
+      if (!walk_start<W>(walks[k], r.o, r.d, r.tnear, r.tfar)) {
+        if (AnyHit) occluded[index[next]] = false;
+        continue;
+      }
+      ray[k] = index[next++];
+      wr[k] = make_watertight_ray(r.o, r.d);
+      found[k] = false;
+      return true;
+    }
+    return false;
   };
   bool busy[kInterleave];
   for (int k = 0; k < kInterleave; ++k) live += (busy[k] = start(k)) ? 1 : 0;
@@ -381,9 +404,9 @@ bool trace_interleaved(const detail::TraceScene& s, const detail::Ray* rays, con
     for (int k = 0; k < kInterleave; ++k) {
       if (!busy[k]) continue;
       auto leaf = [&](std::uint32_t first, std::uint32_t count, float& tmax) {
-        return mesh_leaf<W, AnyHit>(g, wr[k], geom, inst, walk[k].tnear, first, count, tmax, hits[ray[k]], found[k]);
+        return mesh_leaf<W, AnyHit>(g, wr[k], geom, inst, walks[k].tnear, first, count, tmax, hits[ray[k]], found[k]);
       };
-      const WalkStep step = walk_step<W, !AnyHit>(g.nodes, walk[k], data, detail::kLeafWords * sizeof(float), leaf);
+      const WalkStep step = walk<W, !AnyHit>(g.nodes, walks[k], data, detail::kLeafWords * sizeof(float), leaf, 1);
       if (step == WalkStep::more) continue;
       if (AnyHit) occluded[ray[k]] = found[k];
       if (!start(k)) busy[k] = false, --live;
