@@ -61,13 +61,15 @@ class NativeBackend final : public SceneBackend {
     m_scene = {m_trace.data(), m_top_wide.nodes(), m_top.prim_indices().data(), data.traced.data(), false, false};
     if (m_top_wide.node_count() != 0) {
       const WideNode& root = m_top_wide.nodes()[0];
-      const TracedInstance& only = data.traced[m_top.prim_indices()[root.child[0]]];
-      bool single = root.count[0] == 1 && only.identity;
+      bool single = root.count[0] == 1;  // then child[0] is a leaf position
       for (int c = 1; c < kWide; ++c) single = single && root.empty_slot(c);
-      m_scene.single = single;
-      const Bottom& b = m_bottom[only.geom];
-      const std::size_t bytes = b.wide.node_count() * sizeof(WideNode) + b.triangles.size() * sizeof(float);
-      m_scene.interleave = single && !b.triangles.empty() && bytes >= kInterleaveBytes;
+      const TracedInstance* only = single ? &data.traced[m_top.prim_indices()[root.child[0]]] : nullptr;
+      m_scene.single = only != nullptr && only->identity;
+      if (m_scene.single) {
+        const Bottom& b = m_bottom[only->geom];
+        const std::size_t bytes = b.wide.node_count() * sizeof(WideNode) + b.triangles.size() * sizeof(float);
+        m_scene.interleave = !b.triangles.empty() && bytes >= kInterleaveBytes;
+      }
     }
   }
 
