@@ -653,7 +653,8 @@ TEST_P(NativeIsa, InterleavedWalksEqualTheOneByOneTraversal) {
   random_rays(6000, 93, 12.0f, o, d);
   for (int i = 0; i < 4000; ++i) {  // groups of 8 within a few degrees, then a stray ray every 24
     o.push_back({0.5f, -0.5f, 14.0f});
-    d.push_back(i % 24 == 23 ? Vector3f{1, 2, 0.5f} : Vector3f{(i % 64) * 0.002f - 0.06f, (i / 64) * 0.002f - 0.06f, -1});
+    const Vector3f coherent{(i % 64) * 0.002f - 0.06f, (i / 64) * 0.002f - 0.06f, -1};
+    d.push_back(i % 24 == 23 ? Vector3f{1, 2, 0.5f} : coherent);
   }
   for (const float tfar : {50.0f, 6.0f}) {  // the far triangle is beyond either
     const float tnear = 0;

@@ -425,7 +425,10 @@ void trace_occluded_packets(const detail::TraceScene& s, const detail::Ray* rays
     }
     for (; i < m; ++i) rest[count++] = std::uint32_t(i);
     if (trace_interleaved<W, true>(s, rays + first, rest, count, h, out + first)) continue;
-    for (std::size_t k = 0; k < count; ++k) out[first + rest[k]] = trace_ray<W, true>(s, rays[first + rest[k]], h[rest[k]]);
+    for (std::size_t k = 0; k < count; ++k) {
+      const std::size_t r = first + rest[k];
+      out[r] = trace_ray<W, true>(s, rays[r], h[rest[k]]);
+    }
   }
 }
 
