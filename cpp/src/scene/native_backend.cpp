@@ -58,7 +58,19 @@ class NativeBackend final : public SceneBackend {
       m_trace[g] = {b.wide.nodes(), b.bvh.prim_indices().data(), b.triangles.empty() ? nullptr : b.triangles.data(),
                     data.geoms[g]->kind == GeomKind::spheres ? data.geoms[g]->spheres.data() : nullptr};
     }
-    m_scene = {m_trace.data(), m_top_wide.nodes(), m_top.prim_indices().data(), data.traced.data()};
+    m_scene = {m_trace.data(), m_top_wide.nodes(), m_top.prim_indices().data(), data.traced.data(), false, false};
+    if (m_top_wide.node_count() != 0) {
+      const WideNode& root = m_top_wide.nodes()[0];
+      bool single = root.count[0] == 1;  // then child[0] is a leaf position
+      for (int c = 1; c < kWide; ++c) single = single && root.empty_slot(c);
+      const TracedInstance* only = single ? &data.traced[m_top.prim_indices()[root.child[0]]] : nullptr;
+      m_scene.single = only != nullptr && only->identity;
+      if (m_scene.single) {
+        const Bottom& b = m_bottom[only->geom];
+        const std::size_t bytes = b.wide.node_count() * sizeof(WideNode) + b.triangles.size() * sizeof(float);
+        m_scene.interleave = !b.triangles.empty() && bytes >= kInterleaveBytes;
+      }
+    }
   }
 
   void intersect(const Ray* rays, Hit* hits, std::size_t n) const override {
@@ -86,7 +98,7 @@ class NativeBackend final : public SceneBackend {
   struct Bottom {
     Bvh bvh;
     WideBvh wide;
-    std::vector<float> triangles;  // meshes: kLeafWords per leaf position (TraceGeometry)
+    std::vector<float, HugePageAllocator<float>> triangles;  // meshes: kLeafWords per leaf position (TraceGeometry)
   };
 
   // The binary tree is built (or refit) first; the wide tree is collapsed from it (or

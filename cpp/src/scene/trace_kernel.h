@@ -3,7 +3,8 @@
 // alone through 8-wide nodes (bvh/wide_bvh.h): the 8 child boxes of a node are tested
 // kWide / W lanes at a time with Ize's robust slab test (bvh/intersect.h), the children
 // hit are visited nearest first (sorted by entry distance, on an explicit stack), and
-// entries farther than the closest hit found when they pop are skipped. The lane
+// entries farther than the closest hit found when they pop are skipped (in a scene of
+// one large mesh, 8 rays' walks advance in turns to overlap their memory waits). The lane
 // operations round identically in every width, so both variants visit the same nodes
 // in the same order and return bit-identical hits. Among hits at equal t the least
 // (inst_id, geom_id, prim_id) wins (`better`), whatever the visiting order, so the
@@ -85,63 +86,111 @@ struct StackEntry {
   float entry;
 };
 
-// Starts the memory loads of `bytes` at p, so that the misses of several children overlap.
+// Starts the memory loads of the cache lines of [p, p + bytes), so that the misses of
+// several children overlap.
 inline void prefetch(const void* p, std::size_t bytes) {
-  const char* c = static_cast<const char*>(p);
-  for (std::size_t line = 0; line < bytes; line += 64) __builtin_prefetch(c + line);
+  const std::uintptr_t first = reinterpret_cast<std::uintptr_t>(p) & ~std::uintptr_t(63);
+  const std::uintptr_t end = reinterpret_cast<std::uintptr_t>(p) + bytes;
+  for (std::uintptr_t line = first; line < end; line += 64) __builtin_prefetch(reinterpret_cast<const void*>(line));
 }
 
-// Traversal from the root of `nodes`, nearest child first when Ordered. `leaf(first,
-// count, tfar)` tests a leaf, shrinks tfar on a hit and returns true to stop (any-hit
-// queries, which need no order: any hit in [tnear, tfar] answers them, so they skip the
-// sort). `leaf_data`, when not null, holds `leaf_bytes` per leaf position (prefetched
-// when a leaf is pushed).
+// One ray's traversal state: the slab test's constants, its [tnear, tfar] (tfar shrinks
+// with the closest hit), the entry visited next and the deferred ones.
+template <int W>
+struct Walk {
+  WideBoxRay<W> r;
+  float tnear, tfar;
+  StackEntry e;
+  int top;
+  StackEntry stack[kWideStackSize];
+};
+
+// Starts a walk at the root; false when there is nothing to visit (tnear beyond the cull
+// distance of tfar).
+template <int W>
+inline bool walk_start(Walk<W>& w, const float o[3], const float d[3], float tnear, float tfar) {
+  w.r = make_wide_box_ray<W>(o, d);
+  w.tnear = tnear, w.tfar = tfar;
+  w.e = {0, 0, tnear};  // the root
+  w.top = 0;
+  return tnear <= cull_far(tfar);
+}
+
+enum class WalkStep { more, done, stopped };
+
+// The traversal from the root of `nodes`, nearest child first when Ordered, for up to
+// `steps` visits (a node or a leaf each) from w.e; false from walk_start means there is
+// nothing to visit. A visit tests a leaf, or a node's children (the nearest is visited
+// next, the others deferred), then picks the next entry, dropping deferred ones beyond
+// the cull distance. `leaf(first, count, tfar)` tests a leaf, shrinks tfar on a hit and
+// returns true to stop (any-hit queries, which need no order: any hit in [tnear, tfar]
+// answers them, so they skip the sort). `leaf_data`, when not null, holds `leaf_bytes`
+// per leaf position (prefetched with the box test). The walk's scalars live in locals
+// during the visits (stack stores could alias them in w).
+template <int W, bool Ordered, class Leaf>
+inline WalkStep walk(const WideNode* nodes, Walk<W>& w, const char* leaf_data, std::size_t leaf_bytes, Leaf&& leaf,
+                     int steps) {
+  StackEntry e = w.e;  // within the cull distance (walk_start, and below)
+  float tfar = w.tfar;
+  int top = w.top;
+  WalkStep result = WalkStep::more;
+  for (;;) {
+    if (e.count != 0) {
+      if (leaf(e.child, e.count, tfar)) {
+        result = WalkStep::stopped;
+        break;
+      }
+    } else {
+      const WideNode& n = nodes[e.child];
+      alignas(32) float dist[kWide];
+      unsigned mask = intersect_children<W>(n, w.r, w.tnear, cull_far(tfar), dist);
+      // Children hit, farthest first; among equal distances the lower slot is nearer.
+      int order[kWide];
+      int hits = 0;
+      for (; mask != 0; mask &= mask - 1) {
+        const int i = __builtin_ctz(mask);
+        if (n.empty_slot(i)) continue;  // entered only by a ray with an infinite origin
+        // The loads of every child entered start now, before the ordering.
+        if (n.count[i] == 0) prefetch(nodes + n.child[i], sizeof(WideNode));
+        else if (leaf_data != nullptr) prefetch(leaf_data + n.child[i] * leaf_bytes, n.count[i] * leaf_bytes);
+        if (!Ordered) {
+          order[hits++] = i;
+          continue;
+        }
+        int j = hits++;
+        for (; j > 0 && dist[order[j - 1]] <= dist[i]; --j) order[j] = order[j - 1];
+        order[j] = i;
+      }
+      for (int j = 0; j + 1 < hits; ++j) w.stack[top++] = {n.child[order[j]], n.count[order[j]], dist[order[j]]};
+      if (hits > 0) {  // entered within cull_far(tfar), which has not changed since
+        const int i = order[hits - 1];
+        e = {n.child[i], n.count[i], dist[i]};
+        if (--steps == 0) break;
+        continue;
+      }
+    }
+    const float cull = cull_far(tfar);
+    while (top > 0 && !(w.stack[top - 1].entry <= cull)) --top;
+    if (top == 0) {
+      result = WalkStep::done;
+      break;
+    }
+    e = w.stack[--top];
+    if (--steps == 0) break;
+  }
+  w.e = e, w.tfar = tfar, w.top = top;
+  return result;
+}
+
+// The whole traversal of one ray; true when a leaf stopped it.
 template <int W, bool Ordered = true, class Leaf>
 bool traverse(const WideNode* nodes, const float o[3], const float d[3], float tnear, float& tfar,
               const char* leaf_data, std::size_t leaf_bytes, Leaf&& leaf) {
-  const WideBoxRay<W> r = make_wide_box_ray<W>(o, d);
-  StackEntry stack[kWideStackSize];
-  int top = 0;
-  StackEntry e{0, 0, tnear};
-  for (;;) {
-    if (e.entry <= cull_far(tfar)) {
-      if (e.count != 0) {
-        if (leaf(e.child, e.count, tfar)) return true;
-      } else {
-        const WideNode& n = nodes[e.child];
-        alignas(32) float dist[kWide];
-        unsigned mask = intersect_children<W>(n, r, tnear, cull_far(tfar), dist);
-        // Children hit, farthest first; among equal distances the lower slot is nearer.
-        int order[kWide];
-        int hits = 0;
-        for (; mask != 0; mask &= mask - 1) {
-          const int i = __builtin_ctz(mask);
-          if (n.empty_slot(i)) continue;  // entered only by a ray with an infinite origin
-          if (!Ordered) {
-            order[hits++] = i;
-            continue;
-          }
-          int j = hits++;
-          for (; j > 0 && dist[order[j - 1]] <= dist[i]; --j) order[j] = order[j - 1];
-          order[j] = i;
-        }
-        for (int j = 0; j < hits; ++j) {
-          const int i = order[j];
-          if (n.count[i] == 0) prefetch(nodes + n.child[i], sizeof(WideNode));
-          else if (leaf_data != nullptr) prefetch(leaf_data + n.child[i] * leaf_bytes, n.count[i] * leaf_bytes);
-        }
-        // The nearest is visited next, the others deferred on the stack.
-        for (int j = 0; j + 1 < hits; ++j) stack[top++] = {n.child[order[j]], n.count[order[j]], dist[order[j]]};
-        if (hits > 0) {
-          const int i = order[hits - 1];
-          e = {n.child[i], n.count[i], dist[i]};
-          continue;
-        }
-      }
-    }
-    if (top == 0) return false;
-    e = stack[--top];
-  }
+  Walk<W> w;
+  if (!walk_start<W>(w, o, d, tnear, tfar)) return false;
+  const WalkStep step = walk<W, Ordered>(nodes, w, leaf_data, leaf_bytes, leaf, -1);  // -1: no step limit
+  tfar = w.tfar;
+  return step == WalkStep::stopped;
 }
 
 // The watertight test's fallback (Woop, Benthin and Wald), for the lanes in `lanes` whose
@@ -200,11 +249,13 @@ bool intersect_leaf(const WatertightRay& r, const float* leaf, std::uint32_t cou
     const simd::vmask<W> outside =
         ((U < zero) | (V < zero) | (Wf < zero)) & ((U > zero) | (V > zero) | (Wf > zero));
     const vf det = U + V + Wf;
+    const simd::vmask<W> inside = valid & !outside & (det != zero);
+    if (!simd::any(inside)) continue;  // the usual case: no division for a leaf the ray misses
     const vf T = U * (sz * Akz) + V * (sz * Bkz) + Wf * (sz * Ckz);
     const vf rcp = vf::broadcast(1.0f) / det;
     const vf t = T * rcp;
     const vf vfar = vf::broadcast(tmax);
-    const simd::vmask<W> hit = valid & !outside & (det != zero) & (vnear <= t) & (t <= vfar);
+    const simd::vmask<W> hit = inside & (vnear <= t) & (t <= vfar);
     if (!simd::any(hit)) continue;
     float ts[W];
     simd::store(ts, t);
@@ -233,6 +284,25 @@ inline bool better(const detail::Hit& best, float t, std::int32_t inst, std::int
   return prim < best.prim_id;
 }
 
+// The triangles of one mesh leaf for a ray: on a hit that `better` accepts (any hit for
+// AnyHit) records it in best, shrinks tmax and sets found; returns true to stop (AnyHit).
+template <int W, bool AnyHit>
+inline bool mesh_leaf(const detail::TraceGeometry& g, const WatertightRay& wr, std::int32_t geom_id,
+                      std::int32_t inst_id, float tnear, std::uint32_t first, std::uint32_t count, float& tmax,
+                      detail::Hit& best, bool& found) {
+  std::uint32_t k;
+  float t, u, v;
+  const float* leaf = g.triangles + detail::kLeafWords * std::size_t(first);
+  if (!intersect_leaf<W>(wr, leaf, count, tnear, tmax, k, t, u, v)) return false;
+  std::int32_t prim;
+  __builtin_memcpy(&prim, leaf + 9 * std::size_t(count) + k, sizeof prim);  // the id run
+  if (!AnyHit && !better(best, t, inst_id, geom_id, prim)) return false;
+  best = {t, u, v, prim, geom_id, inst_id};
+  tmax = t;
+  found = true;
+  return AnyHit;
+}
+
 // One geometry in object space; true when it was hit (meaningful for AnyHit).
 template <int W, bool AnyHit>
 bool trace_geometry(const detail::TraceGeometry& g, std::int32_t geom_id, std::int32_t inst_id, const float o[3],
@@ -241,17 +311,7 @@ bool trace_geometry(const detail::TraceGeometry& g, std::int32_t geom_id, std::i
   if (g.triangles != nullptr) {
     const WatertightRay wr = make_watertight_ray(o, d);
     auto triangles = [&](std::uint32_t first, std::uint32_t count, float& tmax) {
-      std::uint32_t k;
-      float t, u, v;
-      const float* leaf = g.triangles + detail::kLeafWords * std::size_t(first);
-      if (!intersect_leaf<W>(wr, leaf, count, tnear, tmax, k, t, u, v)) return false;
-      std::int32_t prim;
-      __builtin_memcpy(&prim, leaf + 9 * std::size_t(count) + k, sizeof prim);  // the id run
-      if (!AnyHit && !better(best, t, inst_id, geom_id, prim)) return false;
-      best = {t, u, v, prim, geom_id, inst_id};
-      tmax = t;
-      found = true;
-      return AnyHit;
+      return mesh_leaf<W, AnyHit>(g, wr, geom_id, inst_id, tnear, first, count, tmax, best, found);
     };
     const char* data = reinterpret_cast<const char*>(g.triangles);
     return traverse<W, !AnyHit>(g.nodes, o, d, tnear, tfar, data, detail::kLeafWords * sizeof(float), triangles) ||
@@ -296,20 +356,89 @@ bool trace_ray(const detail::TraceScene& s, const detail::Ray& ray, detail::Hit&
     }
     return false;
   };
+  if (s.single) return instances(s.top[0].child[0], 1, tfar) || best.geom_id >= 0;  // TraceScene::single
   return traverse<W, !AnyHit>(s.top, ray.o, ray.d, ray.tnear, tfar, nullptr, 0, instances) || best.geom_id >= 0;
+}
+
+// Rays walked in turns through a scene of one large mesh in place (TraceScene::interleave):
+// one step each (a node or a leaf), so that while one ray waits for its next node from
+// memory the others compute. Each ray's own traversal, and so its hit, is that of
+// trace_ray. 8 in turns: 4 gave 25% less of the gain on S1, 16 only 3% more for twice
+// the stack.
+inline constexpr int kInterleave = 8;
+
+// The rays rays[index[j]], j < n (with hits[index[j]] coming in as misses), closest hit
+// into hits, or any hit into occluded (AnyHit). False when the scene is not one large
+// mesh in place (nothing traced).
+template <int W, bool AnyHit>
+bool trace_interleaved(const detail::TraceScene& s, const detail::Ray* rays, const std::uint32_t* index, std::size_t n,
+                       detail::Hit* hits, bool* occluded) {
+  if (!s.interleave) return false;
+  const detail::TracedInstance& ti = s.traced[s.top_prims[s.top[0].child[0]]];
+  const detail::TraceGeometry& g = s.geoms[ti.geom];
+  const std::int32_t geom = std::int32_t(ti.geom), inst = ti.inst_id;
+  const char* data = reinterpret_cast<const char*>(g.triangles);
+  Walk<W> walks[kInterleave];
+  WatertightRay wr[kInterleave];
+  std::size_t ray[kInterleave];
+  bool found[kInterleave];
+  std::size_t next = 0;
+  int live = 0;
+  auto start = [&](int k) {  // the next ray with something to visit into walk k
+    for (; next < n; ++next) {
+      const detail::Ray& r = rays[index[next]];
+      if (!walk_start<W>(walks[k], r.o, r.d, r.tnear, r.tfar)) {
+        if (AnyHit) occluded[index[next]] = false;
+        continue;
+      }
+      ray[k] = index[next++];
+      wr[k] = make_watertight_ray(r.o, r.d);
+      found[k] = false;
+      return true;
+    }
+    return false;
+  };
+  bool busy[kInterleave];
+  for (int k = 0; k < kInterleave; ++k) live += (busy[k] = start(k)) ? 1 : 0;
+  while (live > 0) {
+    for (int k = 0; k < kInterleave; ++k) {
+      if (!busy[k]) continue;
+      auto leaf = [&](std::uint32_t first, std::uint32_t count, float& tmax) {
+        return mesh_leaf<W, AnyHit>(g, wr[k], geom, inst, walks[k].tnear, first, count, tmax, hits[ray[k]], found[k]);
+      };
+      const WalkStep step = walk<W, !AnyHit>(g.nodes, walks[k], data, detail::kLeafWords * sizeof(float), leaf, 1);
+      if (step == WalkStep::more) continue;
+      if (AnyHit) occluded[ray[k]] = found[k];
+      if (!start(k)) busy[k] = false, --live;
+    }
+  }
+  return true;
 }
 
 template <int W>
 void trace_intersect(const detail::TraceScene& s, const detail::Ray* rays, detail::Hit* hits, std::size_t n) {
-  for (std::size_t i = 0; i < n; ++i) trace_ray<W, false>(s, rays[i], hits[i]);
+  std::uint32_t index[64];
+  for (std::size_t first = 0; first < n; first += 64) {
+    const std::size_t m = n - first < 64 ? n - first : 64;
+    for (std::size_t i = 0; i < m; ++i) index[i] = std::uint32_t(first + i);
+    if (trace_interleaved<W, false>(s, rays, index, m, hits, nullptr)) continue;
+    for (std::size_t i = first; i < first + m; ++i) trace_ray<W, false>(s, rays[i], hits[i]);
+  }
 }
 
 template <int W>
 void trace_occluded(const detail::TraceScene& s, const detail::Ray* rays, bool* out, std::size_t n) {
   constexpr float kInf = __builtin_inff();
-  for (std::size_t i = 0; i < n; ++i) {
-    detail::Hit h{kInf, 0, 0, -1, -1, -1};
-    out[i] = trace_ray<W, true>(s, rays[i], h);
+  std::uint32_t index[64];
+  detail::Hit h[64];
+  for (std::size_t first = 0; first < n; first += 64) {
+    const std::size_t m = n - first < 64 ? n - first : 64;
+    for (std::size_t i = 0; i < m; ++i) index[i] = std::uint32_t(i), h[i] = {kInf, 0, 0, -1, -1, -1};
+    if (trace_interleaved<W, true>(s, rays + first, index, m, h, out + first)) continue;
+    for (std::size_t i = first; i < first + m; ++i) {
+      detail::Hit x{kInf, 0, 0, -1, -1, -1};
+      out[i] = trace_ray<W, true>(s, rays[i], x);
+    }
   }
 }
 

@@ -268,11 +268,12 @@ void packet_leaf(const Packet<W>& p, PacketState<W>& st, const float* leaf, std:
     const simd::vmask<W> outside =
         ((U < zero) | (V < zero) | (Wf < zero)) & ((U > zero) | (V > zero) | (Wf > zero));
     const vf det = U + V + Wf;
+    const simd::vmask<W> inside = (!outside) & (det != zero);
+    if ((simd::bits(inside) & mask) == 0) continue;  // no division when every ray misses
     const vf T = U * (p.sz * Akz) + V * (p.sz * Bkz) + Wf * (p.sz * Ckz);
     const vf rcp = vf::broadcast(1.0f) / det;
     const vf t = T * rcp;
-    const simd::vmask<W> inside = !outside;
-    const unsigned hit = simd::bits(inside & (det != zero) & (vnear <= t) & (t <= vf::load(st.tfar))) & mask;
+    const unsigned hit = simd::bits(inside & (vnear <= t) & (t <= vf::load(st.tfar))) & mask;
     if (hit == 0) continue;
     alignas(32) float ts[W], us[W], vs[W];
     simd::store(ts, t), simd::store(us, V * rcp), simd::store(vs, Wf * rcp);
@@ -336,11 +337,15 @@ void packet_to_object(const detail::Affine& a, const Packet<W>& world, simd::vfl
 
 // W prepared rays as one packet through the top level and the geometries' bottom
 // levels; `hits` come in as misses. Closest hits into hits, or any hit into occluded
-// (AnyHit). False, with nothing written, when the world rays do not form a packet.
+// (AnyHit). False, with nothing written, when the world rays do not form a packet
+// (detail::coherent_packet).
 template <int W, bool AnyHit>
 bool trace_packet(const detail::TraceScene& s, const detail::Ray* rays, detail::Hit* hits, bool* occluded) {
   using vf = simd::vfloat<W>;
   constexpr unsigned kAll = W == 32 ? ~0u : (1u << W) - 1;
+  // Random directions mostly differ in some sign already between the first and last ray.
+  for (int k = 0; k < 3; ++k)
+    if (__builtin_signbit(rays[0].d[k]) != __builtin_signbit(rays[W - 1].d[k])) return false;
   PacketState<W> st;
   alignas(32) float lo[3][W], ld[3][W];
   for (int i = 0; i < W; ++i) {
@@ -351,6 +356,13 @@ bool trace_packet(const detail::TraceScene& s, const detail::Ray* rays, detail::
   st.live = kAll;
   const vf o[3] = {vf::load(lo[0]), vf::load(lo[1]), vf::load(lo[2])};
   const vf d[3] = {vf::load(ld[0]), vf::load(ld[1]), vf::load(ld[2])};
+  // detail::coherent_packet's cone (each direction within acos(kCoherentCos) of the first),
+  // lane by lane with its float operations; its sign and dominant-axis tests are make_packet's.
+  const float len0 = ld[0][0] * ld[0][0] + ld[1][0] * ld[1][0] + ld[2][0] * ld[2][0];
+  const vf dot = d[0] * vf::broadcast(ld[0][0]) + d[1] * vf::broadcast(ld[1][0]) + d[2] * vf::broadcast(ld[2][0]);
+  const vf len = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+  const vf bound = vf::broadcast(detail::kCoherentCos * detail::kCoherentCos * len0) * len;
+  if (simd::bits(dot * dot >= bound) != kAll) return false;
   Packet<W> world;
   if (!make_packet<W>(o, d, kAll, world)) return false;
   auto instances = [&](std::uint32_t first, std::uint32_t count, unsigned mask) {
@@ -368,14 +380,7 @@ bool trace_packet(const detail::TraceScene& s, const detail::Ray* rays, detail::
       if (lanes != 0) packet_geometry<W, AnyHit>(g, std::int32_t(ti.geom), ti.inst_id, oo, od, lanes, st, nullptr);
     }
   };
-  // One geometry traced in place (the top level is a root with one leaf of one entry):
-  // straight to its bottom level. Its box is the bottom root's, and a box inside another
-  // is never entered by a ray the outer one rejects (the slab distances round
-  // monotonically), so skipping the top test changes no hit.
-  const WideNode& root = s.top[0];
-  bool single = root.count[0] == 1 && s.traced[s.top_prims[root.child[0]]].identity;
-  for (int c = 1; c < kWide; ++c) single = single && root.empty_slot(c);
-  if (single) instances(root.child[0], 1, kAll);
+  if (s.single) instances(s.top[0].child[0], 1, kAll);  // TraceScene::single
   else traverse_packet<W>(s.top, world, st, kAll, nullptr, 0, instances);
   for (int i = 0; i < W; ++i) {
     if (AnyHit) occluded[i] = (st.live >> i & 1u) == 0;
@@ -385,28 +390,46 @@ bool trace_packet(const detail::TraceScene& s, const detail::Ray* rays, detail::
 }
 
 // The batch entry points: each group of W consecutive rays that detail::coherent_packet
-// accepts is traced as a packet, the other rays (and a tail of fewer than W) one by one.
+// accepts (checked by trace_packet, in SIMD) is traced as a packet, the other rays (and a
+// tail of fewer than W) one by one.
 template <int W>
 void trace_intersect_packets(const detail::TraceScene& s, const detail::Ray* rays, detail::Hit* hits, std::size_t n) {
-  std::size_t i = 0;
-  for (; i + W <= n; i += W) {
-    if (detail::coherent_packet(rays + i, W) && trace_packet<W, false>(s, rays + i, hits + i, nullptr)) continue;
-    for (std::size_t k = i; k < i + W; ++k) trace_ray<W, false>(s, rays[k], hits[k]);
+  constexpr std::size_t kBlock = 64;
+  std::uint32_t rest[kBlock];  // rays not traced as packets
+  for (std::size_t first = 0; first < n; first += kBlock) {
+    const std::size_t m = n - first < kBlock ? n - first : kBlock;
+    std::size_t count = 0, i = 0;
+    for (; i + W <= m; i += W) {
+      if (trace_packet<W, false>(s, rays + first + i, hits + first + i, nullptr)) continue;
+      for (std::size_t k = i; k < i + W; ++k) rest[count++] = std::uint32_t(k);
+    }
+    for (; i < m; ++i) rest[count++] = std::uint32_t(i);
+    if (trace_interleaved<W, false>(s, rays + first, rest, count, hits + first, nullptr)) continue;
+    for (std::size_t k = 0; k < count; ++k) trace_ray<W, false>(s, rays[first + rest[k]], hits[first + rest[k]]);
   }
-  for (; i < n; ++i) trace_ray<W, false>(s, rays[i], hits[i]);
 }
 
 template <int W>
 void trace_occluded_packets(const detail::TraceScene& s, const detail::Ray* rays, bool* out, std::size_t n) {
   constexpr float kInf = __builtin_inff();
-  detail::Hit h[W];
-  std::size_t i = 0;
-  for (; i + W <= n; i += W) {
-    for (auto& x : h) x = {kInf, 0, 0, -1, -1, -1};
-    if (detail::coherent_packet(rays + i, W) && trace_packet<W, true>(s, rays + i, h, out + i)) continue;
-    trace_occluded<W>(s, rays + i, out + i, W);
+  constexpr std::size_t kBlock = 64;
+  std::uint32_t rest[kBlock];
+  detail::Hit h[kBlock];
+  for (std::size_t first = 0; first < n; first += kBlock) {
+    const std::size_t m = n - first < kBlock ? n - first : kBlock;
+    for (std::size_t k = 0; k < m; ++k) h[k] = {kInf, 0, 0, -1, -1, -1};
+    std::size_t count = 0, i = 0;
+    for (; i + W <= m; i += W) {
+      if (trace_packet<W, true>(s, rays + first + i, h + i, out + first + i)) continue;
+      for (std::size_t k = i; k < i + W; ++k) rest[count++] = std::uint32_t(k);
+    }
+    for (; i < m; ++i) rest[count++] = std::uint32_t(i);
+    if (trace_interleaved<W, true>(s, rays + first, rest, count, h, out + first)) continue;
+    for (std::size_t k = 0; k < count; ++k) {
+      const std::size_t r = first + rest[k];
+      out[r] = trace_ray<W, true>(s, rays[r], h[rest[k]]);
+    }
   }
-  trace_occluded<W>(s, rays + i, out + i, n - i);
 }
 
 }  // namespace gfxcore::GFXCORE_ISA
