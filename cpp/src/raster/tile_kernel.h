@@ -102,8 +102,32 @@ struct TileKernel {
     return z + std::max(sx, 0.0) + std::max(sy, 0.0) + margin > double(stored_min);
   }
 
-  bool may_pass(const raster::RasterTriangle& t, int bx, int by, std::size_t block) const {
-    return may_pass(t, bx, by, raster::kBlockSize, raster::kBlockSize, job.block_min[block], job.block_max[block]);
+  // may_pass for every block of a triangle's walk, as one double per block: the plane at
+  // the first block of a row, plus `dx` per block, plus `offset`, is a bound on the
+  // depths in the block (the least less any error for DepthTest::less, the greatest plus
+  // any error for greater), to compare with the block's stored bounds. The margin is
+  // may_pass's over the walk's whole rectangle, no smaller than each block's; the
+  // incremental double sums differ from may_pass's by a few units of 2^-53 of the same
+  // terms, far inside the margin's slack (float evaluation errs by at most about
+  // 3 * 2^-24 of them; the margin allows 1e-6).
+  struct DepthWalk {
+    double row, dx, dy, offset;
+    bool passes(const raster::TileJob& job, double bound, std::size_t block) const {
+      if (job.test == DepthTest::less) return bound < double(job.block_max[block]);
+      return job.test == DepthTest::off || bound > double(job.block_min[block]);
+    }
+  };
+
+  DepthWalk depth_walk(const raster::RasterTriangle& t, int bx0, int by0, int nbx, int y1) const {
+    constexpr int B = raster::kBlockSize;
+    const double fx0 = bx0 - t.min_x, fy0 = by0 - t.min_y;
+    const double fx1 = fx0 + (nbx - 1) * B, fy1 = fy0 + ((y1 - 1 - by0) / B) * B;
+    const double cx = t.z.cx, cy = t.z.cy, e = B - 1;
+    const double margin = 1e-6 * (std::abs(double(t.z.c)) + std::abs(cy) * (std::max(std::abs(fy0), std::abs(fy1)) + e) +
+                                  std::abs(cx) * (std::max(std::abs(fx0), std::abs(fx1)) + e)) + 1e-30;
+    const double offset = job.test == DepthTest::less ? std::min(cx * e, 0.0) + std::min(cy * e, 0.0) - margin
+                                                      : std::max(cx * e, 0.0) + std::max(cy * e, 0.0) + margin;
+    return {double(t.z.c) + cy * fy0 + cx * fx0, cx * B, cy * B, offset};
   }
 
   // The tile's depth bounds: the extremes of its blocks' bounds, recomputed when a
@@ -175,12 +199,13 @@ struct TileKernel {
     std::int64_t lo, hi;
   };
 
-  // The block at (bx, by), restricted to rows [y0, y1) (the triangle's rows in the tile);
-  // qb[e] is each edge's Q at pixel (bx, by). Edges that include the whole block are
-  // dropped (their lanes hold 0, which every test passes); the crossing ones are one
-  // vector per W-lane span (B / W spans per block row), stepped by qy from row to row.
+  // The block at (bx, by), restricted to rows [y0, y1) (the triangle's rows in the tile),
+  // which the depth bounds did not reject; qb[e] is each edge's Q at pixel (bx, by).
+  // Edges that include the whole block are dropped (their lanes hold 0, which every test
+  // passes); the crossing ones are one vector per W-lane span (B / W spans per block
+  // row), stepped by qy from row to row.
   void block(const raster::RasterTriangle& t, int bx, int by, int y0, int y1, const std::int64_t qb[3],
-             const EdgeWalk walk[3], const vi lane_q_all[3]) {
+             const EdgeWalk walk[3], const vi lane_q_all[3], std::size_t block_index) {
     constexpr int B = raster::kBlockSize, K = B / W;
     const int y_begin = std::max(by, y0), y_end = std::min(by + B, y1);
     vi q[K][3], step[3];
@@ -196,8 +221,6 @@ struct TileKernel {
       for (int k = 0; k < K; ++k) q[k][e] = vi::broadcast(q_first + k * W * t.qx[e]) + lane_q_all[e];
       step[e] = vi::broadcast(t.qy[e]);
     }
-    const std::size_t block_index = std::size_t(by / B) * job.block_stride + std::size_t(bx / B);
-    if (!may_pass(t, bx, by, block_index)) return;
     Span sp[K];
     for (int k = 0; k < K; ++k) sp[k] = make_span(t, bx + k * W, job.x1);
     Written w;
@@ -303,7 +326,9 @@ struct TileKernel {
       step_by[e] = std::int64_t(t.qy[e]) * B;
       q_row[e] = t.q0[e] + std::int64_t(t.qx[e]) * (bx0 - t.min_x) + std::int64_t(t.qy[e]) * (by0 - t.min_y);
     }
-    for (int by = by0; by < y1; by += B) {
+    DepthWalk dw = depth_walk(t, bx0, by0, nbx, y1);
+    std::size_t row_block = std::size_t(by0 / B) * job.block_stride + std::size_t(bx0 / B);
+    for (int by = by0; by < y1; by += B, row_block += job.block_stride, dw.row += dw.dy) {
       // Blocks k in [k0, k1] of this row are the only ones no edge rejects: solve
       // q_row + k step_bx + hi >= 0 for k, per edge.
       // (Divisions cost more than classifying a block or two: small rows skip this.)
@@ -314,9 +339,11 @@ struct TileKernel {
         else if (step_bx[e] < 0) k1 = std::min(k1, floor_div(c, -step_bx[e]));
         else if (c < 0) k1 = -1;
       }
+      // The depth bounds first: in deep scenes they reject most blocks, and cost less.
       for (std::int64_t k = k0; k <= k1; ++k) {
+        if (!dw.passes(job, dw.row + double(k) * dw.dx + dw.offset, row_block + std::size_t(k))) continue;
         const std::int64_t qb[3] = {q_row[0] + k * step_bx[0], q_row[1] + k * step_bx[1], q_row[2] + k * step_bx[2]};
-        block(t, bx0 + int(k) * B, by, y0, y1, qb, walk, lane_q_all);
+        block(t, bx0 + int(k) * B, by, y0, y1, qb, walk, lane_q_all, row_block + std::size_t(k));
       }
       for (int e = 0; e < 3; ++e) q_row[e] += step_by[e];
     }
