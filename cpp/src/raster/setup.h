@@ -45,7 +45,11 @@ inline constexpr std::uint32_t kOutNear = 1, kOutFar = 2, kOutLeft = 4, kOutRigh
 
 // Screen tiles: the unit of binning and of parallel work. Blocks of kBlockSize^2 pixels
 // are the unit of trivial accept / reject inside a tile; a block row is one 8-lane vector.
-inline constexpr int kTileSize = 64;
+// The tile size is measured (benchmarks/RESULTS.md, "Rasterizer"): 128 px halves the
+// records that large triangles copy into bins and the per-tile work they repeat (W4:
+// 15% less time than 64 px), and with the block walk's depth test done first, smaller
+// triangles no longer lose by it (W2 6% faster); 32 px loses on every large-triangle load.
+inline constexpr int kTileSize = 128;
 inline constexpr int kBlockSize = 8;
 static_assert(kTileSize % kBlockSize == 0);
 
