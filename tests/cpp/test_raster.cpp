@@ -278,7 +278,7 @@ TEST_P(Raster, ThreadCountsGiveIdenticalBuffers) {
 }
 
 // The setup's 8-wide first pass and the tile kernel's small-triangle path at their
-// edges: small triangles straddling tile (64 px), block (8 px) and framebuffer borders,
+// edges: small triangles straddling tile (64 and 128 px), block (8 px) and framebuffer borders,
 // a count that leaves a tail in the last 256-triangle batch and in its last 8 lanes, and
 // slivers whose snapped area is exactly 0, +1 or -1 (1/65536 px^2), small ones through
 // pixel centers and ones spanning most of the guard band, where the products of the
@@ -332,6 +332,48 @@ TEST_P(Raster, SmallTrianglesAndExactAreaCulling) {
     EXPECT_EQ(std::memcmp(r.triangle_id(), q.triangle_id(), n * 4), 0);
     EXPECT_EQ(std::memcmp(r.barycentrics(), q.barycentrics(), n * 8), 0);
   }
+}
+
+// Hierarchical depth (the per-tile and per-block bounds the block walk tests before any
+// pixel) may only skip what cannot pass. Layers of large, nearly coplanar triangles, each
+// a few float ulps in front of or behind the last, with slightly different slopes, make
+// most pixels a near tie: a bound off by more than the float evaluation's error would
+// drop the fragments that win by an ulp, and the buffers would differ from the
+// reference's. (Adding 1.5e-6, a little more than the margin, to the walk's bound makes
+// this fail; the random scenes above notice only errors near 0.01.)
+TEST_P(Raster, HierarchicalDepthKeepsNearTies) {
+  constexpr int kS = 300, kT = 200;
+  // Slopes from flat (a block's depths within an ulp, so its bounds are tight) to steep.
+  for (const double slope : {0.0, 1e-5, 3e-3, 0.3})
+    for (const DepthTest test : {DepthTest::less, DepthTest::greater}) {
+      std::mt19937 rng(test == DepthTest::less ? 21 : 22);
+      std::uniform_real_distribution<double> u(0, 1);
+      const float clear = test == DepthTest::greater ? 0.0f : 1.0f;
+      Rasterizer r(kS, kT, threads());
+      r.clear(clear);
+      reference::Image ref(kS, kT, clear);
+      for (int layer = 0; layer < 24; ++layer) {
+        const double off = (std::floor(9 * u(rng)) - 4) * 1.2e-7, tilt = slope * (1 + 1e-5 * (u(rng) - 0.5));
+        auto pt = [&](double x, double y) {
+          return at_pixel(x, y, 0.1 + tilt * x / kS - 0.7 * slope * y / kT + off, kS, kT);
+        };
+        // Two triangles over the viewport, split along either diagonal, corners jittered.
+        const double j = 4 * u(rng);
+        const ClipPoint a = pt(-10 - j, -10), b = pt(kS + 10, -10 + j), c = pt(kS + 10 - j, kT + 10),
+                        d = pt(-10, kT + 10 + j);
+        Scene s;
+        if (layer % 2) {
+          s.add(a, b, c);
+          s.add(a, c, d);
+        } else {
+          s.add(a, b, d);
+          s.add(b, c, d);
+        }
+        r.draw(clip_call(s, CullMode::none, test));
+        reference::draw(ref, s.pts, s.tris, CullMode::none, test, layer);
+      }
+      expect_equal(r, ref, test == DepthTest::less ? "near ties, less" : "near ties, greater");
+    }
 }
 
 INSTANTIATE_TEST_SUITE_P(IsaThreads, Raster,

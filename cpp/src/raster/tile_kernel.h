@@ -102,20 +102,18 @@ struct TileKernel {
     return z + std::max(sx, 0.0) + std::max(sy, 0.0) + margin > double(stored_min);
   }
 
-  // may_pass for every block of a triangle's walk, as one double per block: the plane at
-  // the first block of a row, plus `dx` per block, plus `offset`, is a bound on the
-  // depths in the block (the least less any error for DepthTest::less, the greatest plus
-  // any error for greater), to compare with the block's stored bounds. The margin is
-  // may_pass's over the walk's whole rectangle, no smaller than each block's; the
-  // incremental double sums differ from may_pass's by a few units of 2^-53 of the same
-  // terms, far inside the margin's slack (float evaluation errs by at most about
-  // 3 * 2^-24 of them; the margin allows 1e-6).
+  // may_pass for a row of blocks at once. Per row, `row` (double) is the plane at the
+  // row's first block plus `offset`, a bound on the depths in that block (the least less
+  // any error for DepthTest::less, the greatest plus any error for greater); each block
+  // further adds dx. In float lanes, bound_k = float(row) + k * float(dx) errs by at most
+  // 2^-24 (|row| + 2 |k dx| + |bound_k|) <= 10 * 2^-24 M, where M is may_pass's margin
+  // term over the walk's rectangle (|c| + |cy| (|fy| + 7) + |cx| (|fx| + 7), no smaller
+  // than any block's; |row| <= 2 M, |k dx| <= 2 M); with the per-pixel float evaluation's
+  // 3 * 2^-24 M that is below 8e-7 M, inside the 2e-6 M margin. (The double sums carried
+  // from row to row add a few units of 2^-53.) Rows whose terms approach the float range
+  // (|row| or 16 |dx| >= 2^100) are not culled.
   struct DepthWalk {
-    double row, dx, dy, offset;
-    bool passes(const raster::TileJob& job, double bound, std::size_t block) const {
-      if (job.test == DepthTest::less) return bound < double(job.block_max[block]);
-      return job.test == DepthTest::off || bound > double(job.block_min[block]);
-    }
+    double row, dx, dy;
   };
 
   DepthWalk depth_walk(const raster::RasterTriangle& t, int bx0, int by0, int nbx, int y1) const {
@@ -123,11 +121,29 @@ struct TileKernel {
     const double fx0 = bx0 - t.min_x, fy0 = by0 - t.min_y;
     const double fx1 = fx0 + (nbx - 1) * B, fy1 = fy0 + ((y1 - 1 - by0) / B) * B;
     const double cx = t.z.cx, cy = t.z.cy, e = B - 1;
-    const double margin = 1e-6 * (std::abs(double(t.z.c)) + std::abs(cy) * (std::max(std::abs(fy0), std::abs(fy1)) + e) +
+    const double margin = 2e-6 * (std::abs(double(t.z.c)) + std::abs(cy) * (std::max(std::abs(fy0), std::abs(fy1)) + e) +
                                   std::abs(cx) * (std::max(std::abs(fx0), std::abs(fx1)) + e)) + 1e-30;
     const double offset = job.test == DepthTest::less ? std::min(cx * e, 0.0) + std::min(cy * e, 0.0) - margin
                                                       : std::max(cx * e, 0.0) + std::max(cy * e, 0.0) + margin;
-    return {double(t.z.c) + cy * fy0 + cx * fx0, cx * B, cy * B, offset};
+    return {double(t.z.c) + cy * fy0 + cx * fx0 + offset, cx * B, cy * B};
+  }
+
+  // Bit k set for the blocks k in [0, nbx) of a row (nbx <= 32, blocks from row_block on)
+  // that the triangle's depths may pass.
+  unsigned depth_bits(const DepthWalk& dw, std::size_t row_block, int nbx) const {
+    const unsigned all = nbx >= 32 ? ~0u : (1u << nbx) - 1;
+    if (job.test == DepthTest::off || !(std::abs(dw.row) < 0x1p100 && std::abs(dw.dx) < 0x1p96)) return all;
+    const bool less = job.test == DepthTest::less;
+    const float* stored = (less ? job.block_max : job.block_min) + row_block;
+    const vf row = vf::broadcast(float(dw.row)), dx = vf::broadcast(float(dw.dx));
+    unsigned bits = 0;
+    for (int k = 0; k < nbx; k += W) {
+      const vm valid = simd::lanes_below<W>(k, nbx);
+      const vf bound = row + (vf::broadcast(float(k)) + vf::lanes()) * dx;
+      const vf s = simd::load(stored + k, valid);
+      bits |= simd::bits(valid & (less ? bound < s : bound > s)) << k;
+    }
+    return bits;
   }
 
   // The tile's depth bounds: the extremes of its blocks' bounds, recomputed when a
@@ -317,6 +333,7 @@ struct TileKernel {
     // Blocks are aligned to the tile (tile origins are multiples of the block size).
     const int bx0 = job.x0 + (x0 - job.x0) / B * B, by0 = job.y0 + (y0 - job.y0) / B * B;
     const int nbx = (x1 - bx0 + B - 1) / B;
+    static_assert(raster::kTileSize / B <= 32, "a row of a tile's blocks is one 32-bit mask");
     for (int e = 0; e < 3; ++e) {
       lane_q_all[e] = vi::lanes() * vi::broadcast(t.qx[e]);
       const std::int64_t sx = std::int64_t(t.qx[e]) * (B - 1), sy = std::int64_t(t.qy[e]) * (B - 1);
@@ -340,10 +357,11 @@ struct TileKernel {
         else if (c < 0) k1 = -1;
       }
       // The depth bounds first: in deep scenes they reject most blocks, and cost less.
-      for (std::int64_t k = k0; k <= k1; ++k) {
-        if (!dw.passes(job, dw.row + double(k) * dw.dx + dw.offset, row_block + std::size_t(k))) continue;
+      unsigned bits = k0 > k1 ? 0u : depth_bits(dw, row_block, nbx) & (~0u >> (31 - k1)) & (~0u << k0);
+      for (; bits != 0; bits &= bits - 1) {
+        const int k = __builtin_ctz(bits);
         const std::int64_t qb[3] = {q_row[0] + k * step_bx[0], q_row[1] + k * step_bx[1], q_row[2] + k * step_bx[2]};
-        block(t, bx0 + int(k) * B, by, y0, y1, qb, walk, lane_q_all, row_block + std::size_t(k));
+        block(t, bx0 + k * B, by, y0, y1, qb, walk, lane_q_all, row_block + std::size_t(k));
       }
       for (int e = 0; e < 3; ++e) q_row[e] += step_by[e];
     }
