@@ -151,17 +151,22 @@ struct TileKernel {
   float tile_min = 0.0f, tile_max = 1.0f;
   bool tile_bounds_stale = true;
 
+  // (W blocks of a row at a time: with 128 px tiles, 256 blocks one by one took a tenth
+  // of W4's block walk.)
   void refresh_tile_bounds() {
     constexpr int B = raster::kBlockSize;
-    float lo = 1.0f, hi = 0.0f;
-    for (int by = job.y0 / B; by <= (job.y1 - 1) / B; ++by)
-      for (int bx = job.x0 / B; bx <= (job.x1 - 1) / B; ++bx) {
-        const std::size_t b = std::size_t(by) * job.block_stride + std::size_t(bx);
-        lo = std::min(lo, job.block_min[b]);
-        hi = std::max(hi, job.block_max[b]);
+    const int bx0 = job.x0 / B, nbx = (job.x1 - 1) / B - bx0 + 1;
+    vf lo = vf::broadcast(1.0f), hi = vf::broadcast(0.0f);
+    for (int by = job.y0 / B; by <= (job.y1 - 1) / B; ++by) {
+      const std::size_t row = std::size_t(by) * job.block_stride + std::size_t(bx0);
+      for (int k = 0; k < nbx; k += W) {
+        const vm valid = simd::lanes_below<W>(k, nbx);
+        lo = simd::min(lo, simd::select(valid, simd::load(job.block_min + row + k, valid), lo));
+        hi = simd::max(hi, simd::select(valid, simd::load(job.block_max + row + k, valid), hi));
       }
-    tile_min = lo;
-    tile_max = hi;
+    }
+    tile_min = simd::reduce_min(lo);
+    tile_max = simd::reduce_max(hi);
     tile_bounds_stale = false;
   }
 
