@@ -18,7 +18,7 @@
 
 namespace gfxcore::GFXCORE_ISA {
 
-template <int W>
+template <int W, DepthTest kTest>
 struct TileKernel {
   using vf = simd::vfloat<W>;
   using vi = simd::vint<W>;
@@ -61,8 +61,8 @@ struct TileKernel {
     const bool full = p.full;
     const vf old = full ? vf::load(depth) : simd::load(depth, p.lanes);
     vm pass = cover;
-    if (job.test == DepthTest::less) pass = pass & (z < old);
-    else if (job.test == DepthTest::greater) pass = pass & (z > old);
+    if constexpr (kTest == DepthTest::less) pass = pass & (z < old);
+    else if constexpr (kTest == DepthTest::greater) pass = pass & (z > old);
     if (!simd::any(pass)) return;
     std::int32_t* tri = job.triangle_id + at;
     std::int32_t* drw = job.draw_id + at;
@@ -91,14 +91,14 @@ struct TileKernel {
   // (x, y), whose stored depths lie in [stored_min, stored_max].
   bool may_pass(const raster::RasterTriangle& t, int x, int y, int w, int h, float stored_min,
                 float stored_max) const {
-    if (job.test == DepthTest::off) return true;
+    if constexpr (kTest == DepthTest::off) return true;
     const double fx = x - t.min_x, fy = y - t.min_y, ex = w - 1, ey = h - 1;
     const double z = double(t.z.c) + double(t.z.cy) * fy + double(t.z.cx) * fx;
     const double sx = double(t.z.cx) * ex, sy = double(t.z.cy) * ey;
     // Per-pixel depths are three float operations on terms no larger than these.
     const double margin = 1e-6 * (std::abs(double(t.z.c)) + std::abs(double(t.z.cy)) * (std::abs(fy) + ey) +
                                   std::abs(double(t.z.cx)) * (std::abs(fx) + ex)) + 1e-30;
-    if (job.test == DepthTest::less) return z + std::min(sx, 0.0) + std::min(sy, 0.0) - margin < double(stored_max);
+    if constexpr (kTest == DepthTest::less) return z + std::min(sx, 0.0) + std::min(sy, 0.0) - margin < double(stored_max);
     return z + std::max(sx, 0.0) + std::max(sy, 0.0) + margin > double(stored_min);
   }
 
@@ -123,7 +123,7 @@ struct TileKernel {
     const double cx = t.z.cx, cy = t.z.cy, e = B - 1;
     const double margin = 2e-6 * (std::abs(double(t.z.c)) + std::abs(cy) * (std::max(std::abs(fy0), std::abs(fy1)) + e) +
                                   std::abs(cx) * (std::max(std::abs(fx0), std::abs(fx1)) + e)) + 1e-30;
-    const double offset = job.test == DepthTest::less ? std::min(cx * e, 0.0) + std::min(cy * e, 0.0) - margin
+    const double offset = kTest == DepthTest::less ? std::min(cx * e, 0.0) + std::min(cy * e, 0.0) - margin
                                                       : std::max(cx * e, 0.0) + std::max(cy * e, 0.0) + margin;
     return {double(t.z.c) + cy * fy0 + cx * fx0 + offset, cx * B, cy * B};
   }
@@ -132,8 +132,8 @@ struct TileKernel {
   // that the triangle's depths may pass.
   unsigned depth_bits(const DepthWalk& dw, std::size_t row_block, int nbx) const {
     const unsigned all = nbx >= 32 ? ~0u : (1u << nbx) - 1;
-    if (job.test == DepthTest::off || !(std::abs(dw.row) < 0x1p100 && std::abs(dw.dx) < 0x1p96)) return all;
-    const bool less = job.test == DepthTest::less;
+    if (kTest == DepthTest::off || !(std::abs(dw.row) < 0x1p100 && std::abs(dw.dx) < 0x1p96)) return all;
+    constexpr bool less = kTest == DepthTest::less;
     const float* stored = (less ? job.block_max : job.block_min) + row_block;
     const vf row = vf::broadcast(float(dw.row)), dx = vf::broadcast(float(dw.dx));
     unsigned bits = 0;
@@ -375,11 +375,19 @@ struct TileKernel {
 };
 
 // Draws `count` triangles, in order, into the tile of `job`; returns the fragments written.
-template <int W>
+template <int W, DepthTest kTest>
 std::uint64_t raster_tile(const raster::TileJob& job, const raster::RasterTriangle* tris, std::size_t count) {
-  TileKernel<W> k{job};
+  TileKernel<W, kTest> k{job};
   for (std::size_t i = 0; i < count; ++i) k.triangle(tris[i]);
   return k.fragments;
+}
+
+// The depth test is a template parameter of the kernel: its per-span branches go.
+template <int W>
+std::uint64_t raster_tile(const raster::TileJob& job, const raster::RasterTriangle* tris, std::size_t count) {
+  if (job.test == DepthTest::less) return raster_tile<W, DepthTest::less>(job, tris, count);
+  if (job.test == DepthTest::greater) return raster_tile<W, DepthTest::greater>(job, tris, count);
+  return raster_tile<W, DepthTest::off>(job, tris, count);
 }
 
 }  // namespace gfxcore::GFXCORE_ISA
