@@ -24,7 +24,9 @@ struct TileKernel {
   using vi = simd::vint<W>;
   using vm = simd::vmask<W>;
 
-  const raster::TileJob& job;
+  // A copy, not a reference: the kernel's stores through the buffer pointers cannot
+  // change it, so its fields stay in registers instead of being reloaded per span.
+  const raster::TileJob job;
   std::uint64_t fragments = 0;
 
   // One W-lane span of a row, from column x: the lanes inside the triangle's columns in
