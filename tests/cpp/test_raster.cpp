@@ -1,5 +1,6 @@
 // The rasterizer against the reference of raster_reference.h (bit for bit), and its
 // properties: shared edges covered exactly once, clipping, depth, threads, bad input.
+#include <gfxcore/clip.h>
 #include <gfxcore/cpu.h>
 #include <gfxcore/raster.h>
 
@@ -13,6 +14,7 @@
 #include <cstring>
 #include <random>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 using namespace gfxcore;
@@ -382,6 +384,80 @@ INSTANTIATE_TEST_SUITE_P(IsaThreads, Raster,
                            return std::string(isa_name(std::get<0>(info.param))) + "_threads" +
                                   std::to_string(std::get<1>(info.param));
                          });
+
+// clip_polygon against a plain Sutherland-Hodgman written from clip.h's rules (inside
+// when a x + b y + c z + d w >= 0, evaluated left to right; new vertices interpolated
+// from the inside end), bit for bit, origins included: convex polygons of 3 to 20
+// vertices against up to 8 random planes, so both the small polygons' stack buffers and
+// the larger ones' heap buffers are used.
+TEST(RasterClip, ClipPolygonMatchesSutherlandHodgman) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  auto dist = [](const ClipPlane& p, const Vec4d& v) { return p.a * v.x + p.b * v.y + p.c * v.z + p.d * v.w; };
+  auto reference = [&](std::vector<Vec4d> poly, std::vector<int> orig, const std::vector<ClipPlane>& planes) {
+    for (const ClipPlane& pl : planes) {
+      std::vector<Vec4d> next;
+      std::vector<int> next_orig;
+      for (std::size_t i = 0; i < poly.size(); ++i) {
+        const Vec4d &a = poly[i], &b = poly[(i + 1) % poly.size()];
+        const double da = dist(pl, a), db = dist(pl, b);
+        if (da >= 0) {
+          next.push_back(a);
+          next_orig.push_back(orig[i]);
+        }
+        if ((da >= 0) != (db >= 0)) {
+          const Vec4d& in = da >= 0 ? a : b;
+          const Vec4d& out = da >= 0 ? b : a;
+          const double t = (da >= 0 ? da : db) / ((da >= 0 ? da : db) - (da >= 0 ? db : da));
+          next.push_back({in.x + t * (out.x - in.x), in.y + t * (out.y - in.y), in.z + t * (out.z - in.z),
+                          in.w + t * (out.w - in.w)});
+          next_orig.push_back(-1);
+        }
+      }
+      poly.swap(next);
+      orig.swap(next_orig);
+    }
+    if (poly.size() < 3) poly.clear();
+    return std::make_pair(poly, orig);
+  };
+  std::size_t clipped = 0, emptied = 0;
+  for (int round = 0; round < 400; ++round) {
+    const std::size_t n = 3 + std::size_t(round % 18), planes_n = 1 + std::size_t(round % 8);
+    std::vector<Vec4d> in;
+    const double rx = 0.5 + u(rng) * 0.4, ry = 0.5 + u(rng) * 0.4, z = u(rng), w = 1 + 0.5 * u(rng);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double a = 6.283185307179586 * double(i) / double(n);
+      in.push_back({rx * std::cos(a), ry * std::sin(a), z, w});
+    }
+    std::vector<ClipPlane> planes;
+    for (std::size_t k = 0; k < planes_n; ++k) planes.push_back({u(rng), u(rng), u(rng), 0.4 * u(rng)});
+    std::vector<int> ids(n);
+    for (std::size_t i = 0; i < n; ++i) ids[i] = int(i);
+    const auto [want, want_orig] = reference(in, ids, planes);
+    std::vector<Vec4d> out(n + planes_n);
+    std::vector<int> orig(n + planes_n);
+    const std::size_t m = clip_polygon(in.data(), n, planes.data(), planes_n, out.data(), out.size(), orig.data());
+    ASSERT_EQ(m, want.size()) << "round " << round;
+    for (std::size_t i = 0; i < m; ++i) {
+      EXPECT_EQ(std::memcmp(&out[i], &want[i], sizeof(Vec4d)), 0) << "round " << round << " vertex " << i;
+      EXPECT_EQ(orig[i], want_orig[i]) << "round " << round << " vertex " << i;
+    }
+    clipped += m > 0 && m != n;
+    emptied += m == 0;
+  }
+  EXPECT_GT(clipped, 50u);  // the planes cut many polygons,
+  EXPECT_GT(emptied, 10u);  // and remove some entirely
+  // A polygon that is not convex (here not planar: its z zigzags) may cross a plane more
+  // than twice; it is refused instead of overrunning the buffers.
+  std::vector<Vec4d> zigzag;
+  for (int i = 0; i < 12; ++i) {
+    const double a = 6.283185307179586 * i / 12;
+    zigzag.push_back({0.5 * std::cos(a), 0.5 * std::sin(a), i % 2 ? 0.5 : -0.5, 1});
+  }
+  const ClipPlane z0{0, 0, 1, 0};
+  std::vector<Vec4d> out(13);
+  EXPECT_THROW(clip_polygon(zigzag.data(), zigzag.size(), &z0, 1, out.data(), out.size()), std::invalid_argument);
+}
 
 // A triangle crossing the near plane draws exactly its visible part: the same pixels and
 // depths as the visible polygon cut out by hand and drawn as two triangles.

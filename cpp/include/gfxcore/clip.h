@@ -34,7 +34,9 @@ constexpr std::size_t max_clipped_vertices(std::size_t plane_count) { return 3 +
 // `out` (capacity `cap`, which must be >= n + plane_count). Returns the number of
 // vertices written: 0 when nothing is inside, else >= 3. `original`, when not null,
 // receives for each output vertex the index of the input vertex it is (or -1 for a new
-// one). Throws std::invalid_argument when cap is too small.
+// one). Throws std::invalid_argument when cap is too small, or when the polygon gains
+// more than one vertex at a plane (it is not convex). Allocates nothing for polygons of up
+// to 16 vertices plus planes.
 GFXCORE_API std::size_t clip_polygon(const Vec4d* in, std::size_t n, const ClipPlane* planes,
                                      std::size_t plane_count, Vec4d* out, std::size_t cap,
                                      int* original = nullptr);

@@ -2,6 +2,7 @@
 #include <gfxcore/clip.h>
 
 #include <stdexcept>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -30,43 +31,81 @@ constexpr ClipPlane kFrustum[6] = {
 
 const ClipPlane* frustum_planes() noexcept { return kFrustum; }
 
+namespace {
+
+// The clipping itself, ping-ponging between buffers a and b (each with room for
+// n + plane_count vertices and their origins); returns the final vertex count, the
+// polygon left in a. A convex polygon gains at most one vertex per plane; one that would
+// outgrow the buffers (not convex: not planar, or nearly in a plane, its distances'
+// signs alternating) is refused.
+std::size_t clip_in(const Vec4d* in, std::size_t n, const ClipPlane* planes, std::size_t plane_count, Vec4d*& a,
+                    int*& a_orig, Vec4d*& b, int*& b_orig) {
+  const std::size_t room = n + plane_count;
+  auto full = [&](std::size_t count) {
+    if (count == room)
+      throw std::invalid_argument("clip_polygon: the polygon gains more than one vertex per plane (not convex)");
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    a[i] = in[i];
+    a_orig[i] = static_cast<int>(i);
+  }
+  std::size_t m = n;
+  for (std::size_t k = 0; k < plane_count && m != 0; ++k) {
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < m; ++i) {
+      const std::size_t j = (i + 1) % m;
+      const double da = distance(planes[k], a[i]), db = distance(planes[k], a[j]);
+      const bool ia = da >= 0, ib = db >= 0;
+      if (ia) {
+        full(count);
+        b[count] = a[i];
+        b_orig[count++] = a_orig[i];
+      }
+      if (ia != ib) {
+        full(count);
+        b[count] = ia ? crossing(a[i], da, a[j], db) : crossing(a[j], db, a[i], da);
+        b_orig[count++] = -1;
+      }
+    }
+    std::swap(a, b);
+    std::swap(a_orig, b_orig);
+    m = count;
+  }
+  return m;
+}
+
+}  // namespace
+
 std::size_t clip_polygon(const Vec4d* in, std::size_t n, const ClipPlane* planes, std::size_t plane_count,
                          Vec4d* out, std::size_t cap, int* original) {
   if (cap < n + plane_count)
     throw std::invalid_argument("clip_polygon: capacity " + std::to_string(cap) + " < " +
                                 std::to_string(n + plane_count) + " (vertices + planes)");
-  // Two buffers, swapped after each plane.
-  std::vector<Vec4d> cur(in, in + n), next;
-  std::vector<int> cur_orig(n), next_orig;
-  for (std::size_t i = 0; i < n; ++i) cur_orig[i] = static_cast<int>(i);
-  cur.reserve(n + plane_count);
-  next.reserve(n + plane_count);
-  for (std::size_t k = 0; k < plane_count && !cur.empty(); ++k) {
-    next.clear();
-    next_orig.clear();
-    const std::size_t m = cur.size();
-    for (std::size_t i = 0; i < m; ++i) {
-      const std::size_t j = (i + 1) % m;
-      const double da = distance(planes[k], cur[i]), db = distance(planes[k], cur[j]);
-      const bool ia = da >= 0, ib = db >= 0;
-      if (ia) {
-        next.push_back(cur[i]);
-        next_orig.push_back(cur_orig[i]);
-      }
-      if (ia != ib) {
-        next.push_back(ia ? crossing(cur[i], da, cur[j], db) : crossing(cur[j], db, cur[i], da));
-        next_orig.push_back(-1);
-      }
-    }
-    cur.swap(next);
-    cur_orig.swap(next_orig);
+  // Each plane adds at most one vertex. Small polygons (every triangle the rasterizer
+  // clips) use buffers on the stack; others allocate.
+  constexpr std::size_t kSmall = 16;
+  const std::size_t room = n + plane_count;
+  Vec4d small_v[2][kSmall];
+  int small_o[2][kSmall];
+  std::vector<Vec4d> big_v;
+  std::vector<int> big_o;
+  Vec4d *a = small_v[0], *b = small_v[1];
+  int *a_orig = small_o[0], *b_orig = small_o[1];
+  if (room > kSmall) {
+    big_v.resize(2 * room);
+    big_o.resize(2 * room);
+    a = big_v.data();
+    b = a + room;
+    a_orig = big_o.data();
+    b_orig = a_orig + room;
   }
-  if (cur.size() < 3) return 0;
-  for (std::size_t i = 0; i < cur.size(); ++i) {
-    out[i] = cur[i];
-    if (original) original[i] = cur_orig[i];
+  const std::size_t m = clip_in(in, n, planes, plane_count, a, a_orig, b, b_orig);
+  if (m < 3) return 0;
+  for (std::size_t i = 0; i < m; ++i) {
+    out[i] = a[i];
+    if (original) original[i] = a_orig[i];
   }
-  return cur.size();
+  return m;
 }
 
 }  // namespace gfxcore
