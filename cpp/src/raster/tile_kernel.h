@@ -1,7 +1,9 @@
 // Coverage, depth test and visibility-buffer writes for one tile, written once over the
 // lane width W (1 or 8). Included only by tile_<isa>.cpp.
 //
-// The tile is walked in 8 x 8 blocks. Per block and edge, the int64 value of Q at the
+// The tile is walked in 8 x 8 blocks, a row of blocks at a time: first the blocks whose
+// stored depth bounds the triangle cannot pass are masked out (depth_bits), then those
+// outside the edges' range. Per remaining block and edge, the int64 value of Q at the
 // block corner and the edge's steps give the block's Q range: an edge whose Q is < 0 on
 // the whole block rejects it; one whose Q is >= 0 on the whole block is dropped from the
 // per-pixel test; the rest (edges crossing the block) are evaluated per pixel in exact
