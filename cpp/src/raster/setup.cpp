@@ -146,9 +146,12 @@ void clip_pieces(const Xydw v[3], unsigned code, std::int32_t id, const SetupPar
 }  // namespace
 
 void Bins::add(const RasterTriangle& t) const {
-  const int tx0 = t.min_x / kTileSize, tx1 = t.max_x / kTileSize;
-  for (int ty = t.min_y / kTileSize; ty <= t.max_y / kTileSize; ++ty)
-    for (int tx = tx0; tx <= tx1; ++tx) {
+  // The pixel range lies in the viewport (non-negative), so unsigned division: a shift.
+  constexpr unsigned kT = kTileSize;
+  const unsigned tx0 = unsigned(t.min_x) / kT, tx1 = unsigned(t.max_x) / kT;
+  const unsigned ty0 = unsigned(t.min_y) / kT, ty1 = unsigned(t.max_y) / kT;
+  for (unsigned ty = ty0; ty <= ty1; ++ty)
+    for (unsigned tx = tx0; tx <= tx1; ++tx) {
       std::vector<RasterTriangle>& bin = tile[std::size_t(ty) * std::size_t(tiles_x) + std::size_t(tx)];
       bin.push_back(t);
       // (Past the capacity this prefetches memory it does not own: harmless, never a fault.)
