@@ -1,5 +1,6 @@
 // The rasterizer against the reference of raster_reference.h (bit for bit), and its
 // properties: shared edges covered exactly once, clipping, depth, threads, bad input.
+#include <gfxcore/clip.h>
 #include <gfxcore/cpu.h>
 #include <gfxcore/raster.h>
 
@@ -15,6 +16,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 using namespace gfxcore;
@@ -280,7 +282,7 @@ TEST_P(Raster, ThreadCountsGiveIdenticalBuffers) {
 }
 
 // The setup's 8-wide first pass and the tile kernel's small-triangle path at their
-// edges: small triangles straddling tile (64 px), block (8 px) and framebuffer borders,
+// edges: small triangles straddling tile (64 and 128 px), block (8 px) and framebuffer borders,
 // a count that leaves a tail in the last 256-triangle batch and in its last 8 lanes, and
 // slivers whose snapped area is exactly 0, +1 or -1 (1/65536 px^2), small ones through
 // pixel centers and ones spanning most of the guard band, where the products of the
@@ -336,12 +338,128 @@ TEST_P(Raster, SmallTrianglesAndExactAreaCulling) {
   }
 }
 
+// Hierarchical depth (the per-tile and per-block bounds the block walk tests before any
+// pixel) may only skip what cannot pass. Layers of large, nearly coplanar triangles, each
+// a few float ulps in front of or behind the last, with slightly different slopes, make
+// most pixels a near tie: a bound off by more than the float evaluation's error would
+// drop the fragments that win by an ulp, and the buffers would differ from the
+// reference's. (Adding 1.5e-6, a little more than the margin, to the walk's bound makes
+// this fail; the random scenes above notice only errors near 0.01.)
+TEST_P(Raster, HierarchicalDepthKeepsNearTies) {
+  constexpr int kS = 300, kT = 200;
+  // Slopes from flat (a block's depths within an ulp, so its bounds are tight) to steep.
+  for (const double slope : {0.0, 1e-5, 3e-3, 0.3})
+    for (const DepthTest test : {DepthTest::less, DepthTest::greater}) {
+      std::mt19937 rng(test == DepthTest::less ? 21 : 22);
+      std::uniform_real_distribution<double> u(0, 1);
+      const float clear = test == DepthTest::greater ? 0.0f : 1.0f;
+      Rasterizer r(kS, kT, threads());
+      r.clear(clear);
+      reference::Image ref(kS, kT, clear);
+      for (int layer = 0; layer < 24; ++layer) {
+        const double off = (std::floor(9 * u(rng)) - 4) * 1.2e-7, tilt = slope * (1 + 1e-5 * (u(rng) - 0.5));
+        auto pt = [&](double x, double y) {
+          return at_pixel(x, y, 0.1 + tilt * x / kS - 0.7 * slope * y / kT + off, kS, kT);
+        };
+        // Two triangles over the viewport, split along either diagonal, corners jittered.
+        const double j = 4 * u(rng);
+        const ClipPoint a = pt(-10 - j, -10), b = pt(kS + 10, -10 + j), c = pt(kS + 10 - j, kT + 10),
+                        d = pt(-10, kT + 10 + j);
+        Scene s;
+        if (layer % 2) {
+          s.add(a, b, c);
+          s.add(a, c, d);
+        } else {
+          s.add(a, b, d);
+          s.add(b, c, d);
+        }
+        r.draw(clip_call(s, CullMode::none, test));
+        reference::draw(ref, s.pts, s.tris, CullMode::none, test, layer);
+      }
+      expect_equal(r, ref, test == DepthTest::less ? "near ties, less" : "near ties, greater");
+    }
+}
+
 INSTANTIATE_TEST_SUITE_P(IsaThreads, Raster,
                          ::testing::Combine(::testing::Values(Isa::scalar, Isa::avx2), ::testing::Values(1, 2)),
                          [](const auto& info) {
                            return std::string(isa_name(std::get<0>(info.param))) + "_threads" +
                                   std::to_string(std::get<1>(info.param));
                          });
+
+// clip_polygon against a plain Sutherland-Hodgman written from clip.h's rules (inside
+// when a x + b y + c z + d w >= 0, evaluated left to right; new vertices interpolated
+// from the inside end), bit for bit, origins included: convex polygons of 3 to 20
+// vertices against up to 8 random planes, so both the small polygons' stack buffers and
+// the larger ones' heap buffers are used.
+TEST(RasterClip, ClipPolygonMatchesSutherlandHodgman) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  auto dist = [](const ClipPlane& p, const Vec4d& v) { return p.a * v.x + p.b * v.y + p.c * v.z + p.d * v.w; };
+  auto reference = [&](std::vector<Vec4d> poly, std::vector<int> orig, const std::vector<ClipPlane>& planes) {
+    for (const ClipPlane& pl : planes) {
+      std::vector<Vec4d> next;
+      std::vector<int> next_orig;
+      for (std::size_t i = 0; i < poly.size(); ++i) {
+        const Vec4d &a = poly[i], &b = poly[(i + 1) % poly.size()];
+        const double da = dist(pl, a), db = dist(pl, b);
+        if (da >= 0) {
+          next.push_back(a);
+          next_orig.push_back(orig[i]);
+        }
+        if ((da >= 0) != (db >= 0)) {
+          const Vec4d& in = da >= 0 ? a : b;
+          const Vec4d& out = da >= 0 ? b : a;
+          const double t = (da >= 0 ? da : db) / ((da >= 0 ? da : db) - (da >= 0 ? db : da));
+          next.push_back({in.x + t * (out.x - in.x), in.y + t * (out.y - in.y), in.z + t * (out.z - in.z),
+                          in.w + t * (out.w - in.w)});
+          next_orig.push_back(-1);
+        }
+      }
+      poly.swap(next);
+      orig.swap(next_orig);
+    }
+    if (poly.size() < 3) poly.clear();
+    return std::make_pair(poly, orig);
+  };
+  std::size_t clipped = 0, emptied = 0;
+  for (int round = 0; round < 400; ++round) {
+    const std::size_t n = 3 + std::size_t(round % 18), planes_n = 1 + std::size_t(round % 8);
+    std::vector<Vec4d> in;
+    const double rx = 0.5 + u(rng) * 0.4, ry = 0.5 + u(rng) * 0.4, z = u(rng), w = 1 + 0.5 * u(rng);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double a = 6.283185307179586 * double(i) / double(n);
+      in.push_back({rx * std::cos(a), ry * std::sin(a), z, w});
+    }
+    std::vector<ClipPlane> planes;
+    for (std::size_t k = 0; k < planes_n; ++k) planes.push_back({u(rng), u(rng), u(rng), 0.4 * u(rng)});
+    std::vector<int> ids(n);
+    for (std::size_t i = 0; i < n; ++i) ids[i] = int(i);
+    const auto [want, want_orig] = reference(in, ids, planes);
+    std::vector<Vec4d> out(n + planes_n);
+    std::vector<int> orig(n + planes_n);
+    const std::size_t m = clip_polygon(in.data(), n, planes.data(), planes_n, out.data(), out.size(), orig.data());
+    ASSERT_EQ(m, want.size()) << "round " << round;
+    for (std::size_t i = 0; i < m; ++i) {
+      EXPECT_EQ(std::memcmp(&out[i], &want[i], sizeof(Vec4d)), 0) << "round " << round << " vertex " << i;
+      EXPECT_EQ(orig[i], want_orig[i]) << "round " << round << " vertex " << i;
+    }
+    clipped += m > 0 && m != n;
+    emptied += m == 0;
+  }
+  EXPECT_GT(clipped, 50u);  // the planes cut many polygons,
+  EXPECT_GT(emptied, 10u);  // and remove some entirely
+  // A polygon that is not convex (here not planar: its z zigzags) may cross a plane more
+  // than twice; it is refused instead of overrunning the buffers.
+  std::vector<Vec4d> zigzag;
+  for (int i = 0; i < 12; ++i) {
+    const double a = 6.283185307179586 * i / 12;
+    zigzag.push_back({0.5 * std::cos(a), 0.5 * std::sin(a), i % 2 ? 0.5 : -0.5, 1});
+  }
+  const ClipPlane z0{0, 0, 1, 0};
+  std::vector<Vec4d> out(13);
+  EXPECT_THROW(clip_polygon(zigzag.data(), zigzag.size(), &z0, 1, out.data(), out.size()), std::invalid_argument);
+}
 
 // A triangle crossing the near plane draws exactly its visible part: the same pixels and
 // depths as the visible polygon cut out by hand and drawn as two triangles.

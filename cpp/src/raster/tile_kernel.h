@@ -1,7 +1,9 @@
 // Coverage, depth test and visibility-buffer writes for one tile, written once over the
 // lane width W (1 or 8). Included only by tile_<isa>.cpp.
 //
-// The tile is walked in 8 x 8 blocks. Per block and edge, the int64 value of Q at the
+// The tile is walked in 8 x 8 blocks, a row of blocks at a time: first the blocks whose
+// stored depth bounds the triangle cannot pass are masked out (depth_bits), then those
+// outside the edges' range. Per remaining block and edge, the int64 value of Q at the
 // block corner and the edge's steps give the block's Q range: an edge whose Q is < 0 on
 // the whole block rejects it; one whose Q is >= 0 on the whole block is dropped from the
 // per-pixel test; the rest (edges crossing the block) are evaluated per pixel in exact
@@ -18,13 +20,15 @@
 
 namespace gfxcore::GFXCORE_ISA {
 
-template <int W>
+template <int W, DepthTest kTest>
 struct TileKernel {
   using vf = simd::vfloat<W>;
   using vi = simd::vint<W>;
   using vm = simd::vmask<W>;
 
-  const raster::TileJob& job;
+  // A copy, not a reference: the kernel's stores through the buffer pointers cannot
+  // change it, so its fields stay in registers instead of being reloaded per span.
+  const raster::TileJob job;
   std::uint64_t fragments = 0;
 
   // One W-lane span of a row, from column x: the lanes inside the triangle's columns in
@@ -61,8 +65,8 @@ struct TileKernel {
     const bool full = p.full;
     const vf old = full ? vf::load(depth) : simd::load(depth, p.lanes);
     vm pass = cover;
-    if (job.test == DepthTest::less) pass = pass & (z < old);
-    else if (job.test == DepthTest::greater) pass = pass & (z > old);
+    if constexpr (kTest == DepthTest::less) pass = pass & (z < old);
+    else if constexpr (kTest == DepthTest::greater) pass = pass & (z > old);
     if (!simd::any(pass)) return;
     std::int32_t* tri = job.triangle_id + at;
     std::int32_t* drw = job.draw_id + at;
@@ -91,19 +95,59 @@ struct TileKernel {
   // (x, y), whose stored depths lie in [stored_min, stored_max].
   bool may_pass(const raster::RasterTriangle& t, int x, int y, int w, int h, float stored_min,
                 float stored_max) const {
-    if (job.test == DepthTest::off) return true;
+    if constexpr (kTest == DepthTest::off) return true;
     const double fx = x - t.min_x, fy = y - t.min_y, ex = w - 1, ey = h - 1;
     const double z = double(t.z.c) + double(t.z.cy) * fy + double(t.z.cx) * fx;
     const double sx = double(t.z.cx) * ex, sy = double(t.z.cy) * ey;
     // Per-pixel depths are three float operations on terms no larger than these.
     const double margin = 1e-6 * (std::abs(double(t.z.c)) + std::abs(double(t.z.cy)) * (std::abs(fy) + ey) +
                                   std::abs(double(t.z.cx)) * (std::abs(fx) + ex)) + 1e-30;
-    if (job.test == DepthTest::less) return z + std::min(sx, 0.0) + std::min(sy, 0.0) - margin < double(stored_max);
+    if constexpr (kTest == DepthTest::less) return z + std::min(sx, 0.0) + std::min(sy, 0.0) - margin < double(stored_max);
     return z + std::max(sx, 0.0) + std::max(sy, 0.0) + margin > double(stored_min);
   }
 
-  bool may_pass(const raster::RasterTriangle& t, int bx, int by, std::size_t block) const {
-    return may_pass(t, bx, by, raster::kBlockSize, raster::kBlockSize, job.block_min[block], job.block_max[block]);
+  // may_pass for a row of blocks at once. Per row, `row` (double) is the plane at the
+  // row's first block plus `offset`, a bound on the depths in that block (the least less
+  // any error for DepthTest::less, the greatest plus any error for greater); each block
+  // further adds dx. In float lanes, bound_k = float(row) + k * float(dx) errs by at most
+  // 2^-24 (|row| + 2 |k dx| + |bound_k|) <= 10 * 2^-24 M, where M is may_pass's margin
+  // term over the walk's rectangle (|c| + |cy| (|fy| + 7) + |cx| (|fx| + 7), no smaller
+  // than any block's; |row| <= 2 M, |k dx| <= 2 M); with the per-pixel float evaluation's
+  // 3 * 2^-24 M that is below 8e-7 M, inside the 2e-6 M margin. (The double sums carried
+  // from row to row add a few units of 2^-53.) Rows whose terms approach the float range
+  // (|row| or 16 |dx| >= 2^100) are not culled.
+  struct DepthWalk {
+    double row, dx, dy;
+  };
+
+  DepthWalk depth_walk(const raster::RasterTriangle& t, int bx0, int by0, int nbx, int y1) const {
+    constexpr int B = raster::kBlockSize;
+    const double fx0 = bx0 - t.min_x, fy0 = by0 - t.min_y;
+    const double fx1 = fx0 + (nbx - 1) * B, fy1 = fy0 + ((y1 - 1 - by0) / B) * B;
+    const double cx = t.z.cx, cy = t.z.cy, e = B - 1;
+    const double margin = 2e-6 * (std::abs(double(t.z.c)) + std::abs(cy) * (std::max(std::abs(fy0), std::abs(fy1)) + e) +
+                                  std::abs(cx) * (std::max(std::abs(fx0), std::abs(fx1)) + e)) + 1e-30;
+    const double offset = kTest == DepthTest::less ? std::min(cx * e, 0.0) + std::min(cy * e, 0.0) - margin
+                                                      : std::max(cx * e, 0.0) + std::max(cy * e, 0.0) + margin;
+    return {double(t.z.c) + cy * fy0 + cx * fx0 + offset, cx * B, cy * B};
+  }
+
+  // Bit k set for the blocks k in [0, nbx) of a row (nbx <= 32, blocks from row_block on)
+  // that the triangle's depths may pass.
+  unsigned depth_bits(const DepthWalk& dw, std::size_t row_block, int nbx) const {
+    const unsigned all = nbx >= 32 ? ~0u : (1u << nbx) - 1;
+    if (kTest == DepthTest::off || !(std::abs(dw.row) < 0x1p100 && std::abs(dw.dx) < 0x1p96)) return all;
+    constexpr bool less = kTest == DepthTest::less;
+    const float* stored = (less ? job.block_max : job.block_min) + row_block;
+    const vf row = vf::broadcast(float(dw.row)), dx = vf::broadcast(float(dw.dx));
+    unsigned bits = 0;
+    for (int k = 0; k < nbx; k += W) {
+      const vm valid = simd::lanes_below<W>(k, nbx);
+      const vf bound = row + (vf::broadcast(float(k)) + vf::lanes()) * dx;
+      const vf s = simd::load(stored + k, valid);
+      bits |= simd::bits(valid & (less ? bound < s : bound > s)) << k;
+    }
+    return bits;
   }
 
   // The tile's depth bounds: the extremes of its blocks' bounds, recomputed when a
@@ -111,17 +155,22 @@ struct TileKernel {
   float tile_min = 0.0f, tile_max = 1.0f;
   bool tile_bounds_stale = true;
 
+  // (W blocks of a row at a time: with 128 px tiles, 256 blocks one by one took a tenth
+  // of W4's block walk.)
   void refresh_tile_bounds() {
     constexpr int B = raster::kBlockSize;
-    float lo = 1.0f, hi = 0.0f;
-    for (int by = job.y0 / B; by <= (job.y1 - 1) / B; ++by)
-      for (int bx = job.x0 / B; bx <= (job.x1 - 1) / B; ++bx) {
-        const std::size_t b = std::size_t(by) * job.block_stride + std::size_t(bx);
-        lo = std::min(lo, job.block_min[b]);
-        hi = std::max(hi, job.block_max[b]);
+    const int bx0 = job.x0 / B, nbx = (job.x1 - 1) / B - bx0 + 1;
+    vf lo = vf::broadcast(1.0f), hi = vf::broadcast(0.0f);
+    for (int by = job.y0 / B; by <= (job.y1 - 1) / B; ++by) {
+      const std::size_t row = std::size_t(by) * job.block_stride + std::size_t(bx0);
+      for (int k = 0; k < nbx; k += W) {
+        const vm valid = simd::lanes_below<W>(k, nbx);
+        lo = simd::min(lo, simd::select(valid, simd::load(job.block_min + row + k, valid), lo));
+        hi = simd::max(hi, simd::select(valid, simd::load(job.block_max + row + k, valid), hi));
       }
-    tile_min = lo;
-    tile_max = hi;
+    }
+    tile_min = simd::reduce_min(lo);
+    tile_max = simd::reduce_max(hi);
     tile_bounds_stale = false;
   }
 
@@ -175,12 +224,13 @@ struct TileKernel {
     std::int64_t lo, hi;
   };
 
-  // The block at (bx, by), restricted to rows [y0, y1) (the triangle's rows in the tile);
-  // qb[e] is each edge's Q at pixel (bx, by). Edges that include the whole block are
-  // dropped (their lanes hold 0, which every test passes); the crossing ones are one
-  // vector per W-lane span (B / W spans per block row), stepped by qy from row to row.
+  // The block at (bx, by), restricted to rows [y0, y1) (the triangle's rows in the tile),
+  // which the depth bounds did not reject; qb[e] is each edge's Q at pixel (bx, by).
+  // Edges that include the whole block are dropped (their lanes hold 0, which every test
+  // passes); the crossing ones are one vector per W-lane span (B / W spans per block
+  // row), stepped by qy from row to row.
   void block(const raster::RasterTriangle& t, int bx, int by, int y0, int y1, const std::int64_t qb[3],
-             const EdgeWalk walk[3], const vi lane_q_all[3]) {
+             const EdgeWalk walk[3], const vi lane_q_all[3], std::size_t block_index) {
     constexpr int B = raster::kBlockSize, K = B / W;
     const int y_begin = std::max(by, y0), y_end = std::min(by + B, y1);
     vi q[K][3], step[3];
@@ -196,8 +246,6 @@ struct TileKernel {
       for (int k = 0; k < K; ++k) q[k][e] = vi::broadcast(q_first + k * W * t.qx[e]) + lane_q_all[e];
       step[e] = vi::broadcast(t.qy[e]);
     }
-    const std::size_t block_index = std::size_t(by / B) * job.block_stride + std::size_t(bx / B);
-    if (!may_pass(t, bx, by, block_index)) return;
     Span sp[K];
     for (int k = 0; k < K; ++k) sp[k] = make_span(t, bx + k * W, job.x1);
     Written w;
@@ -294,6 +342,7 @@ struct TileKernel {
     // Blocks are aligned to the tile (tile origins are multiples of the block size).
     const int bx0 = job.x0 + (x0 - job.x0) / B * B, by0 = job.y0 + (y0 - job.y0) / B * B;
     const int nbx = (x1 - bx0 + B - 1) / B;
+    static_assert(raster::kTileSize / B <= 32, "a row of a tile's blocks is one 32-bit mask");
     for (int e = 0; e < 3; ++e) {
       lane_q_all[e] = vi::lanes() * vi::broadcast(t.qx[e]);
       const std::int64_t sx = std::int64_t(t.qx[e]) * (B - 1), sy = std::int64_t(t.qy[e]) * (B - 1);
@@ -303,7 +352,9 @@ struct TileKernel {
       step_by[e] = std::int64_t(t.qy[e]) * B;
       q_row[e] = t.q0[e] + std::int64_t(t.qx[e]) * (bx0 - t.min_x) + std::int64_t(t.qy[e]) * (by0 - t.min_y);
     }
-    for (int by = by0; by < y1; by += B) {
+    DepthWalk dw = depth_walk(t, bx0, by0, nbx, y1);
+    std::size_t row_block = std::size_t(by0 / B) * job.block_stride + std::size_t(bx0 / B);
+    for (int by = by0; by < y1; by += B, row_block += job.block_stride, dw.row += dw.dy) {
       // Blocks k in [k0, k1] of this row are the only ones no edge rejects: solve
       // q_row + k step_bx + hi >= 0 for k, per edge.
       // (Divisions cost more than classifying a block or two: small rows skip this.)
@@ -314,9 +365,12 @@ struct TileKernel {
         else if (step_bx[e] < 0) k1 = std::min(k1, floor_div(c, -step_bx[e]));
         else if (c < 0) k1 = -1;
       }
-      for (std::int64_t k = k0; k <= k1; ++k) {
+      // The depth bounds first: in deep scenes they reject most blocks, and cost less.
+      unsigned bits = k0 > k1 ? 0u : depth_bits(dw, row_block, nbx) & (~0u >> (31 - k1)) & (~0u << k0);
+      for (; bits != 0; bits &= bits - 1) {
+        const int k = __builtin_ctz(bits);
         const std::int64_t qb[3] = {q_row[0] + k * step_bx[0], q_row[1] + k * step_bx[1], q_row[2] + k * step_bx[2]};
-        block(t, bx0 + int(k) * B, by, y0, y1, qb, walk, lane_q_all);
+        block(t, bx0 + k * B, by, y0, y1, qb, walk, lane_q_all, row_block + std::size_t(k));
       }
       for (int e = 0; e < 3; ++e) q_row[e] += step_by[e];
     }
@@ -325,11 +379,19 @@ struct TileKernel {
 };
 
 // Draws `count` triangles, in order, into the tile of `job`; returns the fragments written.
-template <int W>
+template <int W, DepthTest kTest>
 std::uint64_t raster_tile(const raster::TileJob& job, const raster::RasterTriangle* tris, std::size_t count) {
-  TileKernel<W> k{job};
+  TileKernel<W, kTest> k{job};
   for (std::size_t i = 0; i < count; ++i) k.triangle(tris[i]);
   return k.fragments;
+}
+
+// The depth test is a template parameter of the kernel: its per-span branches go.
+template <int W>
+std::uint64_t raster_tile(const raster::TileJob& job, const raster::RasterTriangle* tris, std::size_t count) {
+  if (job.test == DepthTest::less) return raster_tile<W, DepthTest::less>(job, tris, count);
+  if (job.test == DepthTest::greater) return raster_tile<W, DepthTest::greater>(job, tris, count);
+  return raster_tile<W, DepthTest::off>(job, tris, count);
 }
 
 }  // namespace gfxcore::GFXCORE_ISA
