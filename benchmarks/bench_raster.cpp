@@ -29,16 +29,6 @@ const workloads::Workload& get(const std::string& name) {
   return w4;
 }
 
-DrawCall draw_call(const workloads::Workload& w) {
-  DrawCall c;
-  c.clip_positions = {w.positions.data(), w.positions.size()};
-  c.triangles = {w.triangles.data(), w.triangles.size()};
-  c.mvp = &w.mvp;
-  c.cull = w.cull;
-  c.depth_test = DepthTest::less;
-  return c;
-}
-
 void BM_raster(benchmark::State& state, std::string name, Isa isa) {
   if (supported_isa() < isa) {
     state.SkipWithError("ISA not supported on this CPU");
@@ -47,7 +37,7 @@ void BM_raster(benchmark::State& state, std::string name, Isa isa) {
   set_max_isa(isa);
   const workloads::Workload& w = get(name);
   Rasterizer r(workloads::kWidth, workloads::kHeight, static_cast<int>(state.range(0)));
-  const DrawCall c = draw_call(w);
+  const DrawCall c = workloads::draw_call(w);
   DrawStats st;
   for (auto _ : state) {
     r.clear();
@@ -75,7 +65,7 @@ void BM_shaded(benchmark::State& state, Material::Model model, Isa isa) {
   attributes.reserve(w.positions.size() * 6);
   for (const ClipPoint& p : w.positions) attributes.insert(attributes.end(), {p.x, p.y, p.z, p.x, p.y, p.z});
   Rasterizer r(workloads::kWidth, workloads::kHeight, static_cast<int>(state.range(0)));
-  DrawCall c = draw_call(w);
+  DrawCall c = workloads::draw_call(w);
   c.attributes = attributes.data();
   c.attribute_count = c.attribute_stride = 6;
   const Light light = model == Material::Model::lambert ? Light{Light::Type::directional, {-0.4f, -0.5f, -0.77f}, {1.0f, 1.0f, 1.0f}}

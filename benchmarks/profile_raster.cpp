@@ -49,12 +49,7 @@ int main(int argc, char** argv) {
                                 : name == "W2_sphere" ? workloads::w2_sphere()
                                 : name == "W3_large"  ? workloads::w3_large()
                                                       : workloads::w4_near();
-  DrawCall c;
-  c.clip_positions = {w.positions.data(), w.positions.size()};
-  c.triangles = {w.triangles.data(), w.triangles.size()};
-  c.mvp = &w.mvp;
-  c.cull = w.cull;
-  c.depth_test = DepthTest::less;
+  const DrawCall c = workloads::draw_call(w);
   Rasterizer r(workloads::kWidth, workloads::kHeight, threads);
   r.draw(c);
   r.clear();

@@ -27,6 +27,18 @@ struct Workload {
   gfxcore::CullMode cull = gfxcore::CullMode::none;
 };
 
+// The draw of a workload as every benchmark issues it (depth test less); the workload
+// must outlive the call's views.
+inline gfxcore::DrawCall draw_call(const Workload& w) {
+  gfxcore::DrawCall c;
+  c.clip_positions = {w.positions.data(), w.positions.size()};
+  c.triangles = {w.triangles.data(), w.triangles.size()};
+  c.mvp = &w.mvp;
+  c.cull = w.cull;
+  c.depth_test = gfxcore::DepthTest::less;
+  return c;
+}
+
 // Clip coordinates (w = 1) of a screen position in pixels.
 inline gfxcore::ClipPoint screen(double x, double y, double z_ndc) {
   return {float(2 * x / kWidth - 1), float(1 - 2 * y / kHeight), float(z_ndc), 1.0f};
