@@ -123,12 +123,18 @@ TEST_P(Raster, MatchesReferenceBitForBit) {
     const float clear = tests[round] == DepthTest::greater ? 0.0f : 1.0f;
     r.clear(clear);
     reference::Image ref(kW, kH, clear);
-    // Two draws, so draw ids and accumulation are checked too.
+    // Three draws, so draw ids and accumulation are checked too. The tile pass draws a
+    // tile with many triangles into a tile-local copy and one with few in place: the
+    // first draw's tiles (~750 triangles each) start their copies from the clear values,
+    // the second's (~125) from the framebuffer, the third's (~10) are drawn in place.
     const DrawStats st = r.draw(clip_call(s, culls[round], tests[round]));
     reference::draw(ref, s.pts, s.tris, culls[round], tests[round], 0);
     const Scene s2 = random_scene(200 + round, 500, kW, kH);
     r.draw(clip_call(s2, culls[(round + 1) % 3], tests[round]));
     reference::draw(ref, s2.pts, s2.tris, culls[(round + 1) % 3], tests[round], 1);
+    const Scene s3 = random_scene(300 + round, 40, kW, kH);
+    r.draw(clip_call(s3, culls[round], tests[round]));
+    reference::draw(ref, s3.pts, s3.tris, culls[round], tests[round], 2);
     expect_equal(r, ref, "random triangles");
     EXPECT_EQ(st.triangles_clipped, 0u);
   }

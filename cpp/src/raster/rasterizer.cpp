@@ -48,6 +48,35 @@ struct Chunk {
 
 [[noreturn]] void invalid(const std::string& what) { throw std::invalid_argument("draw: " + what); }
 
+// A tile's visibility buffer in one pool thread's memory (kTileSize x kTileSize pixels,
+// 320 KB: it stays in L2). Tiles with many triangles are drawn into it and written to the
+// framebuffer once, whole rows with streaming stores; drawing into the framebuffer
+// directly takes a cache miss at the first touch of each of its lines, in the triangles'
+// order, and then writes the lines back anyway. After a clear the local copy starts
+// from the clear values (the framebuffer is not read at all); after earlier draws it is
+// read in once, row by row.
+struct LocalTile {
+  static constexpr std::size_t kPixels = std::size_t(kTileSize) * kTileSize;
+  std::unique_ptr<float[]> depth, barycentrics;
+  std::unique_ptr<std::int32_t[]> triangle_id, draw_id;
+
+  raster::VisibilityView view(int x0, int y0) {
+    if (!depth) {
+      depth.reset(new float[kPixels]);
+      barycentrics.reset(new float[2 * kPixels]);
+      triangle_id.reset(new std::int32_t[kPixels]);
+      draw_id.reset(new std::int32_t[kPixels]);
+    }
+    return {depth.get(), triangle_id.get(), draw_id.get(), barycentrics.get(), std::size_t(kTileSize), x0, y0};
+  }
+};
+
+// Draws a tile with at least this many triangle pieces into a LocalTile. The copy costs
+// the tile's 5,120 lines (four buffers, barycentrics twice); a small triangle touches ~5
+// rows, so ~25 lines, of which drawing in place misses on those not yet touched. From
+// about 64 triangles on, the copy costs less (and larger triangles reach it sooner).
+constexpr std::size_t kLocalTilePieces = 64;
+
 }  // namespace
 
 struct Rasterizer::Impl {
@@ -71,6 +100,10 @@ struct Rasterizer::Impl {
   std::vector<float> hdr;            // (H, W, 3) after the first shade()
   std::vector<std::uint8_t> color;   // (H, W, 4) after the first shade()
   int draws = 0;
+  // What clear() wrote, and per tile whether its pixels still hold just that.
+  float clear_depth = 1.0f;
+  std::vector<std::uint8_t> tile_cleared;
+  std::vector<LocalTile> local_tiles;  // per pool thread
   std::mutex mutex;
   // Scratch kept between draws.
   std::vector<Xydw> verts;
@@ -83,7 +116,7 @@ struct Rasterizer::Impl {
         arena(threads), depth(std::size_t(w) * h), triangle_id(depth.size()), draw_id(depth.size()),
         barycentrics(depth.size() * 2), blocks_x((w + raster::kBlockSize - 1) / raster::kBlockSize),
         blocks_y((h + raster::kBlockSize - 1) / raster::kBlockSize), block_min(std::size_t(blocks_x) * blocks_y),
-        block_max(block_min.size()) {}
+        block_max(block_min.size()), tile_cleared(std::size_t(tiles_x) * tiles_y), local_tiles(std::size_t(threads)) {}
 
   void validate(const DrawCall& c);
   // The element-by-element checks, which throw on the first bad value.
@@ -171,6 +204,17 @@ void stream_fill(void* p, std::size_t n, std::uint32_t bits) {
   for (; i < n; ++i) w[i] = bits;
   _mm_sfence();  // the streamed stores are visible before the caller's join
 }
+// dst[0, n) = src[0, n), 32-bit words, with non-temporal stores where dst is 16-byte
+// aligned (unaligned loads). The caller fences (_mm_sfence) before its results are read.
+void stream_copy(void* dst, const void* src, std::size_t n) {
+  auto* d = static_cast<std::uint32_t*>(dst);
+  const auto* s = static_cast<const std::uint32_t*>(src);
+  std::size_t i = 0;
+  for (; i < n && (reinterpret_cast<std::uintptr_t>(d + i) & 15) != 0; ++i) d[i] = s[i];
+  for (; i + 4 <= n; i += 4)
+    _mm_stream_si128(reinterpret_cast<__m128i*>(d + i), _mm_loadu_si128(reinterpret_cast<const __m128i*>(s + i)));
+  for (; i < n; ++i) d[i] = s[i];
+}
 std::uint32_t bits_of(float f) {
   std::uint32_t u;
   std::memcpy(&u, &f, sizeof u);
@@ -192,6 +236,8 @@ void Rasterizer::clear(float depth) {
   });
   std::fill(s.block_min.begin(), s.block_min.end(), depth);
   std::fill(s.block_max.begin(), s.block_max.end(), depth);
+  s.clear_depth = depth;
+  std::fill(s.tile_cleared.begin(), s.tile_cleared.end(), std::uint8_t(1));
   // A new attribute buffer: views of the old one keep it alive, unchanged; without views
   // it is kept for reuse.
   if (s.attributes && s.attributes.use_count() == 1) {
@@ -429,7 +475,7 @@ void Rasterizer::Impl::resolve_tile(const DrawCall& c, const raster::TileJob& jo
   const std::size_t vertices = c.positions.empty() ? c.clip_positions.size() : c.positions.size();
   const std::size_t tri_stride = c.triangles.stride_bytes() / sizeof(std::int32_t);
   if (raster::resolve_fits(c.triangles.size(), tri_stride, vertices, c.attribute_stride)) {
-    const raster::ResolveJob r{draw_id.data(), triangle_id.data(), barycentrics.data(), attr, std::size_t(width), k,
+    const raster::ResolveJob r{job.pixels, attr, std::size_t(width), k,
                                reinterpret_cast<const std::int32_t*>(c.triangles.data()), tri_stride, c.attributes,
                                c.attribute_stride, job.x0, job.y0, job.x1, job.y1, job.draw, stale};
     attribute_stale[std::size_t(tile)] = 0;
@@ -439,12 +485,13 @@ void Rasterizer::Impl::resolve_tile(const DrawCall& c, const raster::TileJob& jo
     return scalar::resolve_tile(r);
   }
   if (stale) zero_attributes(tile);
+  const raster::VisibilityView& v = job.pixels;
   for (int y = job.y0; y < job.y1; ++y)
     for (int x = job.x0; x < job.x1; ++x) {
-      const std::size_t p = std::size_t(y) * width + x;
-      if (draw_id[p] != job.draw) continue;
-      const Triangle& tri = c.triangles[std::size_t(triangle_id[p])];
-      const float b1 = barycentrics[2 * p], b2 = barycentrics[2 * p + 1], b0 = 1.0f - b1 - b2;
+      const std::size_t p = std::size_t(y) * width + x, i = v.index(x, y);
+      if (v.draw_id[i] != job.draw) continue;
+      const Triangle& tri = c.triangles[std::size_t(v.triangle_id[i])];
+      const float b1 = v.barycentrics[2 * i], b2 = v.barycentrics[2 * i + 1], b0 = 1.0f - b1 - b2;
       const float* a0 = c.attributes + std::size_t(tri.v[0]) * c.attribute_stride;
       const float* a1 = c.attributes + std::size_t(tri.v[1]) * c.attribute_stride;
       const float* a2 = c.attributes + std::size_t(tri.v[2]) * c.attribute_stride;
@@ -452,21 +499,61 @@ void Rasterizer::Impl::resolve_tile(const DrawCall& c, const raster::TileJob& jo
     }
 }
 
+// Copies between a tile of the framebuffer and its local copy (LocalTile): h rows of n
+// elements, `stride` elements apart in the framebuffer and n_local in the copy.
+namespace {
+template <class T>
+void fill_rows(T* local, std::size_t n_local, std::size_t n, int h, T value) {
+  for (int y = 0; y < h; ++y) std::fill_n(local + std::size_t(y) * n_local, n, value);
+}
+template <class T>
+void load_rows(T* local, std::size_t n_local, const T* frame, std::size_t stride, std::size_t n, int h) {
+  for (int y = 0; y < h; ++y) std::copy_n(frame + std::size_t(y) * stride, n, local + std::size_t(y) * n_local);
+}
+template <class T>
+void stream_rows(T* frame, std::size_t stride, const T* local, std::size_t n_local, std::size_t n, int h) {
+  for (int y = 0; y < h; ++y) stream_copy(frame + std::size_t(y) * stride, local + std::size_t(y) * n_local, n);
+}
+}  // namespace
+
 std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw) {
   std::atomic<std::uint64_t> fragments{0};
   const Isa isa = active_isa();
+  const raster::VisibilityView frame{depth.data(), triangle_id.data(), draw_id.data(), barycentrics.data(),
+                                     std::size_t(width), 0, 0};
   tbb::parallel_for(0, tiles_x * tiles_y, [&](int tile) {
+    std::size_t pieces = 0;
+    for (const Chunk& ch : chunks)
+      if (!ch.bins.empty()) pieces += ch.bins[std::size_t(tile)].size();
+    if (pieces == 0) return;
     const int tx = tile % tiles_x, ty = tile / tiles_x;
-    raster::TileJob job{depth.data(), triangle_id.data(), draw_id.data(), barycentrics.data(), block_min.data(),
-                        block_max.data(), std::size_t(blocks_x), std::size_t(width),
+    raster::TileJob job{frame, block_min.data(), block_max.data(), std::size_t(blocks_x),
                         tx * kTileSize, ty * kTileSize, std::min((tx + 1) * kTileSize, width),
                         std::min((ty + 1) * kTileSize, height), c.depth_test, draw};
+    const int w = job.x1 - job.x0, h = job.y1 - job.y0;
+    const std::size_t corner = frame.index(job.x0, job.y0);
+    const int slot = tbb::this_task_arena::current_thread_index();
+    const bool local = pieces >= kLocalTilePieces && slot >= 0 && std::size_t(slot) < local_tiles.size();
+    if (local) {
+      job.pixels = local_tiles[std::size_t(slot)].view(job.x0, job.y0);
+      const raster::VisibilityView& l = job.pixels;
+      const std::size_t n = std::size_t(w), ln = l.stride, fs = std::size_t(width);
+      if (tile_cleared[std::size_t(tile)]) {
+        fill_rows(l.depth, ln, n, h, clear_depth);
+        fill_rows(l.triangle_id, ln, n, h, std::int32_t(-1));
+        fill_rows(l.draw_id, ln, n, h, std::int32_t(-1));
+        fill_rows(l.barycentrics, 2 * ln, 2 * n, h, 0.0f);
+      } else {
+        load_rows(l.depth, ln, depth.data() + corner, fs, n, h);
+        load_rows(l.triangle_id, ln, triangle_id.data() + corner, fs, n, h);
+        load_rows(l.draw_id, ln, draw_id.data() + corner, fs, n, h);
+        load_rows(l.barycentrics, 2 * ln, barycentrics.data() + 2 * corner, 2 * fs, 2 * n, h);
+      }
+    }
     std::uint64_t f = 0;
-    bool any = false;
     for (const Chunk& ch : chunks) {
       if (ch.bins.empty() || ch.bins[std::size_t(tile)].empty()) continue;
       const std::vector<RasterTriangle>& bin = ch.bins[std::size_t(tile)];
-      any = true;
 #if GFXCORE_HAVE_AVX2
       if (isa == Isa::avx2) {
         f += avx2::raster_tile(job, bin.data(), bin.size());
@@ -476,9 +563,18 @@ std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw) 
       f += scalar::raster_tile(job, bin.data(), bin.size());
     }
     (void)isa;
-    if (!any) return;
     fragments += f;
     resolve_tile(c, job);
+    if (local) {
+      const raster::VisibilityView& l = job.pixels;
+      const std::size_t n = std::size_t(w), ln = l.stride, fs = std::size_t(width);
+      stream_rows(depth.data() + corner, fs, l.depth, ln, n, h);
+      stream_rows(triangle_id.data() + corner, fs, l.triangle_id, ln, n, h);
+      stream_rows(draw_id.data() + corner, fs, l.draw_id, ln, n, h);
+      stream_rows(barycentrics.data() + 2 * corner, 2 * fs, l.barycentrics, 2 * ln, 2 * n, h);
+      _mm_sfence();  // the streamed rows are visible before the pass's join
+    }
+    tile_cleared[std::size_t(tile)] = 0;
   });
   return fragments.load();
 }

@@ -3,17 +3,17 @@
 // barycentrics the tile kernel stored.
 #pragma once
 
+#include "raster/visibility.h"
+
 #include <cstddef>
 #include <cstdint>
 
 namespace gfxcore::raster {
 
 struct ResolveJob {
-  const std::int32_t* draw_id;
-  const std::int32_t* triangle_id;
-  const float* barycentrics;  // 2 per pixel
-  float* attributes;          // channels per pixel
-  std::size_t stride;         // pixels per framebuffer row
+  VisibilityView pixels;  // read only: the ids and barycentrics the tile kernel wrote
+  float* attributes;      // channels per pixel, for the whole framebuffer
+  std::size_t stride;     // pixels per framebuffer row
   std::size_t channels;
   // The draw's indices (3 per triangle, triangle_stride int32 apart) and per-vertex
   // attributes (vertex_stride floats apart). Both are addressed with int32 element

@@ -18,20 +18,20 @@ struct Resolve {
   using vi = simd::vint<W>;
   using vm = simd::vmask<W>;
 
-  // Zeros into pixel p (of a tile whose buffer held an earlier frame's values).
+  // Zeros into framebuffer pixel p (of a tile whose buffer held an earlier frame's values).
   static void zero(const raster::ResolveJob& j, std::size_t p) {
     float* out = j.attributes + p * j.channels;
     const int k = int(j.channels);
     for (int c = 0; c < k; c += W) simd::store(out + c, vf::broadcast(0.0f), simd::lanes_below<W>(c, k));
   }
 
-  // Pixel p of the framebuffer, which the draw won.
-  static void pixel(const raster::ResolveJob& j, std::size_t p) {
-    const std::int32_t* tri = j.triangles + std::size_t(j.triangle_id[p]) * j.triangle_stride;
+  // Framebuffer pixel p, which the draw won; v is its element in the visibility view.
+  static void pixel(const raster::ResolveJob& j, std::size_t p, std::size_t v) {
+    const std::int32_t* tri = j.triangles + std::size_t(j.pixels.triangle_id[v]) * j.triangle_stride;
     const float* a0 = j.vertex_attributes + std::size_t(tri[0]) * j.vertex_stride;
     const float* a1 = j.vertex_attributes + std::size_t(tri[1]) * j.vertex_stride;
     const float* a2 = j.vertex_attributes + std::size_t(tri[2]) * j.vertex_stride;
-    const float b1s = j.barycentrics[2 * p], b2s = j.barycentrics[2 * p + 1];
+    const float b1s = j.pixels.barycentrics[2 * v], b2s = j.pixels.barycentrics[2 * v + 1];
     const vf b1 = vf::broadcast(b1s), b2 = vf::broadcast(b2s), b0 = vf::broadcast(1.0f - b1s - b2s);
     float* out = j.attributes + p * j.channels;
     const int k = int(j.channels);
@@ -47,12 +47,15 @@ template <int W>
 inline void resolve_tile(const raster::ResolveJob& j) {
   using vi = simd::vint<W>;
   for (int y = j.y0; y < j.y1; ++y) {
-    const std::size_t row = std::size_t(y) * j.stride;
+    const std::size_t row = std::size_t(y) * j.stride, in_row = j.pixels.index(j.x0, y);
     for (int x = j.x0; x < j.x1; x += W) {
       const auto valid = simd::lanes_below<W>(x, j.x1);
-      const auto mine = valid & (simd::load(j.draw_id + row + std::size_t(x), valid) == vi::broadcast(j.draw));
-      for (unsigned b = simd::bits(mine); b != 0; b &= b - 1)
-        Resolve<W>::pixel(j, row + std::size_t(x) + std::size_t(__builtin_ctz(b)));
+      const std::size_t in = in_row + std::size_t(x - j.x0);
+      const auto mine = valid & (simd::load(j.pixels.draw_id + in, valid) == vi::broadcast(j.draw));
+      for (unsigned b = simd::bits(mine); b != 0; b &= b - 1) {
+        const std::size_t lane = std::size_t(__builtin_ctz(b));
+        Resolve<W>::pixel(j, row + std::size_t(x) + lane, in + lane);
+      }
       if (j.zero_others)
         for (unsigned b = simd::bits(valid) & ~simd::bits(mine); b != 0; b &= b - 1)
           Resolve<W>::zero(j, row + std::size_t(x) + std::size_t(__builtin_ctz(b)));

@@ -59,7 +59,7 @@ struct TileKernel {
   // the row fy pixels below the triangle's first.
   void write_span(const raster::RasterTriangle& t, const Span& p, vm cover, std::size_t at, float fy, Written& w) {
     const vf one = vf::broadcast(1.0f), zero = vf::broadcast(0.0f);
-    float* depth = job.depth + at;
+    float* depth = job.pixels.depth + at;
     vf z = p.zx + vf::broadcast(t.z.cy * fy + t.z.c);
     z = simd::min(simd::max(z, zero), one);
     const bool full = p.full;
@@ -68,9 +68,9 @@ struct TileKernel {
     if constexpr (kTest == DepthTest::less) pass = pass & (z < old);
     else if constexpr (kTest == DepthTest::greater) pass = pass & (z > old);
     if (!simd::any(pass)) return;
-    std::int32_t* tri = job.triangle_id + at;
-    std::int32_t* drw = job.draw_id + at;
-    float* bary = job.barycentrics + 2 * at;
+    std::int32_t* tri = job.pixels.triangle_id + at;
+    std::int32_t* drw = job.pixels.draw_id + at;
+    float* bary = job.pixels.barycentrics + 2 * at;
     const vi tri_id = vi::broadcast(t.triangle_id), draw_id = vi::broadcast(job.draw);
     if (full) {
       simd::store(depth, simd::select(pass, z, old));
@@ -200,14 +200,14 @@ struct TileKernel {
     vf lo = vf::broadcast(1.0f), hi = vf::broadcast(0.0f);
     float slo = 1.0f, shi = 0.0f;
     for (int y = by; y < by + h; ++y) {
-      const float* row = job.depth + std::size_t(y) * job.stride;
-      for (int x = bx; x < bx + raster::kBlockSize; x += W) {
-        if (x + W <= bx + w) {
+      const float* row = job.pixels.depth + job.pixels.index(bx, y);  // from column bx
+      for (int x = 0; x < raster::kBlockSize; x += W) {
+        if (x + W <= w) {
           const vf d = vf::load(row + x);
           lo = simd::min(lo, d);
           hi = simd::max(hi, d);
         } else {
-          for (int i = x; i < bx + w; ++i) {
+          for (int i = x; i < w; ++i) {
             slo = std::min(slo, row[i]);
             shi = std::max(shi, row[i]);
           }
@@ -249,8 +249,8 @@ struct TileKernel {
     Span sp[K];
     for (int k = 0; k < K; ++k) sp[k] = make_span(t, bx + k * W, job.x1);
     Written w;
-    std::size_t at = std::size_t(y_begin) * job.stride + std::size_t(bx);
-    for (int y = y_begin; y < y_end; ++y, at += job.stride) {
+    std::size_t at = job.pixels.index(bx, y_begin);
+    for (int y = y_begin; y < y_end; ++y, at += job.pixels.stride) {
       const float fy = float(y - t.min_y);
       for (int k = 0; k < K; ++k) {
         const vm cover = sp[k].lanes & simd::nonnegative(q[k][0] | q[k][1] | q[k][2]);
@@ -293,8 +293,8 @@ struct TileKernel {
     Span sp[S];
     for (int k = 0; k < S; ++k) sp[k] = make_span(t, x0 + k * W, x1);
     Written w;
-    std::size_t at = std::size_t(y0) * job.stride + std::size_t(x0);
-    for (int y = y0; y < y1; ++y, at += job.stride) {
+    std::size_t at = job.pixels.index(x0, y0);
+    for (int y = y0; y < y1; ++y, at += job.pixels.stride) {
       const float fy = float(y - t.min_y);
       for (int k = 0; k < S; ++k) {
         const vm cover = sp[k].lanes & simd::nonnegative(q[k][0] | q[k][1] | q[k][2]);
