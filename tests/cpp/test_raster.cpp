@@ -604,3 +604,54 @@ TEST(RasterApi, StridedAttributesAreCheckedInTheirChannelsOnly) {
   }
   EXPECT_EQ(r.draw_count(), 1);
 }
+
+// The vertex stage checks the positions' finiteness (in 8-lane steps and a scalar tail):
+// a NaN or an infinity anywhere, in either input form and either ISA, rejects the draw,
+// names the first bad vertex, and leaves the rasterizer as it was. Padding between
+// strided positions is not checked.
+TEST(RasterApi, NonFinitePositionsAreFoundInEveryLane) {
+  const Isa isas[] = {Isa::scalar, Isa::avx2};
+  for (Isa isa : isas) {
+    if (supported_isa() < isa) continue;
+    set_max_isa(isa);
+    const std::size_t n = 29;  // three 8-lane steps and a tail of five
+    std::vector<Triangle> tris;
+    for (std::uint32_t i = 0; i + 2 < n; i += 3) tris.push_back({{i, i + 1, i + 2}});
+    Mat4 identity = Mat4::identity();
+    for (std::size_t bad : {std::size_t(0), std::size_t(7), std::size_t(13), std::size_t(24), n - 1})
+      for (int component = 0; component < 4; ++component)
+        for (float value : {NAN, INFINITY, -INFINITY}) {
+          Rasterizer r(16, 16, 1);
+          // Object space with one padding float per point (which may hold anything), or clip space.
+          std::vector<float> object(4 * n, 0.25f);
+          std::vector<ClipPoint> clip(n, ClipPoint{0.25f, 0.25f, 0.25f, 1.0f});
+          for (std::size_t i = 0; i < n; ++i) object[4 * i + 3] = NAN;
+          DrawCall c;
+          c.triangles = {tris.data(), tris.size()};
+          c.cull = CullMode::none;
+          if (component < 3) {
+            object[4 * bad + std::size_t(component)] = value;
+            c.positions = {reinterpret_cast<const Point3f*>(object.data()), n, 4 * sizeof(float)};
+            c.mvp = &identity;
+          } else {
+            clip[bad].w = value;
+            c.clip_positions = {clip.data(), n};
+          }
+          try {
+            r.draw(c);
+            ADD_FAILURE() << "a non-finite position was accepted (vertex " << bad << ", component " << component << ")";
+          } catch (const std::invalid_argument& e) {
+            EXPECT_NE(std::string(e.what()).find("vertex " + std::to_string(bad) + " is not finite"), std::string::npos)
+                << e.what();
+          }
+          EXPECT_EQ(r.draw_count(), 0);
+          EXPECT_EQ(r.triangle_id()[0], -1);
+          // The same draw without the bad value passes, with the padding still NaN.
+          if (component < 3) object[4 * bad + std::size_t(component)] = 0.25f;
+          else clip[bad].w = 1.0f;
+          EXPECT_NO_THROW(r.draw(c));
+          EXPECT_EQ(r.draw_count(), 1);
+        }
+  }
+  set_max_isa(Isa::avx2);
+}

@@ -122,7 +122,8 @@ struct Rasterizer::Impl {
   // The element-by-element checks, which throw on the first bad value.
   static void validate_vertices(const DrawCall& c, bool object, std::size_t n);
   static void validate_indices(const DrawCall& c, std::size_t n);
-  void vertex_stage(const DrawCall& c);
+  // Returns whether every position was finite.
+  bool vertex_stage(const DrawCall& c);
   void setup(const DrawCall& c);
   std::uint64_t tile_pass(const DrawCall& c, std::int32_t draw);
   void resolve_tile(const DrawCall& c, const raster::TileJob& job);
@@ -250,16 +251,10 @@ void Rasterizer::clear(float depth) {
   s.draws = 0;
 }
 
-// Bit 31 of the result is set when the float with these bits is not finite (its
-// exponent field is all ones, so adding one to the field carries into bit 31).
 namespace {
-std::uint32_t nonfinite_bit(float f) {
-  std::uint32_t u;
-  std::memcpy(&u, &f, sizeof u);
-  return (u & 0x7f800000u) + 0x00800000u;
-}
-// The same over `count` packed floats, and the largest of `count` packed words (loops the
-// compiler vectorizes).
+// Bit 31 of the result is set when one of `count` packed floats is not finite (its
+// exponent field is all ones, so adding one to the field carries into bit 31); and the
+// largest of `count` packed words (loops the compiler vectorizes).
 std::uint32_t nonfinite_bits(const void* p, std::size_t count) {
   const auto* b = static_cast<const unsigned char*>(p);
   std::uint32_t bad = 0;
@@ -308,25 +303,9 @@ void Rasterizer::Impl::validate(const DrawCall& c) {
   std::uint32_t bad = 0;
   const auto bit_or = [](std::uint32_t a, std::uint32_t b) { return a | b; };
   const auto bit_max = [](std::uint32_t a, std::uint32_t b) { return std::max(a, b); };
-  if (object && c.positions.packed())
-    bad = reduce_chunks(
-        arena, n, [&](std::size_t b, std::size_t e) { return nonfinite_bits(c.positions.data() + b, 3 * (e - b)); },
-        bit_or);
-  else if (!object && c.clip_positions.packed())
-    bad = reduce_chunks(
-        arena, n, [&](std::size_t b, std::size_t e) { return nonfinite_bits(c.clip_positions.data() + b, 4 * (e - b)); },
-        bit_or);
-  else if (object)
-    for (std::size_t i = 0; i < n; ++i) {
-      const Point3f& p = c.positions[i];
-      bad |= nonfinite_bit(p.x) | nonfinite_bit(p.y) | nonfinite_bit(p.z);
-    }
-  else
-    for (std::size_t i = 0; i < n; ++i) {
-      const ClipPoint& p = c.clip_positions[i];
-      bad |= nonfinite_bit(p.x) | nonfinite_bit(p.y) | nonfinite_bit(p.z) | nonfinite_bit(p.w);
-    }
-  if (bad >> 31) validate_vertices(c, object, n);
+  // A draw with triangles has its positions checked by the vertex stage, which loads
+  // them anyway (draw()); one without is checked here, element by element.
+  if (c.triangles.empty()) validate_vertices(c, object, n);
   if (c.mvp)
     for (double m : c.mvp->m)
       if (!std::isfinite(m)) invalid("mvp has a non-finite entry");
@@ -391,7 +370,7 @@ void Rasterizer::Impl::validate_indices(const DrawCall& c, std::size_t n) {
     }
 }
 
-void Rasterizer::Impl::vertex_stage(const DrawCall& c) {
+bool Rasterizer::Impl::vertex_stage(const DrawCall& c) {
   const bool homogeneous = c.positions.empty();
   const std::size_t n = homogeneous ? c.clip_positions.size() : c.positions.size();
   const void* src = homogeneous ? static_cast<const void*>(c.clip_positions.data()) : c.positions.data();
@@ -401,17 +380,22 @@ void Rasterizer::Impl::vertex_stage(const DrawCall& c) {
   snaps.resize(n);
   const Isa isa = active_isa();
   constexpr std::size_t kGrain = 1 << 14;
+  std::atomic<bool> finite{true};
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain), [&](const tbb::blocked_range<std::size_t>& r) {
     const void* from = static_cast<const std::byte*>(src) + r.begin() * stride;
+    bool ok;
 #if GFXCORE_HAVE_AVX2
     if (isa == Isa::avx2)
-      return avx2::transform_vertices(st, from, stride, r.size(), homogeneous, verts.data() + r.begin(),
-                                      snaps.data() + r.begin());
+      ok = avx2::transform_vertices(st, from, stride, r.size(), homogeneous, verts.data() + r.begin(),
+                                    snaps.data() + r.begin());
+    else
 #endif
+      ok = scalar::transform_vertices(st, from, stride, r.size(), homogeneous, verts.data() + r.begin(),
+                                      snaps.data() + r.begin());
     (void)isa;
-    scalar::transform_vertices(st, from, stride, r.size(), homogeneous, verts.data() + r.begin(),
-                               snaps.data() + r.begin());
+    if (!ok) finite.store(false, std::memory_order_relaxed);
   });
+  return finite.load();
 }
 
 void Rasterizer::Impl::setup(const DrawCall& c) {
@@ -583,6 +567,11 @@ DrawStats Rasterizer::draw(const DrawCall& call) {
   Impl& s = *m_impl;
   std::lock_guard<std::mutex> lock(s.mutex);
   s.validate(call);
+  // The positions' finiteness is checked by the vertex stage; until it has passed,
+  // nothing of the rasterizer's state has changed.
+  bool finite = true;
+  if (!call.triangles.empty()) s.arena.execute([&] { finite = s.vertex_stage(call); });
+  if (!finite) s.validate_vertices(call, !call.positions.empty(), call.positions.empty() ? call.clip_positions.size() : call.positions.size());
   if (call.attribute_count > 0 && s.attribute_channels == 0) {
     const std::size_t n = s.depth.size() * call.attribute_count, tiles = std::size_t(s.tiles_x) * s.tiles_y;
     const bool reuse = s.spare_attributes && s.spare_channels == call.attribute_count;
@@ -596,7 +585,6 @@ DrawStats Rasterizer::draw(const DrawCall& call) {
   const std::int32_t draw = s.draws++;
   if (call.triangles.empty()) return stats;
   s.arena.execute([&] {
-    s.vertex_stage(call);
     s.setup(call);
     stats.fragments = s.tile_pass(call, draw);
   });

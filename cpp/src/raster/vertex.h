@@ -1,4 +1,5 @@
-// The vertex-stage kernels' interface (vertex_<isa>.cpp).
+// The vertex-stage kernels' interface (vertex_<isa>.cpp). They return whether every input
+// coordinate was finite.
 #pragma once
 
 #include "math/screen_transform.h"
@@ -6,11 +7,11 @@
 
 namespace gfxcore {
 namespace scalar {
-void transform_vertices(const detail::ScreenTransform& st, const void* in, std::size_t stride, std::size_t n,
+bool transform_vertices(const detail::ScreenTransform& st, const void* in, std::size_t stride, std::size_t n,
                         bool homogeneous, raster::Xydw* out, raster::VertexSnap* snaps);
 }
 namespace avx2 {
-void transform_vertices(const detail::ScreenTransform& st, const void* in, std::size_t stride, std::size_t n,
+bool transform_vertices(const detail::ScreenTransform& st, const void* in, std::size_t stride, std::size_t n,
                         bool homogeneous, raster::Xydw* out, raster::VertexSnap* snaps);
 }
 }  // namespace gfxcore

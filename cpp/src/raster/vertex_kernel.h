@@ -1,6 +1,8 @@
 // The rasterizer's vertex stage, written once over the lane width: object-space points
 // (x, y, z) or homogeneous points (x, y, z, w) to homogeneous screen coordinates
-// (X, Y, D, W) = rows * p (math/screen_transform.h). Included only by vertex_<isa>.cpp.
+// (X, Y, D, W) = rows * p (math/screen_transform.h). The stage also checks that every
+// input coordinate is finite (the draw's validation of the positions, done here because
+// the stage loads them anyway). Included only by vertex_<isa>.cpp.
 #pragma once
 
 #include "math/screen_transform.h"
@@ -12,13 +14,23 @@
 
 namespace gfxcore::GFXCORE_ISA {
 
+// The lanes whose float is infinite or NaN (its exponent field all ones).
+template <int W>
+inline simd::vmask<W> nonfinite(simd::vfloat<W> v) {
+  const auto exponent = simd::vint<W>::broadcast(0x7f800000);
+  return (simd::as_int(v) & exponent) == exponent;
+}
+
+// `bad` collects the lanes with a non-finite input.
 template <int W, bool Homogeneous>
 inline void transform_lanes(const detail::ScreenTransform& st, const std::byte* in, std::size_t stride,
-                            std::byte* out, std::byte* snap_out) {
+                            std::byte* out, std::byte* snap_out, simd::vmask<W>& bad) {
   using vf = simd::vfloat<W>;
   vf x, y, z, w = vf::broadcast(1.0f);
   if constexpr (Homogeneous) simd::load4(in, stride, x, y, z, w);
   else simd::load3(in, stride, x, y, z);
+  bad = bad | nonfinite(x) | nonfinite(y) | nonfinite(z);
+  if constexpr (Homogeneous) bad = bad | nonfinite(w);
   vf r[4];
   for (int i = 0; i < 4; ++i) {
     const vf m0 = vf::broadcast(st.row[i][0]), m1 = vf::broadcast(st.row[i][1]);
@@ -50,21 +62,25 @@ inline void transform_lanes(const detail::ScreenTransform& st, const std::byte* 
   simd::store4(snap_out, simd::as_float(sx), simd::as_float(sy), simd::as_float(code), simd::as_float(vi::broadcast(0)));
 }
 
+// Returns whether every input coordinate was finite.
 template <int W, bool Homogeneous>
-inline void transform_vertices(const detail::ScreenTransform& st, const void* in, std::size_t stride,
+inline bool transform_vertices(const detail::ScreenTransform& st, const void* in, std::size_t stride,
                                std::size_t n, raster::Xydw* out, raster::VertexSnap* snaps) {
   const auto* src = static_cast<const std::byte*>(in);
   auto* dst = reinterpret_cast<std::byte*>(out);
   auto* sdst = reinterpret_cast<std::byte*>(snaps);
   std::size_t i = 0;
   const std::size_t max_stride = static_cast<std::size_t>(std::numeric_limits<int>::max()) / 8;
+  simd::vmask<W> bad = simd::lanes_below<W>(0, 0);  // none
+  simd::vmask<1> bad1 = simd::lanes_below<1>(0, 0);
   if (W > 1 && stride <= max_stride)
     for (; i + W <= n; i += W)
       transform_lanes<W, Homogeneous>(st, src + i * stride, stride, dst + i * sizeof(raster::Xydw),
-                                      sdst + i * sizeof(raster::VertexSnap));
+                                      sdst + i * sizeof(raster::VertexSnap), bad);
   for (; i < n; ++i)
     transform_lanes<1, Homogeneous>(st, src + i * stride, stride, dst + i * sizeof(raster::Xydw),
-                                    sdst + i * sizeof(raster::VertexSnap));
+                                    sdst + i * sizeof(raster::VertexSnap), bad1);
+  return !simd::any(bad) && !simd::any(bad1);
 }
 
 }  // namespace gfxcore::GFXCORE_ISA

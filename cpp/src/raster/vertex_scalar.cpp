@@ -3,10 +3,10 @@
 
 namespace gfxcore::scalar {
 
-void transform_vertices(const detail::ScreenTransform& st, const void* in, std::size_t stride, std::size_t n,
+bool transform_vertices(const detail::ScreenTransform& st, const void* in, std::size_t stride, std::size_t n,
                         bool homogeneous, raster::Xydw* out, raster::VertexSnap* snaps) {
-  if (homogeneous) transform_vertices<1, true>(st, in, stride, n, out, snaps);
-  else transform_vertices<1, false>(st, in, stride, n, out, snaps);
+  if (homogeneous) return transform_vertices<1, true>(st, in, stride, n, out, snaps);
+  return transform_vertices<1, false>(st, in, stride, n, out, snaps);
 }
 
 }  // namespace gfxcore::scalar
