@@ -167,6 +167,23 @@ nb::ndarray<nb::numpy, const T> view(const T* data, std::size_t h, std::size_t w
   return nb::ndarray<nb::numpy, const T>(data, {h, w, c});
 }
 
+// A view of one of the buffers that clear() resets. Its owner holds the rasterizer's
+// view token, so that clear() writes the buffers at once while the view lives (instead of
+// deferring the writes: gfxcore/raster.h), and the Python rasterizer, which the view keeps
+// alive.
+template <class T>
+nb::ndarray<nb::numpy, const T> buffer_view(const Rasterizer& r, const T* data, std::size_t c = 0) {
+  struct Owner {
+    std::shared_ptr<const void> token;
+    nb::object rasterizer;
+  };
+  auto* keep = new Owner{r.view_token(), nb::find(r)};
+  nb::capsule owner(keep, [](void* p) noexcept { delete static_cast<Owner*>(p); });
+  const std::size_t h = std::size_t(r.height()), w = std::size_t(r.width());
+  if (c == 0) return nb::ndarray<nb::numpy, const T>(data, {h, w}, owner);
+  return nb::ndarray<nb::numpy, const T>(data, {h, w, c}, owner);
+}
+
 }  // namespace
 
 void bind_raster(nb::module_& m) {
@@ -182,7 +199,9 @@ void bind_raster(nb::module_& m) {
             r.clear(depth);
           },
           nb::arg("depth") = 1.0f,
-          "Resets depth to `depth` (1.0 for LESS, 0.0 for reversed-Z), ids to -1, barycentrics and attributes to 0.")
+          "Resets depth to `depth` (1.0 for LESS, 0.0 for reversed-Z), ids to -1, barycentrics and attributes to 0. "
+          "Views of the buffers read the cleared values; when none is alive the writes are deferred to the next "
+          "draw (which writes them with its own pixels) or the next buffer access.")
       .def("draw", &draw_py, nb::arg("positions"), nb::arg("indices"), nb::arg("mvp") = nb::none(),
            nb::arg("attributes") = nb::none(), nb::arg("cull") = "back", nb::arg("depth_test") = "less",
            nb::sig("def draw(self, positions: numpy.typing.NDArray[numpy.float32], indices: numpy.typing.NDArray[numpy.int32] | numpy.typing.NDArray[numpy.uint32], mvp: numpy.typing.ArrayLike | None = None, attributes: numpy.typing.NDArray[numpy.float32] | None = None, cull: str = 'back', depth_test: str = 'less') -> dict[str, int]"),
@@ -228,17 +247,17 @@ void bind_raster(nb::module_& m) {
       .def_prop_ro("threads", &Rasterizer::threads)
       .def_prop_ro("draw_count", &Rasterizer::draw_count, "Draws since the last clear.")
       .def_prop_ro(
-          "depth", [](const Rasterizer& r) { return view(r.depth(), r.height(), r.width()); },
-          nb::rv_policy::reference_internal, "(H, W) float32 stored depth; a read-only view.")
+          "depth", [](const Rasterizer& r) { return buffer_view(r, r.depth()); },
+          nb::rv_policy::reference, "(H, W) float32 stored depth; a read-only view.")
       .def_prop_ro(
-          "triangle_id", [](const Rasterizer& r) { return view(r.triangle_id(), r.height(), r.width()); },
-          nb::rv_policy::reference_internal, "(H, W) int32 index of the visible triangle in its draw, -1 where none.")
+          "triangle_id", [](const Rasterizer& r) { return buffer_view(r, r.triangle_id()); },
+          nb::rv_policy::reference, "(H, W) int32 index of the visible triangle in its draw, -1 where none.")
       .def_prop_ro(
-          "draw_id", [](const Rasterizer& r) { return view(r.draw_id(), r.height(), r.width()); },
-          nb::rv_policy::reference_internal, "(H, W) int32 index of the visible draw since clear, -1 where none.")
+          "draw_id", [](const Rasterizer& r) { return buffer_view(r, r.draw_id()); },
+          nb::rv_policy::reference, "(H, W) int32 index of the visible draw since clear, -1 where none.")
       .def_prop_ro(
-          "barycentrics", [](const Rasterizer& r) { return view(r.barycentrics(), r.height(), r.width(), 2); },
-          nb::rv_policy::reference_internal,
+          "barycentrics", [](const Rasterizer& r) { return buffer_view(r, r.barycentrics(), 2); },
+          nb::rv_policy::reference,
           "(H, W, 2) float32 perspective-correct weights of the visible triangle's second and third vertex.")
       .def_prop_ro(
           "attributes",

@@ -287,6 +287,47 @@ TEST_P(Raster, ThreadCountsGiveIdenticalBuffers) {
   EXPECT_EQ(std::memcmp(a.barycentrics(), c.barycentrics(), n * 8), 0);
 }
 
+// clear() defers its writes (gfxcore/raster.h): the next draw writes the clear values of
+// the tiles it reaches along with its own pixels, an accessor writes the rest, and while
+// a view token is held clear() writes every buffer at once.
+TEST_P(Raster, DeferredClearReadsAsCleared) {
+  const Scene big = random_scene(21, 3000, kW, kH);
+  Scene one;  // a triangle in the first tile only
+  one.add(at_pixel(10.2, 10.7, 0.3, kW, kH, 1.0), at_pixel(30.9, 12.1, 0.3, kW, kH, 1.0),
+          at_pixel(14.4, 40.3, 0.3, kW, kH, 1.0));
+  Rasterizer r(kW, kH, threads());
+  r.draw(clip_call(big, CullMode::none, DepthTest::less));
+  r.clear(0.75f);
+  r.draw(clip_call(one, CullMode::none, DepthTest::less));
+  reference::Image ref(kW, kH, 0.75f);
+  reference::draw(ref, one.pts, one.tris, CullMode::none, DepthTest::less, 0);
+  expect_equal(r, ref, "a draw after a deferred clear");
+  const std::size_t n = std::size_t(kW) * kH;
+  const float* bary = r.barycentrics();
+  const std::int32_t* ids = r.triangle_id();
+  std::size_t stale = 0;
+  for (std::size_t p = 0; p < n; ++p) stale += ids[p] < 0 && (bary[2 * p] != 0.0f || bary[2 * p + 1] != 0.0f);
+  EXPECT_EQ(stale, 0u) << "barycentrics of uncovered pixels are not 0";
+  // A pointer taken before clear() reads the cleared values after the next accessor call.
+  const float* depth = r.depth();
+  r.clear(0.5f);
+  (void)r.draw_id();
+  stale = 0;
+  for (std::size_t p = 0; p < n; ++p) stale += depth[p] != 0.5f || ids[p] != -1;
+  EXPECT_EQ(stale, 0u) << "after clear() and an accessor call";
+  // With a view token held, at once.
+  r.draw(clip_call(big, CullMode::none, DepthTest::less));
+  ids = r.triangle_id();
+  depth = r.depth();
+  {
+    const std::shared_ptr<const void> token = r.view_token();
+    r.clear(0.25f);
+    stale = 0;
+    for (std::size_t p = 0; p < n; ++p) stale += depth[p] != 0.25f || ids[p] != -1;
+    EXPECT_EQ(stale, 0u) << "after clear() with a view token held";
+  }
+}
+
 // The setup's 8-wide first pass and the tile kernel's small-triangle path at their
 // edges: small triangles straddling tile (64 and 128 px), block (8 px) and framebuffer borders,
 // a count that leaves a tail in the last 256-triangle batch and in its last 8 lanes, and

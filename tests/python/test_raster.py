@@ -196,6 +196,23 @@ def test_attribute_view_survives_clear(sphere):
     assert (r.triangle_id == -1).all() and (r.depth == 1).all() and r.draw_count == 0
 
 
+def test_buffer_views_read_the_cleared_values(sphere):
+    # clear() defers its writes while no view of the buffers is alive; a live view (or any
+    # view of it) reads the cleared values at once, and views taken later read them too.
+    r, _, _ = render_sphere(sphere)
+    depth, bary = r.depth, r.barycentrics[10:, :, 1]  # a view of a view keeps the token
+    assert (r.triangle_id >= 0).any()
+    r.clear(0.5)
+    assert (depth == 0.5).all() and (bary == 0).all()
+    del depth, bary
+    pygc.collect()
+    v, f = sphere
+    r.draw(v, f, mvp=gc.perspective(50, 4 / 3, 0.5, 20) @ gc.look_at([0, 0, 3], [0, 0, 0], [0, 1, 0]))
+    r.clear(0.25)  # no view alive: deferred
+    assert (r.depth == 0.25).all() and (r.triangle_id == -1).all() and (r.draw_id == -1).all()
+    assert (r.barycentrics == 0).all()
+
+
 def test_reused_attribute_buffer_reads_as_a_fresh_one(sphere, isa):
     # clear() keeps an attribute buffer nobody views for the next frame; what it held must
     # not show: each frame equals a new rasterizer's, bit for bit, attributes and shading,

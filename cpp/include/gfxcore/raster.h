@@ -145,7 +145,11 @@ class GFXCORE_API Rasterizer {
 
   // Resets depth to `depth`, ids to -1, barycentrics and attributes to 0, and the draw
   // counter to 0. The attribute channel count is fixed again by the next draw with
-  // attributes.
+  // attributes. The writes are deferred (a fast clear): the next draw writes the clear
+  // values of the tiles it reaches along with its own pixels, and the next call of an
+  // accessor below or of shade() writes the rest. A pointer taken before clear() thus
+  // reads the cleared values only after such a call; while a view_token() is held,
+  // clear() writes every buffer at once instead (the Python binding's arrays hold one).
   void clear(float depth = 1.0f);
   // Rasterizes one draw; draws accumulate until clear(). Throws std::invalid_argument
   // (bad sizes, non-finite positions, a channel count that differs from earlier draws
@@ -164,6 +168,8 @@ class GFXCORE_API Rasterizer {
   const float* barycentrics() const;    // (H, W, 2)
   // (H, W, attribute_channels()); shared so that a view can keep an old buffer alive.
   std::shared_ptr<const float[]> attributes() const;
+  // While a copy of this token lives, clear() writes the buffers at once (see clear()).
+  std::shared_ptr<const void> view_token() const;
 
   // Shades every pixel once from the visibility buffer (per covered pixel: the seed's
   // metal-rough shader, (diffuse + specular) * radiance * n.l summed over the lights, plus

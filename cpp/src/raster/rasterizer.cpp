@@ -100,9 +100,13 @@ struct Rasterizer::Impl {
   std::vector<float> hdr;            // (H, W, 3) after the first shade()
   std::vector<std::uint8_t> color;   // (H, W, 4) after the first shade()
   int draws = 0;
-  // What clear() wrote, and per tile whether its pixels still hold just that.
+  // The last clear's depth, and per tile what its pixels hold: the draws' output, the
+  // clear values, or stale values that stand for the clear values (a deferred clear).
+  enum class TileState : std::uint8_t { drawn, cleared, pending };
   float clear_depth = 1.0f;
-  std::vector<std::uint8_t> tile_cleared;
+  std::vector<TileState> tile_state;
+  bool clear_pending = false;  // some tile is TileState::pending
+  std::shared_ptr<const int> views = std::make_shared<const int>(0);
   std::vector<LocalTile> local_tiles;  // per pool thread
   std::mutex mutex;
   // Scratch kept between draws.
@@ -116,7 +120,7 @@ struct Rasterizer::Impl {
         arena(threads), depth(std::size_t(w) * h), triangle_id(depth.size()), draw_id(depth.size()),
         barycentrics(depth.size() * 2), blocks_x((w + raster::kBlockSize - 1) / raster::kBlockSize),
         blocks_y((h + raster::kBlockSize - 1) / raster::kBlockSize), block_min(std::size_t(blocks_x) * blocks_y),
-        block_max(block_min.size()), tile_cleared(std::size_t(tiles_x) * tiles_y), local_tiles(std::size_t(threads)) {}
+        block_max(block_min.size()), tile_state(std::size_t(tiles_x) * tiles_y), local_tiles(std::size_t(threads)) {}
 
   void validate(const DrawCall& c);
   // The element-by-element checks, which throw on the first bad value.
@@ -128,6 +132,16 @@ struct Rasterizer::Impl {
   std::uint64_t tile_pass(const DrawCall& c, std::int32_t draw);
   void resolve_tile(const DrawCall& c, const raster::TileJob& job);
   void zero_attributes(int tile);
+  // Writes the clear values to the pending tiles (the mutex held).
+  void complete_clear();
+  void clear_in_place(int tile);
+  // The pixel rectangle of a tile.
+  void tile_rect(int tile, int& x0, int& y0, int& x1, int& y1) const {
+    x0 = (tile % tiles_x) * kTileSize;
+    y0 = (tile / tiles_x) * kTileSize;
+    x1 = std::min(x0 + kTileSize, width);
+    y1 = std::min(y0 + kTileSize, height);
+  }
   void zero_stale_attributes() {
     for (std::size_t t = 0; t < attribute_stale.size(); ++t)
       if (attribute_stale[t]) zero_attributes(int(t));
@@ -151,10 +165,28 @@ int Rasterizer::height() const { return m_impl->height; }
 int Rasterizer::threads() const { return m_impl->threads; }
 int Rasterizer::draw_count() const { return m_impl->draws; }
 std::size_t Rasterizer::attribute_channels() const { return m_impl->attribute_channels; }
-const float* Rasterizer::depth() const { return m_impl->depth.data(); }
-const std::int32_t* Rasterizer::draw_id() const { return m_impl->draw_id.data(); }
-const std::int32_t* Rasterizer::triangle_id() const { return m_impl->triangle_id.data(); }
-const float* Rasterizer::barycentrics() const { return m_impl->barycentrics.data(); }
+// The buffers' accessors complete a deferred clear first.
+const float* Rasterizer::depth() const {
+  std::lock_guard<std::mutex> lock(m_impl->mutex);
+  m_impl->complete_clear();
+  return m_impl->depth.data();
+}
+const std::int32_t* Rasterizer::draw_id() const {
+  std::lock_guard<std::mutex> lock(m_impl->mutex);
+  m_impl->complete_clear();
+  return m_impl->draw_id.data();
+}
+const std::int32_t* Rasterizer::triangle_id() const {
+  std::lock_guard<std::mutex> lock(m_impl->mutex);
+  m_impl->complete_clear();
+  return m_impl->triangle_id.data();
+}
+const float* Rasterizer::barycentrics() const {
+  std::lock_guard<std::mutex> lock(m_impl->mutex);
+  m_impl->complete_clear();
+  return m_impl->barycentrics.data();
+}
+std::shared_ptr<const void> Rasterizer::view_token() const { return m_impl->views; }
 std::shared_ptr<const float[]> Rasterizer::attributes() const {
   Impl& s = *m_impl;
   std::lock_guard<std::mutex> lock(s.mutex);
@@ -180,6 +212,7 @@ void Rasterizer::shade(const ShadeParams& p) {
   if (p.light_count > 0 && p.lights == nullptr) throw std::invalid_argument("shade: light_count > 0 but no lights");
   const shading::detail::ShadeTextures textures(p.material);
   s.zero_stale_attributes();  // pixels of draws without attributes read 0
+  s.complete_clear();
   const std::size_t n = s.depth.size();
   s.hdr.resize(3 * n);
   s.color.resize(4 * n);
@@ -193,9 +226,8 @@ void Rasterizer::shade(const ShadeParams& p) {
 }
 
 namespace {
-// p[0, n) = the 32-bit pattern `bits`, with non-temporal stores where 16-byte aligned: a
-// clear writes every buffer whole (41 MB at 1920 x 1080) and reads none of it, so its
-// lines need not be fetched first (half the memory traffic of ordinary stores).
+// p[0, n) = the 32-bit pattern `bits`, with non-temporal stores where 16-byte aligned.
+// The caller fences (_mm_sfence) before its results are read.
 void stream_fill(void* p, std::size_t n, std::uint32_t bits) {
   auto* w = static_cast<std::uint32_t*>(p);
   std::size_t i = 0;
@@ -203,7 +235,6 @@ void stream_fill(void* p, std::size_t n, std::uint32_t bits) {
   const __m128i v = _mm_set1_epi32(static_cast<int>(bits));
   for (; i + 4 <= n; i += 4) _mm_stream_si128(reinterpret_cast<__m128i*>(w + i), v);
   for (; i < n; ++i) w[i] = bits;
-  _mm_sfence();  // the streamed stores are visible before the caller's join
 }
 // dst[0, n) = src[0, n), 32-bit words, with non-temporal stores where dst is 16-byte
 // aligned (unaligned loads). The caller fences (_mm_sfence) before its results are read.
@@ -226,19 +257,12 @@ std::uint32_t bits_of(float f) {
 void Rasterizer::clear(float depth) {
   Impl& s = *m_impl;
   std::lock_guard<std::mutex> lock(s.mutex);
-  const std::size_t n = s.depth.size();
-  s.arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 16), [&](const tbb::blocked_range<std::size_t>& r) {
-      stream_fill(s.depth.data() + r.begin(), r.size(), bits_of(depth));
-      stream_fill(s.triangle_id.data() + r.begin(), r.size(), 0xffffffffu);
-      stream_fill(s.draw_id.data() + r.begin(), r.size(), 0xffffffffu);
-      stream_fill(s.barycentrics.data() + 2 * r.begin(), 2 * r.size(), 0u);
-    });
-  });
+  s.clear_depth = depth;
+  std::fill(s.tile_state.begin(), s.tile_state.end(), Impl::TileState::pending);
+  s.clear_pending = true;
+  if (s.views.use_count() > 1) s.complete_clear();  // someone may read the buffers directly
   std::fill(s.block_min.begin(), s.block_min.end(), depth);
   std::fill(s.block_max.begin(), s.block_max.end(), depth);
-  s.clear_depth = depth;
-  std::fill(s.tile_cleared.begin(), s.tile_cleared.end(), std::uint8_t(1));
   // A new attribute buffer: views of the old one keep it alive, unchanged; without views
   // it is kept for reuse.
   if (s.attributes && s.attributes.use_count() == 1) {
@@ -249,6 +273,34 @@ void Rasterizer::clear(float depth) {
   s.attribute_stale.clear();
   s.attribute_channels = 0;
   s.draws = 0;
+}
+
+// The clear values into a tile of the framebuffer, streamed (a clear writes and reads
+// nothing else, so its lines need not be fetched first: half the traffic of ordinary
+// stores).
+void Rasterizer::Impl::clear_in_place(int tile) {
+  int x0, y0, x1, y1;
+  tile_rect(tile, x0, y0, x1, y1);
+  const std::size_t n = std::size_t(x1 - x0);
+  for (int y = y0; y < y1; ++y) {
+    const std::size_t p = std::size_t(y) * std::size_t(width) + std::size_t(x0);
+    stream_fill(depth.data() + p, n, bits_of(clear_depth));
+    stream_fill(triangle_id.data() + p, n, 0xffffffffu);
+    stream_fill(draw_id.data() + p, n, 0xffffffffu);
+    stream_fill(barycentrics.data() + 2 * p, 2 * n, 0u);
+  }
+  _mm_sfence();  // the streamed stores are visible before the caller's join
+  tile_state[std::size_t(tile)] = TileState::cleared;
+}
+
+void Rasterizer::Impl::complete_clear() {
+  if (!clear_pending) return;
+  arena.execute([&] {
+    tbb::parallel_for(0, tiles_x * tiles_y, [&](int tile) {
+      if (tile_state[std::size_t(tile)] == TileState::pending) clear_in_place(tile);
+    });
+  });
+  clear_pending = false;
 }
 
 namespace {
@@ -517,12 +569,17 @@ std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw) 
     const int w = job.x1 - job.x0, h = job.y1 - job.y0;
     const std::size_t corner = frame.index(job.x0, job.y0);
     const int slot = tbb::this_task_arena::current_thread_index();
-    const bool local = pieces >= kLocalTilePieces && slot >= 0 && std::size_t(slot) < local_tiles.size();
+    // A tile whose clear is pending is drawn locally whatever its count: its clear values
+    // must be written anyway.
+    const Impl::TileState state = tile_state[std::size_t(tile)];
+    const bool local = (pieces >= kLocalTilePieces || state == TileState::pending) && slot >= 0 &&
+                       std::size_t(slot) < local_tiles.size();
+    if (!local && state == TileState::pending) clear_in_place(tile);
     if (local) {
       job.pixels = local_tiles[std::size_t(slot)].view(job.x0, job.y0);
       const raster::VisibilityView& l = job.pixels;
       const std::size_t n = std::size_t(w), ln = l.stride, fs = std::size_t(width);
-      if (tile_cleared[std::size_t(tile)]) {
+      if (state != TileState::drawn) {
         fill_rows(l.depth, ln, n, h, clear_depth);
         fill_rows(l.triangle_id, ln, n, h, std::int32_t(-1));
         fill_rows(l.draw_id, ln, n, h, std::int32_t(-1));
@@ -558,7 +615,7 @@ std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw) 
       stream_rows(barycentrics.data() + 2 * corner, 2 * fs, l.barycentrics, 2 * ln, 2 * n, h);
       _mm_sfence();  // the streamed rows are visible before the pass's join
     }
-    tile_cleared[std::size_t(tile)] = 0;
+    tile_state[std::size_t(tile)] = TileState::drawn;
   });
   return fragments.load();
 }

@@ -804,6 +804,10 @@ Frame RendererImpl::render_samples(const Camera& camera, const RenderOptions& op
   }
   if (options.progress) options.progress(rasterize ? 0.05 : 0.0);
 
+  // The visibility buffer, read per pixel below (each accessor call locks the rasterizer).
+  const std::int32_t* vis_draw = rasterize ? raster->draw_id() : nullptr;
+  const std::int32_t* vis_triangle = rasterize ? raster->triangle_id() : nullptr;
+  const float* vis_bary = rasterize ? raster->barycentrics() : nullptr;
   const int band_rows = std::max(1, std::min(H, 65536 / W));
   std::vector<Path> paths, next;
   std::vector<HitRecord> records;
@@ -821,7 +825,7 @@ Frame RendererImpl::render_samples(const Camera& camera, const RenderOptions& op
     for (int y = y0; y < y1; ++y)
       for (int x = 0; x < W; ++x) {
         const std::int32_t pixel = y * W + x;
-        if (rasterize && raster->triangle_id()[pixel] < 0) {
+        if (rasterize && vis_triangle[pixel] < 0) {
           for (int c = 0; c < 3; ++c) hdr[std::size_t(pixel) * 3 + c] = f.background[c];
           continue;
         }
@@ -835,10 +839,10 @@ Frame RendererImpl::render_samples(const Camera& camera, const RenderOptions& op
         paths.push_back(p);
         if (rasterize) {
           HitRecord r;
-          r.inst = raster->draw_id()[pixel];
-          r.prim = raster->triangle_id()[pixel];
-          r.u = raster->barycentrics()[2 * std::size_t(pixel)];
-          r.v = raster->barycentrics()[2 * std::size_t(pixel) + 1];
+          r.inst = vis_draw[pixel];
+          r.prim = vis_triangle[pixel];
+          r.u = vis_bary[2 * std::size_t(pixel)];
+          r.v = vis_bary[2 * std::size_t(pixel) + 1];
           r.rasterized = true;
           records.push_back(r);
         }
