@@ -328,6 +328,63 @@ TEST_P(Raster, DeferredClearReadsAsCleared) {
   }
 }
 
+// The attribute resolve against the per-pixel formula on the visibility buffer, bit for
+// bit: a = b0 a0 + b1 a1 + b2 a2 (b0 = 1 - b1 - b2) of the draw that won the pixel, 0
+// where none did. Two draws per frame (the first resolves tiles no draw has written since
+// the clear, through a streamed scratch row; the second into written tiles, in place),
+// three channels (not a multiple of the lanes), and a second frame that reuses the
+// first frame's buffer (stale values that must read as zeros).
+TEST_P(Raster, AttributesMatchTheVisibilityBuffer) {
+  // Without random_scene's huge triangles (every fifth), so that pixels stay uncovered.
+  auto small = [](const Scene& s) {
+    Scene t;
+    for (std::size_t i = 0; i < s.tris.size(); ++i)
+      if (i % 5 != 2) t.add(s.pts[s.tris[i].v[0]], s.pts[s.tris[i].v[1]], s.pts[s.tris[i].v[2]]);
+    return t;
+  };
+  const Scene a = small(random_scene(31, 2000, kW, kH)), b = small(random_scene(32, 300, kW, kH));
+  auto values = [](const Scene& s, float salt) {
+    std::vector<float> v(3 * s.pts.size());
+    for (std::size_t i = 0; i < v.size(); ++i) v[i] = salt + float(i % 97) * 0.37f - float(i % 13);
+    return v;
+  };
+  const std::vector<float> va = values(a, 1.5f), vb = values(b, -7.25f);
+  Rasterizer r(kW, kH, threads());
+  for (int frame = 0; frame < 2; ++frame) {
+    r.clear();
+    DrawCall ca = clip_call(a, CullMode::none, DepthTest::less), cb = clip_call(b, CullMode::none, DepthTest::less);
+    ca.attributes = va.data();
+    cb.attributes = vb.data();
+    ca.attribute_count = cb.attribute_count = 3;
+    ca.attribute_stride = cb.attribute_stride = 3;
+    if (frame == 1) std::swap(ca, cb);  // the other draw first: different pixels are stale
+    r.draw(ca);
+    r.draw(cb);
+    const std::shared_ptr<const float[]> attr = r.attributes();
+    const std::int32_t* draws = r.draw_id();
+    const std::int32_t* tris = r.triangle_id();
+    const float* bary = r.barycentrics();
+    std::size_t bad = 0, covered = 0;
+    for (std::size_t p = 0; p < std::size_t(kW) * kH; ++p)
+      for (std::size_t ch = 0; ch < 3; ++ch) {
+        float want = 0.0f;
+        if (draws[p] >= 0) {
+          const bool first = (draws[p] == 0) == (frame == 0);
+          const Scene& s = first ? a : b;
+          const std::vector<float>& v = first ? va : vb;
+          const Triangle& t = s.tris[std::size_t(tris[p])];
+          const float b1 = bary[2 * p], b2 = bary[2 * p + 1], b0 = 1.0f - b1 - b2;
+          want = b0 * v[3 * t.v[0] + ch] + b1 * v[3 * t.v[1] + ch] + b2 * v[3 * t.v[2] + ch];
+          covered += ch == 0;
+        }
+        bad += !same_bits(attr[3 * p + ch], want);
+      }
+    EXPECT_EQ(bad, 0u) << "frame " << frame;
+    EXPECT_GT(covered, std::size_t(kW) * kH / 4);
+    EXPECT_LT(covered, std::size_t(kW) * kH * 9 / 10);
+  }
+}
+
 // The setup's 8-wide first pass and the tile kernel's small-triangle path at their
 // edges: small triangles straddling tile (64 and 128 px), block (8 px) and framebuffer borders,
 // a count that leaves a tail in the last 256-triangle batch and in its last 8 lanes, and
