@@ -305,12 +305,16 @@ struct TileKernel {
     if (w.count == 0) return true;
     fragments += static_cast<std::uint64_t>(w.count);
     const float zlo = simd::reduce_min(w.lo), zhi = simd::reduce_max(w.hi);
-    constexpr int B = raster::kBlockSize;
-    for (int by = y0 / B; by <= (y1 - 1) / B; ++by)
-      for (int bx = x0 / B; bx <= (x1 - 1) / B; ++bx) {
-        const std::size_t b = std::size_t(by) * job.block_stride + std::size_t(bx);
-        job.block_min[b] = std::min(job.block_min[b], zlo);
-        job.block_max[b] = std::max(job.block_max[b], zhi);
+    // (Coordinates are non-negative: unsigned division is a shift.)
+    constexpr unsigned B = raster::kBlockSize;
+    const unsigned bx0 = unsigned(x0) / B, bx1 = unsigned(x1 - 1) / B;
+    const unsigned by0 = unsigned(y0) / B, by1 = unsigned(y1 - 1) / B;
+    float* lo = job.block_min + std::size_t(by0) * job.block_stride;
+    float* hi = job.block_max + std::size_t(by0) * job.block_stride;
+    for (unsigned by = by0; by <= by1; ++by, lo += job.block_stride, hi += job.block_stride)
+      for (unsigned bx = bx0; bx <= bx1; ++bx) {
+        lo[bx] = std::min(lo[bx], zlo);
+        hi[bx] = std::max(hi[bx], zhi);
       }
     return true;
   }
