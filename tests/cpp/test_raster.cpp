@@ -554,15 +554,27 @@ TEST(RasterClip, ClipPolygonMatchesSutherlandHodgman) {
   EXPECT_GT(clipped, 50u);  // the planes cut many polygons,
   EXPECT_GT(emptied, 10u);  // and remove some entirely
   // A polygon that is not convex (here not planar: its z zigzags) may cross a plane more
-  // than twice; it is refused instead of overrunning the buffers.
+  // than twice: with the capacity max_clipped_vertices_any gives it is clipped as the
+  // reference clips it (the worst case: 12 -> 18 vertices); with only n + planes it is
+  // refused instead of overrunning the buffer.
   std::vector<Vec4d> zigzag;
   for (int i = 0; i < 12; ++i) {
     const double a = 6.283185307179586 * i / 12;
     zigzag.push_back({0.5 * std::cos(a), 0.5 * std::sin(a), i % 2 ? 0.5 : -0.5, 1});
   }
-  const ClipPlane z0{0, 0, 1, 0};
-  std::vector<Vec4d> out(13);
-  EXPECT_THROW(clip_polygon(zigzag.data(), zigzag.size(), &z0, 1, out.data(), out.size()), std::invalid_argument);
+  const std::vector<ClipPlane> z0 = {{0, 0, 1, 0}};
+  std::vector<Vec4d> out(max_clipped_vertices_any(12, 1));
+  EXPECT_EQ(out.size(), 18u);
+  std::vector<int> orig(out.size());
+  ASSERT_EQ(clip_polygon(zigzag.data(), zigzag.size(), z0.data(), 1, out.data(), out.size(), orig.data()), 18u);
+  const auto [want, want_orig] = reference(zigzag, std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11}, z0);
+  ASSERT_EQ(want.size(), 18u);
+  for (std::size_t i = 0; i < 18; ++i) {
+    EXPECT_EQ(std::memcmp(&out[i], &want[i], sizeof(Vec4d)), 0) << "zigzag vertex " << i;
+    EXPECT_EQ(orig[i], want_orig[i]) << "zigzag vertex " << i;
+  }
+  EXPECT_THROW(clip_polygon(zigzag.data(), zigzag.size(), z0.data(), 1, out.data(), 13), std::invalid_argument);
+  static_assert(max_clipped_vertices_any(3, 6) == 28);  // 3, 4, 6, 9, 13, 19, 28
 }
 
 // A triangle crossing the near plane draws exactly its visible part: the same pixels and

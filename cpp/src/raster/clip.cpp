@@ -34,17 +34,10 @@ const ClipPlane* frustum_planes() noexcept { return kFrustum; }
 namespace {
 
 // The clipping itself, ping-ponging between buffers a and b (each with room for
-// n + plane_count vertices and their origins); returns the final vertex count, the
-// polygon left in a. A convex polygon gains at most one vertex per plane; one that would
-// outgrow the buffers (not convex: not planar, or nearly in a plane, its distances'
-// signs alternating) is refused.
+// max_clipped_vertices_any(n, plane_count) vertices and their origins); returns the final
+// vertex count, the polygon left in a.
 std::size_t clip_in(const Vec4d* in, std::size_t n, const ClipPlane* planes, std::size_t plane_count, Vec4d*& a,
                     int*& a_orig, Vec4d*& b, int*& b_orig) {
-  const std::size_t room = n + plane_count;
-  auto full = [&](std::size_t count) {
-    if (count == room)
-      throw std::invalid_argument("clip_polygon: the polygon gains more than one vertex per plane (not convex)");
-  };
   for (std::size_t i = 0; i < n; ++i) {
     a[i] = in[i];
     a_orig[i] = static_cast<int>(i);
@@ -57,12 +50,10 @@ std::size_t clip_in(const Vec4d* in, std::size_t n, const ClipPlane* planes, std
       const double da = distance(planes[k], a[i]), db = distance(planes[k], a[j]);
       const bool ia = da >= 0, ib = db >= 0;
       if (ia) {
-        full(count);
         b[count] = a[i];
         b_orig[count++] = a_orig[i];
       }
       if (ia != ib) {
-        full(count);
         b[count] = ia ? crossing(a[i], da, a[j], db) : crossing(a[j], db, a[i], da);
         b_orig[count++] = -1;
       }
@@ -81,10 +72,10 @@ std::size_t clip_polygon(const Vec4d* in, std::size_t n, const ClipPlane* planes
   if (cap < n + plane_count)
     throw std::invalid_argument("clip_polygon: capacity " + std::to_string(cap) + " < " +
                                 std::to_string(n + plane_count) + " (vertices + planes)");
-  // Each plane adds at most one vertex. Small polygons (every triangle the rasterizer
-  // clips) use buffers on the stack; others allocate.
-  constexpr std::size_t kSmall = 16;
-  const std::size_t room = n + plane_count;
+  // Triangles (every polygon the rasterizer clips) use buffers on the stack; others
+  // allocate.
+  constexpr std::size_t kSmall = max_clipped_vertices_any(3, 6);
+  const std::size_t room = max_clipped_vertices_any(n, plane_count);
   Vec4d small_v[2][kSmall];
   int small_o[2][kSmall];
   std::vector<Vec4d> big_v;
@@ -101,6 +92,9 @@ std::size_t clip_polygon(const Vec4d* in, std::size_t n, const ClipPlane* planes
   }
   const std::size_t m = clip_in(in, n, planes, plane_count, a, a_orig, b, b_orig);
   if (m < 3) return 0;
+  if (m > cap)
+    throw std::invalid_argument("clip_polygon: the clipped polygon has " + std::to_string(m) +
+                                " vertices, more than the capacity " + std::to_string(cap) + " (it is not convex)");
   for (std::size_t i = 0; i < m; ++i) {
     out[i] = a[i];
     if (original) original[i] = a_orig[i];
