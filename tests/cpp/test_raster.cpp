@@ -330,10 +330,9 @@ TEST_P(Raster, DeferredClearReadsAsCleared) {
 
 // The attribute resolve against the per-pixel formula on the visibility buffer, bit for
 // bit: a = b0 a0 + b1 a1 + b2 a2 (b0 = 1 - b1 - b2) of the draw that won the pixel, 0
-// where none did. Two draws per frame (the first resolves tiles no draw has written since
-// the clear, through a streamed scratch row; the second into written tiles, in place),
-// three channels (not a multiple of the lanes), and a second frame that reuses the
-// first frame's buffer (stale values that must read as zeros).
+// where none did. Two draws per frame (the second resolves into tiles the first wrote),
+// three channels (not a multiple of the lanes), and a second frame that reuses the first
+// frame's buffer (stale values that must read as zeros).
 TEST_P(Raster, AttributesMatchTheVisibilityBuffer) {
   // Without random_scene's huge triangles (every fifth), so that pixels stay uncovered.
   auto small = [](const Scene& s) {

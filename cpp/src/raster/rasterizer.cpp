@@ -8,7 +8,6 @@
 #include "math/screen_transform.h"
 #include "raster/resolve.h"
 #include "raster/setup.h"
-#include "raster/stream.h"
 #include "raster/tile.h"
 #include "raster/vertex.h"
 #include "shading/shade.h"
@@ -18,7 +17,7 @@
 #include <tbb/parallel_reduce.h>
 #include <tbb/task_arena.h>
 
-#include <emmintrin.h>  // _mm_sfence
+#include <emmintrin.h>
 
 #include <algorithm>
 #include <atomic>
@@ -32,10 +31,7 @@
 
 namespace gfxcore {
 
-using raster::bits_of;
 using raster::kTileSize;
-using raster::stream_copy;
-using raster::stream_fill;
 using raster::RasterTriangle;
 using raster::Xydw;
 
@@ -63,13 +59,6 @@ struct LocalTile {
   static constexpr std::size_t kPixels = std::size_t(kTileSize) * kTileSize;
   std::unique_ptr<float[]> depth, barycentrics;
   std::unique_ptr<std::int32_t[]> triangle_id, draw_id;
-
-  std::vector<float> row;  // the attribute resolve's scratch row
-
-  float* attribute_row(std::size_t channels) {
-    row.resize(std::size_t(kTileSize) * channels + 8);  // padded for the resolve's last vector
-    return row.data();
-  }
 
   raster::VisibilityView view(int x0, int y0) {
     if (!depth) {
@@ -107,10 +96,7 @@ struct Rasterizer::Impl {
   // zeroes them or attributes() is called.
   std::shared_ptr<float[]> spare_attributes;
   std::size_t spare_channels = 0;
-  // Per tile, what the attribute buffer holds: values a draw resolved, zeros (a new
-  // buffer, or zeroed), or stale values standing for zeros (a reused buffer).
-  enum class AttributeTile : std::uint8_t { written, zero, stale };
-  std::vector<AttributeTile> attribute_tiles;
+  std::vector<std::uint8_t> attribute_stale;  // per tile
   std::vector<float> hdr;            // (H, W, 3) after the first shade()
   std::vector<std::uint8_t> color;   // (H, W, 4) after the first shade()
   int draws = 0;
@@ -144,8 +130,7 @@ struct Rasterizer::Impl {
   bool vertex_stage(const DrawCall& c);
   void setup(const DrawCall& c);
   std::uint64_t tile_pass(const DrawCall& c, std::int32_t draw);
-  // `slot`: the pool thread's index (its LocalTile's).
-  void resolve_tile(const DrawCall& c, const raster::TileJob& job, int slot);
+  void resolve_tile(const DrawCall& c, const raster::TileJob& job);
   void zero_attributes(int tile);
   // Writes the clear values to the pending tiles (the mutex held).
   void complete_clear();
@@ -158,8 +143,8 @@ struct Rasterizer::Impl {
     y1 = std::min(y0 + kTileSize, height);
   }
   void zero_stale_attributes() {
-    for (std::size_t t = 0; t < attribute_tiles.size(); ++t)
-      if (attribute_tiles[t] == AttributeTile::stale) zero_attributes(int(t));
+    for (std::size_t t = 0; t < attribute_stale.size(); ++t)
+      if (attribute_stale[t]) zero_attributes(int(t));
   }
 };
 
@@ -240,6 +225,35 @@ void Rasterizer::shade(const ShadeParams& p) {
   });
 }
 
+namespace {
+// p[0, n) = the 32-bit pattern `bits`, with non-temporal stores where 16-byte aligned.
+// The caller fences (_mm_sfence) before its results are read.
+void stream_fill(void* p, std::size_t n, std::uint32_t bits) {
+  auto* w = static_cast<std::uint32_t*>(p);
+  std::size_t i = 0;
+  for (; i < n && (reinterpret_cast<std::uintptr_t>(w + i) & 15) != 0; ++i) w[i] = bits;
+  const __m128i v = _mm_set1_epi32(static_cast<int>(bits));
+  for (; i + 4 <= n; i += 4) _mm_stream_si128(reinterpret_cast<__m128i*>(w + i), v);
+  for (; i < n; ++i) w[i] = bits;
+}
+// dst[0, n) = src[0, n), 32-bit words, with non-temporal stores where dst is 16-byte
+// aligned (unaligned loads). The caller fences (_mm_sfence) before its results are read.
+void stream_copy(void* dst, const void* src, std::size_t n) {
+  auto* d = static_cast<std::uint32_t*>(dst);
+  const auto* s = static_cast<const std::uint32_t*>(src);
+  std::size_t i = 0;
+  for (; i < n && (reinterpret_cast<std::uintptr_t>(d + i) & 15) != 0; ++i) d[i] = s[i];
+  for (; i + 4 <= n; i += 4)
+    _mm_stream_si128(reinterpret_cast<__m128i*>(d + i), _mm_loadu_si128(reinterpret_cast<const __m128i*>(s + i)));
+  for (; i < n; ++i) d[i] = s[i];
+}
+std::uint32_t bits_of(float f) {
+  std::uint32_t u;
+  std::memcpy(&u, &f, sizeof u);
+  return u;
+}
+}  // namespace
+
 void Rasterizer::clear(float depth) {
   Impl& s = *m_impl;
   std::lock_guard<std::mutex> lock(s.mutex);
@@ -256,7 +270,7 @@ void Rasterizer::clear(float depth) {
     s.spare_channels = s.attribute_channels;
   }
   s.attributes.reset();
-  s.attribute_tiles.clear();
+  s.attribute_stale.clear();
   s.attribute_channels = 0;
   s.draws = 0;
 }
@@ -482,39 +496,31 @@ void Rasterizer::Impl::zero_attributes(int tile) {
   const int x1 = std::min(x0 + kTileSize, width), y1 = std::min(y0 + kTileSize, height);
   for (int y = y0; y < y1; ++y)
     std::fill_n(attributes.get() + (std::size_t(y) * width + x0) * k, std::size_t(x1 - x0) * k, 0.0f);
-  attribute_tiles[std::size_t(tile)] = AttributeTile::zero;
+  attribute_stale[std::size_t(tile)] = 0;
 }
 
 // Attributes of the pixels this draw won, from the barycentrics the tile kernel wrote
 // (raster/resolve_kernel.h; draws too large for its int32 offsets take the loop below,
-// which rounds identically). The other pixels of a tile no draw has resolved into since
-// the clear read 0: the kernel streams such a tile's rows out whole from a thread's
-// scratch row.
-void Rasterizer::Impl::resolve_tile(const DrawCall& c, const raster::TileJob& job, int slot) {
+// which rounds identically). In a stale tile the other pixels are zeroed.
+void Rasterizer::Impl::resolve_tile(const DrawCall& c, const raster::TileJob& job) {
   const std::size_t k = c.attribute_count;
   if (k == 0) return;
   const int tile = (job.y0 / kTileSize) * tiles_x + job.x0 / kTileSize;
-  AttributeTile& state = attribute_tiles[std::size_t(tile)];
+  const bool stale = attribute_stale[std::size_t(tile)] != 0;
   float* attr = attributes.get();
   const std::size_t vertices = c.positions.empty() ? c.clip_positions.size() : c.positions.size();
   const std::size_t tri_stride = c.triangles.stride_bytes() / sizeof(std::int32_t);
   if (raster::resolve_fits(c.triangles.size(), tri_stride, vertices, c.attribute_stride)) {
-    float* row = nullptr;
-    if (state != AttributeTile::written) {
-      if (slot >= 0 && std::size_t(slot) < local_tiles.size()) row = local_tiles[std::size_t(slot)].attribute_row(k);
-      else if (state == AttributeTile::stale) zero_attributes(tile);
-    }
     const raster::ResolveJob r{job.pixels, attr, std::size_t(width), k,
                                reinterpret_cast<const std::int32_t*>(c.triangles.data()), tri_stride, c.attributes,
-                               c.attribute_stride, job.x0, job.y0, job.x1, job.y1, job.draw, row};
-    state = AttributeTile::written;
+                               c.attribute_stride, job.x0, job.y0, job.x1, job.y1, job.draw, stale};
+    attribute_stale[std::size_t(tile)] = 0;
 #if GFXCORE_HAVE_AVX2
     if (active_isa() == Isa::avx2) return avx2::resolve_tile(r);
 #endif
     return scalar::resolve_tile(r);
   }
-  if (state == AttributeTile::stale) zero_attributes(tile);
-  state = AttributeTile::written;
+  if (stale) zero_attributes(tile);
   const raster::VisibilityView& v = job.pixels;
   for (int y = job.y0; y < job.y1; ++y)
     for (int x = job.x0; x < job.x1; ++x) {
@@ -599,7 +605,7 @@ std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw) 
     }
     (void)isa;
     fragments += f;
-    resolve_tile(c, job, slot);
+    resolve_tile(c, job);
     if (local) {
       const raster::VisibilityView& l = job.pixels;
       const std::size_t n = std::size_t(w), ln = l.stride, fs = std::size_t(width);
@@ -622,12 +628,15 @@ DrawStats Rasterizer::draw(const DrawCall& call) {
   // nothing of the rasterizer's state has changed.
   bool finite = true;
   if (!call.triangles.empty()) s.arena.execute([&] { finite = s.vertex_stage(call); });
-  if (!finite) s.validate_vertices(call, !call.positions.empty(), call.positions.empty() ? call.clip_positions.size() : call.positions.size());
+  if (!finite) {
+    const bool object = !call.positions.empty();
+    s.validate_vertices(call, object, object ? call.positions.size() : call.clip_positions.size());
+  }
   if (call.attribute_count > 0 && s.attribute_channels == 0) {
     const std::size_t n = s.depth.size() * call.attribute_count, tiles = std::size_t(s.tiles_x) * s.tiles_y;
     const bool reuse = s.spare_attributes && s.spare_channels == call.attribute_count;
     s.attributes = reuse ? std::move(s.spare_attributes) : std::shared_ptr<float[]>(new float[n]());
-    s.attribute_tiles.assign(tiles, reuse ? Impl::AttributeTile::stale : Impl::AttributeTile::zero);
+    s.attribute_stale.assign(tiles, reuse ? 1 : 0);
     s.spare_attributes.reset();
     s.attribute_channels = call.attribute_count;
   }

@@ -24,11 +24,7 @@ struct ResolveJob {
   std::size_t vertex_stride;
   int x0, y0, x1, y1;
   std::int32_t draw;
-  // Null: the pixels the draw won are written in place, the others kept. Otherwise
-  // (x1 - x0) * channels + 8 floats of scratch: each row is interpolated into it, the
-  // other pixels zero, and streamed to the buffer whole (for a tile no draw has resolved
-  // into since the clear, whose other pixels must read 0).
-  float* row;
+  bool zero_others;  // write zeros to the tile's other pixels (its buffer is stale)
 };
 
 // Whether the kernels' int32 offsets reach every index and attribute of the draw.
