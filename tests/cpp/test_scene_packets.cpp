@@ -266,3 +266,50 @@ TEST_F(Packets, TiesResolveToTheLeastIds) {
     }
   }
 }
+
+// Issue 4: the native backend derives a mesh hit's normal from its leaf copy of the
+// triangle (Hit::tri) rather than from the mesh's indices and vertices. The copies are
+// the mesh's floats, so the normal must be bit for bit the one of the mesh triangle
+// prim_id: cross(v1 - v0, v2 - v0) in double, normalised, rounded to float. Checked for
+// a mesh in place and a translated instance (whose inverse is exact, so its world normal
+// is the object one), through packets, single AVX2 rays (shuffled) and the scalar kernel.
+TEST_F(Packets, NormalsAreThoseOfTheMeshTriangles) {
+  const auto& sphere = sphere_mesh();
+  const auto other = gfxcore::testing::make_icosphere(3);
+  Scene s;
+  s.add_mesh({sphere.vertices.data(), sphere.vertices.size()}, {sphere.triangles.data(), sphere.triangles.size()});
+  const auto g1 = s.add_mesh({other.vertices.data(), other.vertices.size()},
+                             {other.triangles.data(), other.triangles.size()});
+  s.add_instance(g1, translate(1.5f, 0.25f, -0.5f));
+  s.commit();
+  Batch cam;
+  pinhole(cam, {0.8f, 0.4f, 4.0f}, 96, 64, 60.0f);
+  std::vector<std::size_t> p(cam.size());
+  std::iota(p.begin(), p.end(), std::size_t(0));
+  std::shuffle(p.begin(), p.end(), std::mt19937(9));
+  const Batch shuffled = cam.permuted(p);
+  for (int run = 0; run < 3; ++run) {
+    set_max_isa(run == 2 ? Isa::scalar : Isa::avx2);
+    Hits h;
+    s.intersect((run == 1 ? shuffled : cam).view(), h);
+    std::size_t hit[2] = {0, 0};
+    for (std::size_t i = 0; i < h.t.size(); ++i) {
+      if (h.geom_id[i] < 0) continue;
+      const auto& m = h.geom_id[i] == 0 ? sphere : other;
+      ASSERT_EQ(h.inst_id[i], h.geom_id[i] == 0 ? -1 : 0) << i;
+      const auto& tri = m.triangles[std::size_t(h.prim_id[i])];
+      const Point3f a = m.vertices[tri[0]], b = m.vertices[tri[1]], c = m.vertices[tri[2]];
+      const double e1[3] = {double(b.x) - a.x, double(b.y) - a.y, double(b.z) - a.z};
+      const double e2[3] = {double(c.x) - a.x, double(c.y) - a.y, double(c.z) - a.z};
+      const double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+      const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+      const float want[3] = {float(n[0] / len), float(n[1] / len), float(n[2] / len)};
+      ASSERT_EQ(std::memcmp(want, &h.normal[3 * i], sizeof want), 0)
+          << "run " << run << " ray " << i << ": " << h.normal[3 * i] << " " << h.normal[3 * i + 1] << " "
+          << h.normal[3 * i + 2] << " want " << want[0] << " " << want[1] << " " << want[2];
+      ++hit[h.geom_id[i]];
+    }
+    EXPECT_GT(hit[0], cam.size() / 12) << run;
+    EXPECT_GT(hit[1], cam.size() / 20) << run;
+  }
+}

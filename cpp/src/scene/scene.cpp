@@ -228,8 +228,16 @@ class SceneImpl {
     const Mat4* inv = h.inst_id >= 0 ? &data.insts[static_cast<std::size_t>(h.inst_id)].to_object : nullptr;
     double no[3];
     if (g.kind == GeomKind::mesh) {
-      const float *a = g.triangle_vertex(std::size_t(h.prim_id), 0), *b = g.triangle_vertex(std::size_t(h.prim_id), 1),
-                  *c = g.triangle_vertex(std::size_t(h.prim_id), 2);
+      float a[3], b[3], c[3];  // the same floats from either source (Hit::tri)
+      if (h.tri != nullptr) {
+        for (int k = 0; k < 3; ++k)
+          a[k] = h.tri[k * h.tri_stride], b[k] = h.tri[(3 + k) * h.tri_stride], c[k] = h.tri[(6 + k) * h.tri_stride];
+      } else {
+        const std::size_t p = std::size_t(h.prim_id);
+        std::memcpy(a, g.triangle_vertex(p, 0), sizeof a);
+        std::memcpy(b, g.triangle_vertex(p, 1), sizeof b);
+        std::memcpy(c, g.triangle_vertex(p, 2), sizeof c);
+      }
       const double e1[3] = {double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]};
       const double e2[3] = {double(c[0]) - a[0], double(c[1]) - a[1], double(c[2]) - a[2]};
       no[0] = e1[1] * e2[2] - e1[2] * e2[1];

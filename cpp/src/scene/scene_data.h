@@ -72,6 +72,14 @@ struct Ray {
 struct Hit {
   float t, u, v;
   std::int32_t prim_id, geom_id, inst_id;
+  // Where a backend holds a copy of the hit triangle's vertices (bit for bit those of
+  // the mesh), when it has one: the nine coordinates v0.x, v0.y, v0.z, v1.x, ... v2.z at
+  // tri[k * tri_stride], k = 0..8 (the native backend's leaf triangles, which its
+  // traversal has just read: the front derives the normal from them instead of the
+  // mesh's indices and vertices, which miss in cache). Null otherwise; valid until the
+  // backend's next commit.
+  const float* tri = nullptr;
+  std::uint32_t tri_stride = 0;
 };
 
 // Whether rays[0 .. n) (prepared, valid) are coherent enough to be traced together (the

@@ -297,7 +297,7 @@ inline bool mesh_leaf(const detail::TraceGeometry& g, const WatertightRay& wr, s
   std::int32_t prim;
   __builtin_memcpy(&prim, leaf + 9 * std::size_t(count) + k, sizeof prim);  // the id run
   if (!AnyHit && !better(best, t, inst_id, geom_id, prim)) return false;
-  best = {t, u, v, prim, geom_id, inst_id};
+  best = {t, u, v, prim, geom_id, inst_id, leaf + k, count};
   tmax = t;
   found = true;
   return AnyHit;

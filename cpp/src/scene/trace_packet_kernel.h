@@ -232,16 +232,17 @@ void traverse_packet(const WideNode* nodes, const Packet<W>& p, PacketState<W>& 
 }
 
 // Records a hit of lane i at t (closest hit: when `better`; any hit: the lane is done).
+// `tri`, `stride`: the triangle's coordinates in the leaf (Hit::tri).
 template <int W, bool AnyHit>
 inline void packet_record(PacketState<W>& st, int i, float t, float u, float v, std::int32_t prim,
-                          std::int32_t geom, std::int32_t inst) {
+                          std::int32_t geom, std::int32_t inst, const float* tri, std::uint32_t stride) {
   if (AnyHit) {
-    st.best[i] = {t, u, v, prim, geom, inst};
+    st.best[i] = {t, u, v, prim, geom, inst, tri, stride};
     st.live &= ~(1u << i);
     return;
   }
   if (!better(st.best[i], t, inst, geom, prim)) return;
-  st.best[i] = {t, u, v, prim, geom, inst};
+  st.best[i] = {t, u, v, prim, geom, inst, tri, stride};
   st.tfar[i] = t;
   st.cull[i] = cull_far(t);
 }
@@ -281,7 +282,7 @@ void packet_leaf(const Packet<W>& p, PacketState<W>& st, const float* leaf, std:
     __builtin_memcpy(&prim, ids + j, sizeof prim);
     for (unsigned m = hit; m != 0; m &= m - 1) {
       const int i = __builtin_ctz(m);
-      packet_record<W, AnyHit>(st, i, ts[i], us[i], vs[i], prim, geom, inst);
+      packet_record<W, AnyHit>(st, i, ts[i], us[i], vs[i], prim, geom, inst, leaf + j, count);
     }
     if (AnyHit) mask &= st.live;
   }
