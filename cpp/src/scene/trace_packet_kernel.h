@@ -104,6 +104,11 @@ bool make_packet(const simd::vfloat<W> o[3], const simd::vfloat<W> d[3], unsigne
 // (the same float operations at the corners bound the lanes' computed values, not just
 // the exact ones); likewise the greatest exit. A child whose least entry (or least
 // tnear) exceeds its greatest exit (or greatest cull_far(tfar)) is entered by no lane.
+// inv has one sign in all lanes (make_packet), so the o corner is known: p - o falls as
+// o grows and (p - o) * inv then falls for inv > 0 and grows for inv < 0, so the least
+// entry is at o_hi (inv > 0) or o_lo (inv < 0) and the greatest exit at the other end;
+// only the inv corner depends on the child (on the sign of p - o). The two corners
+// tested are where the four corners' minimum (maximum) lies, so the mask is the same.
 template <int W>
 inline unsigned packet_cull(const WideNode& n, const Packet<W>& p, float tnear_lo, float cull_hi) {
   using vf = simd::vfloat<W>;
@@ -113,13 +118,15 @@ inline unsigned packet_cull(const WideNode& n, const Packet<W>& p, float tnear_l
   for (int c = 0; c < kWide; c += W) {
     vf t0 = vf::broadcast(tnear_lo), t1 = vf::broadcast(cull_hi);
     for (int k = 0; k < 3; ++k) {
-      const vf olo = vf::broadcast(p.o_lo[k]), ohi = vf::broadcast(p.o_hi[k]);
+      const bool neg = p.near_is_hi[k] != 0;  // inv < 0
+      const vf o_entry = vf::broadcast(neg ? p.o_lo[k] : p.o_hi[k]);
+      const vf o_exit = vf::broadcast(neg ? p.o_hi[k] : p.o_lo[k]);
       const vf ilo = vf::broadcast(p.inv_lo[k]), ihi = vf::broadcast(p.inv_hi[k]);
-      const vf pn = vf::load((p.near_is_hi[k] ? n.hi[k] : n.lo[k]) + c);
-      const vf pf = vf::load((p.near_is_hi[k] ? n.lo[k] : n.hi[k]) + c);
-      const vf n0 = pn - ohi, n1 = pn - olo, f0 = pf - ohi, f1 = pf - olo;
-      const vf tn = min(min(n0 * ilo, n0 * ihi), min(n1 * ilo, n1 * ihi));
-      const vf tf = max(max(f0 * ilo * scale, f0 * ihi * scale), max(f1 * ilo * scale, f1 * ihi * scale));
+      const vf pn = vf::load((neg ? n.hi[k] : n.lo[k]) + c);
+      const vf pf = vf::load((neg ? n.lo[k] : n.hi[k]) + c);
+      const vf ne = pn - o_entry, fx = pf - o_exit;
+      const vf tn = min(ne * ilo, ne * ihi);
+      const vf tf = max(fx * ilo * scale, fx * ihi * scale);
       t0 = max(t0, tn);
       t1 = min(t1, tf);
     }
