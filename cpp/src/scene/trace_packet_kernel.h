@@ -42,14 +42,14 @@ struct Packet {
 };
 
 // Per-ray state shared by the top and bottom levels: tnear, the closest hit so far (its
-// t is tfar), cull_far(tfar), and the lanes still traced (any-hit clears a lane at its
-// first hit).
+// t is tfar; kept in the caller's W hits, which come in as misses), cull_far(tfar), and
+// the lanes still traced (any-hit clears a lane at its first hit).
 template <int W>
 struct PacketState {
   alignas(32) float tnear[W];
   alignas(32) float tfar[W];
   alignas(32) float cull[W];
-  detail::Hit best[W];
+  detail::Hit* best;
   unsigned live;
 };
 
@@ -345,7 +345,7 @@ void packet_to_object(const detail::Affine& a, const Packet<W>& world, simd::vfl
 
 // W prepared rays as one packet through the top level and the geometries' bottom
 // levels; `hits` come in as misses. Closest hits into hits, or any hit into occluded
-// (AnyHit). False, with nothing written, when the world rays do not form a packet
+// (AnyHit; hits then holds the hits found). False, with nothing written, when the world rays do not form a packet
 // (detail::coherent_packet).
 template <int W, bool AnyHit>
 bool trace_packet(const detail::TraceScene& s, const detail::Ray* rays, detail::Hit* hits, bool* occluded) {
@@ -354,20 +354,22 @@ bool trace_packet(const detail::TraceScene& s, const detail::Ray* rays, detail::
   // Random directions mostly differ in some sign already between the first and last ray.
   for (int k = 0; k < 3; ++k)
     if (__builtin_signbit(rays[0].d[k]) != __builtin_signbit(rays[W - 1].d[k])) return false;
+  // The W rays (8 floats each: o, d, tnear, tfar) transposed into lanes, in two halves.
+  static_assert(sizeof(detail::Ray) == 8 * sizeof(float), "Ray is o[3], d[3], tnear, tfar");
+  const std::byte* in = reinterpret_cast<const std::byte*>(rays);
+  vf o[3], d[3], tnear, tfar;
+  simd::load4(in, sizeof(detail::Ray), o[0], o[1], o[2], d[0]);
+  simd::load4(in + 4 * sizeof(float), sizeof(detail::Ray), d[1], d[2], tnear, tfar);
   PacketState<W> st;
-  alignas(32) float lo[3][W], ld[3][W];
-  for (int i = 0; i < W; ++i) {
-    for (int k = 0; k < 3; ++k) lo[k][i] = rays[i].o[k], ld[k][i] = rays[i].d[k];
-    st.tnear[i] = rays[i].tnear, st.tfar[i] = rays[i].tfar, st.cull[i] = cull_far(rays[i].tfar);
-    st.best[i] = hits[i];
-  }
+  simd::store(st.tnear, tnear), simd::store(st.tfar, tfar);
+  for (int i = 0; i < W; ++i) st.cull[i] = cull_far(st.tfar[i]);
+  st.best = hits;
   st.live = kAll;
-  const vf o[3] = {vf::load(lo[0]), vf::load(lo[1]), vf::load(lo[2])};
-  const vf d[3] = {vf::load(ld[0]), vf::load(ld[1]), vf::load(ld[2])};
   // detail::coherent_packet's cone (each direction within acos(kCoherentCos) of the first),
   // lane by lane with its float operations; its sign and dominant-axis tests are make_packet's.
-  const float len0 = ld[0][0] * ld[0][0] + ld[1][0] * ld[1][0] + ld[2][0] * ld[2][0];
-  const vf dot = d[0] * vf::broadcast(ld[0][0]) + d[1] * vf::broadcast(ld[1][0]) + d[2] * vf::broadcast(ld[2][0]);
+  const float* d0 = rays[0].d;
+  const float len0 = d0[0] * d0[0] + d0[1] * d0[1] + d0[2] * d0[2];
+  const vf dot = d[0] * vf::broadcast(d0[0]) + d[1] * vf::broadcast(d0[1]) + d[2] * vf::broadcast(d0[2]);
   const vf len = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
   const vf bound = vf::broadcast(detail::kCoherentCos * detail::kCoherentCos * len0) * len;
   if (simd::bits(dot * dot >= bound) != kAll) return false;
@@ -390,10 +392,8 @@ bool trace_packet(const detail::TraceScene& s, const detail::Ray* rays, detail::
   };
   if (s.single) instances(s.top[0].child[0], 1, kAll);  // TraceScene::single
   else traverse_packet<W>(s.top, world, st, kAll, nullptr, 0, instances);
-  for (int i = 0; i < W; ++i) {
-    if (AnyHit) occluded[i] = (st.live >> i & 1u) == 0;
-    else hits[i] = st.best[i];
-  }
+  if (AnyHit)
+    for (int i = 0; i < W; ++i) occluded[i] = (st.live >> i & 1u) == 0;
   return true;
 }
 

@@ -465,10 +465,11 @@ inline vfloat<8> load1<8>(const std::byte* p, std::size_t stride) {
 // Eight 4-float elements `stride` bytes apart, transposed to x, y, z, w lanes.
 inline void load4(const std::byte* p, std::size_t stride, vfloat<8>& x, vfloat<8>& y, vfloat<8>& z,
                   vfloat<8>& w) {
-  if (stride == 4 * sizeof(float)) {
+  if (stride >= 4 * sizeof(float) && stride % sizeof(float) == 0) {  // element by element, then shuffles
     const float* f = reinterpret_cast<const float*>(p);
-    auto rows = [f](int a, int b) {
-      return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(f + 4 * a)), _mm_loadu_ps(f + 4 * b), 1);
+    const std::size_t s = stride / sizeof(float);
+    auto rows = [f, s](std::size_t a, std::size_t b) {
+      return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(f + s * a)), _mm_loadu_ps(f + s * b), 1);
     };
     const __m256 v0 = rows(0, 4), v1 = rows(1, 5), v2 = rows(2, 6), v3 = rows(3, 7);
     const __m256 t0 = _mm256_unpacklo_ps(v0, v1);  // x0 x1 y0 y1 | x4 x5 y4 y5
