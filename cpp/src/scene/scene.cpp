@@ -26,6 +26,7 @@ using detail::GeomKind;
 namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
+const detail::Hit kMiss{kInf, 0, 0, -1, -1, -1};
 // Rays handed to a backend at a time: small enough to live on the stack, large enough
 // for packet calls.
 constexpr std::size_t kChunk = 64;
@@ -228,18 +229,18 @@ class SceneImpl {
     const Mat4* inv = h.inst_id >= 0 ? &data.insts[static_cast<std::size_t>(h.inst_id)].to_object : nullptr;
     double no[3];
     if (g.kind == GeomKind::mesh) {
-      float a[3], b[3], c[3];  // the same floats from either source (Hit::tri)
-      if (h.tri != nullptr) {
-        for (int k = 0; k < 3; ++k)
-          a[k] = h.tri[k * h.tri_stride], b[k] = h.tri[(3 + k) * h.tri_stride], c[k] = h.tri[(6 + k) * h.tri_stride];
+      // The same floats from either source: vertex i's coordinate k at v[i][k * step].
+      const float* v[3];
+      std::size_t step = 1;
+      if (h.tri != nullptr) {  // the backend's copy (Hit::tri)
+        step = h.tri_stride;
+        for (int i = 0; i < 3; ++i) v[i] = h.tri + 3 * i * step;
       } else {
-        const std::size_t p = std::size_t(h.prim_id);
-        std::memcpy(a, g.triangle_vertex(p, 0), sizeof a);
-        std::memcpy(b, g.triangle_vertex(p, 1), sizeof b);
-        std::memcpy(c, g.triangle_vertex(p, 2), sizeof c);
+        for (int i = 0; i < 3; ++i) v[i] = g.triangle_vertex(std::size_t(h.prim_id), i);
       }
-      const double e1[3] = {double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]};
-      const double e2[3] = {double(c[0]) - a[0], double(c[1]) - a[1], double(c[2]) - a[2]};
+      const double a[3] = {v[0][0], v[0][step], v[0][2 * step]};
+      const double e1[3] = {double(v[1][0]) - a[0], double(v[1][step]) - a[1], double(v[1][2 * step]) - a[2]};
+      const double e2[3] = {double(v[2][0]) - a[0], double(v[2][step]) - a[1], double(v[2][2 * step]) - a[2]};
       no[0] = e1[1] * e2[2] - e1[2] * e2[1];
       no[1] = e1[2] * e2[0] - e1[0] * e2[2];
       no[2] = e1[0] * e2[1] - e1[1] * e2[0];
@@ -419,7 +420,7 @@ void Scene::intersect(const RayBatch& rays, Hits& hits) const {
       std::size_t k = 0;
       for (std::size_t i = 0; i < m; ++i) {
         const std::size_t j = begin + i;
-        const detail::Hit h = valid[i] ? hit[k++] : detail::Hit{kInf, 0, 0, -1, -1, -1};
+        const detail::Hit& h = valid[i] ? hit[k++] : kMiss;
         hits.t[j] = h.t, hits.u[j] = h.u, hits.v[j] = h.v;
         hits.prim_id[j] = h.prim_id, hits.geom_id[j] = h.geom_id, hits.inst_id[j] = h.inst_id;
         float* nrm = &hits.normal[3 * j];
