@@ -42,14 +42,14 @@ struct Packet {
 };
 
 // Per-ray state shared by the top and bottom levels: tnear, the closest hit so far (its
-// t is tfar), cull_far(tfar), and the lanes still traced (any-hit clears a lane at its
-// first hit).
+// t is tfar; kept in the caller's W hits, which come in as misses), cull_far(tfar), and
+// the lanes still traced (any-hit clears a lane at its first hit).
 template <int W>
 struct PacketState {
   alignas(32) float tnear[W];
   alignas(32) float tfar[W];
   alignas(32) float cull[W];
-  detail::Hit best[W];
+  detail::Hit* best;
   unsigned live;
 };
 
@@ -104,6 +104,11 @@ bool make_packet(const simd::vfloat<W> o[3], const simd::vfloat<W> d[3], unsigne
 // (the same float operations at the corners bound the lanes' computed values, not just
 // the exact ones); likewise the greatest exit. A child whose least entry (or least
 // tnear) exceeds its greatest exit (or greatest cull_far(tfar)) is entered by no lane.
+// inv has one sign in all lanes (make_packet), so the o corner is known: p - o falls as
+// o grows and (p - o) * inv then falls for inv > 0 and grows for inv < 0, so the least
+// entry is at o_hi (inv > 0) or o_lo (inv < 0) and the greatest exit at the other end;
+// only the inv corner depends on the child (on the sign of p - o). The two corners
+// tested are where the four corners' minimum (maximum) lies, so the mask is the same.
 template <int W>
 inline unsigned packet_cull(const WideNode& n, const Packet<W>& p, float tnear_lo, float cull_hi) {
   using vf = simd::vfloat<W>;
@@ -113,13 +118,15 @@ inline unsigned packet_cull(const WideNode& n, const Packet<W>& p, float tnear_l
   for (int c = 0; c < kWide; c += W) {
     vf t0 = vf::broadcast(tnear_lo), t1 = vf::broadcast(cull_hi);
     for (int k = 0; k < 3; ++k) {
-      const vf olo = vf::broadcast(p.o_lo[k]), ohi = vf::broadcast(p.o_hi[k]);
+      const bool neg = p.near_is_hi[k] != 0;  // inv < 0
+      const vf o_entry = vf::broadcast(neg ? p.o_lo[k] : p.o_hi[k]);
+      const vf o_exit = vf::broadcast(neg ? p.o_hi[k] : p.o_lo[k]);
       const vf ilo = vf::broadcast(p.inv_lo[k]), ihi = vf::broadcast(p.inv_hi[k]);
-      const vf pn = vf::load((p.near_is_hi[k] ? n.hi[k] : n.lo[k]) + c);
-      const vf pf = vf::load((p.near_is_hi[k] ? n.lo[k] : n.hi[k]) + c);
-      const vf n0 = pn - ohi, n1 = pn - olo, f0 = pf - ohi, f1 = pf - olo;
-      const vf tn = min(min(n0 * ilo, n0 * ihi), min(n1 * ilo, n1 * ihi));
-      const vf tf = max(max(f0 * ilo * scale, f0 * ihi * scale), max(f1 * ilo * scale, f1 * ihi * scale));
+      const vf pn = vf::load((neg ? n.hi[k] : n.lo[k]) + c);
+      const vf pf = vf::load((neg ? n.lo[k] : n.hi[k]) + c);
+      const vf ne = pn - o_entry, fx = pf - o_exit;
+      const vf tn = min(ne * ilo, ne * ihi);
+      const vf tf = max(fx * ilo * scale, fx * ihi * scale);
       t0 = max(t0, tn);
       t1 = min(t1, tf);
     }
@@ -232,16 +239,17 @@ void traverse_packet(const WideNode* nodes, const Packet<W>& p, PacketState<W>& 
 }
 
 // Records a hit of lane i at t (closest hit: when `better`; any hit: the lane is done).
+// `tri`, `stride`: the triangle's coordinates in the leaf (Hit::tri).
 template <int W, bool AnyHit>
 inline void packet_record(PacketState<W>& st, int i, float t, float u, float v, std::int32_t prim,
-                          std::int32_t geom, std::int32_t inst) {
+                          std::int32_t geom, std::int32_t inst, const float* tri, std::uint32_t stride) {
   if (AnyHit) {
-    st.best[i] = {t, u, v, prim, geom, inst};
+    st.best[i] = {t, u, v, prim, geom, inst, tri, stride};
     st.live &= ~(1u << i);
     return;
   }
   if (!better(st.best[i], t, inst, geom, prim)) return;
-  st.best[i] = {t, u, v, prim, geom, inst};
+  st.best[i] = {t, u, v, prim, geom, inst, tri, stride};
   st.tfar[i] = t;
   st.cull[i] = cull_far(t);
 }
@@ -281,7 +289,7 @@ void packet_leaf(const Packet<W>& p, PacketState<W>& st, const float* leaf, std:
     __builtin_memcpy(&prim, ids + j, sizeof prim);
     for (unsigned m = hit; m != 0; m &= m - 1) {
       const int i = __builtin_ctz(m);
-      packet_record<W, AnyHit>(st, i, ts[i], us[i], vs[i], prim, geom, inst);
+      packet_record<W, AnyHit>(st, i, ts[i], us[i], vs[i], prim, geom, inst, leaf + j, count);
     }
     if (AnyHit) mask &= st.live;
   }
@@ -337,7 +345,7 @@ void packet_to_object(const detail::Affine& a, const Packet<W>& world, simd::vfl
 
 // W prepared rays as one packet through the top level and the geometries' bottom
 // levels; `hits` come in as misses. Closest hits into hits, or any hit into occluded
-// (AnyHit). False, with nothing written, when the world rays do not form a packet
+// (AnyHit; hits then holds the hits found). False, with nothing written, when the world rays do not form a packet
 // (detail::coherent_packet).
 template <int W, bool AnyHit>
 bool trace_packet(const detail::TraceScene& s, const detail::Ray* rays, detail::Hit* hits, bool* occluded) {
@@ -346,20 +354,22 @@ bool trace_packet(const detail::TraceScene& s, const detail::Ray* rays, detail::
   // Random directions mostly differ in some sign already between the first and last ray.
   for (int k = 0; k < 3; ++k)
     if (__builtin_signbit(rays[0].d[k]) != __builtin_signbit(rays[W - 1].d[k])) return false;
+  // The W rays (8 floats each: o, d, tnear, tfar) transposed into lanes, in two halves.
+  static_assert(sizeof(detail::Ray) == 8 * sizeof(float), "Ray is o[3], d[3], tnear, tfar");
+  const std::byte* in = reinterpret_cast<const std::byte*>(rays);
+  vf o[3], d[3], tnear, tfar;
+  simd::load4(in, sizeof(detail::Ray), o[0], o[1], o[2], d[0]);
+  simd::load4(in + 4 * sizeof(float), sizeof(detail::Ray), d[1], d[2], tnear, tfar);
   PacketState<W> st;
-  alignas(32) float lo[3][W], ld[3][W];
-  for (int i = 0; i < W; ++i) {
-    for (int k = 0; k < 3; ++k) lo[k][i] = rays[i].o[k], ld[k][i] = rays[i].d[k];
-    st.tnear[i] = rays[i].tnear, st.tfar[i] = rays[i].tfar, st.cull[i] = cull_far(rays[i].tfar);
-    st.best[i] = hits[i];
-  }
+  simd::store(st.tnear, tnear), simd::store(st.tfar, tfar);
+  for (int i = 0; i < W; ++i) st.cull[i] = cull_far(st.tfar[i]);
+  st.best = hits;
   st.live = kAll;
-  const vf o[3] = {vf::load(lo[0]), vf::load(lo[1]), vf::load(lo[2])};
-  const vf d[3] = {vf::load(ld[0]), vf::load(ld[1]), vf::load(ld[2])};
   // detail::coherent_packet's cone (each direction within acos(kCoherentCos) of the first),
   // lane by lane with its float operations; its sign and dominant-axis tests are make_packet's.
-  const float len0 = ld[0][0] * ld[0][0] + ld[1][0] * ld[1][0] + ld[2][0] * ld[2][0];
-  const vf dot = d[0] * vf::broadcast(ld[0][0]) + d[1] * vf::broadcast(ld[1][0]) + d[2] * vf::broadcast(ld[2][0]);
+  const float* d0 = rays[0].d;
+  const float len0 = d0[0] * d0[0] + d0[1] * d0[1] + d0[2] * d0[2];
+  const vf dot = d[0] * vf::broadcast(d0[0]) + d[1] * vf::broadcast(d0[1]) + d[2] * vf::broadcast(d0[2]);
   const vf len = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
   const vf bound = vf::broadcast(detail::kCoherentCos * detail::kCoherentCos * len0) * len;
   if (simd::bits(dot * dot >= bound) != kAll) return false;
@@ -382,10 +392,8 @@ bool trace_packet(const detail::TraceScene& s, const detail::Ray* rays, detail::
   };
   if (s.single) instances(s.top[0].child[0], 1, kAll);  // TraceScene::single
   else traverse_packet<W>(s.top, world, st, kAll, nullptr, 0, instances);
-  for (int i = 0; i < W; ++i) {
-    if (AnyHit) occluded[i] = (st.live >> i & 1u) == 0;
-    else hits[i] = st.best[i];
-  }
+  if (AnyHit)
+    for (int i = 0; i < W; ++i) occluded[i] = (st.live >> i & 1u) == 0;
   return true;
 }
 
