@@ -86,8 +86,8 @@ class EmbreeBackend final : public SceneBackend {
 
   // Rays go to Embree kBatch at a time (embree::intersect_batch: the stream API or
   // packets), not one call per ray; a batch whose every group of 8 rays passes
-  // coherent_packet (the native packet path's rule) is flagged coherent, which lets
-  // Embree trace it with its packet kernels.
+  // coherent_packet (the native packet path's rule; coherent_groups tests it in SIMD) is
+  // flagged coherent, which lets Embree trace it with its packet kernels.
   void intersect(const Ray* rays, Hit* hits, std::size_t n) const override {
     FlushDenormals ftz;
     RTCRayHit rh[kBatch];
@@ -99,7 +99,7 @@ class EmbreeBackend final : public SceneBackend {
         rh[i].hit.geomID = RTC_INVALID_GEOMETRY_ID;
         rh[i].hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
       }
-      embree::intersect_batch(m_top, rh, m, coherent(rays + first, m));
+      embree::intersect_batch(m_top, rh, m, coherent_groups(rays + first, m));
       for (unsigned i = 0; i < m; ++i) {
         if (rh[i].hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
         const TracedInstance& ti = m_data->traced[rh[i].hit.instID[0]];
@@ -119,15 +119,9 @@ class EmbreeBackend final : public SceneBackend {
         r[i] = {};
         fill(r[i], rays[first + i]);
       }
-      embree::occluded_batch(m_top, r, m, coherent(rays + first, m));
+      embree::occluded_batch(m_top, r, m, coherent_groups(rays + first, m));
       for (unsigned i = 0; i < m; ++i) out[first + i] = r[i].tfar == -kInf;
     }
-  }
-
-  static bool coherent(const Ray* rays, unsigned n) {
-    for (unsigned i = 0; i < n; i += 8)
-      if (!coherent_packet(rays + i, std::min(8u, n - i))) return false;
-    return true;
   }
 
   void stats(SceneStats& s) const override {

@@ -1,10 +1,12 @@
 // Scene, the front shared by both backends: argument checks, the scene's own copies
 // of its inputs, change tracking, ray preparation, the thread pool and the normals.
+#include <gfxcore/cpu.h>
 #include <gfxcore/scene.h>
 
 #include "build_config.h"
 #include "bvh/aabb_ops.h"
 #include "scene/scene_data.h"
+#include "scene/trace.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -171,6 +173,15 @@ bool coherent_packet(const Ray* rays, std::size_t n) {
     const float dot = d[0] * d0[0] + d[1] * d0[1] + d[2] * d0[2];
     if (!(dot * dot >= kCoherentCos * kCoherentCos * len0 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]))) return false;
   }
+  return true;
+}
+
+bool coherent_groups(const Ray* rays, std::size_t n) {
+#if GFXCORE_HAVE_AVX2
+  if (active_isa() == Isa::avx2) return avx2::coherent_groups(rays, n);
+#endif
+  for (std::size_t i = 0; i < n; i += 8)
+    if (!coherent_packet(rays + i, std::min<std::size_t>(8, n - i))) return false;
   return true;
 }
 

@@ -90,6 +90,9 @@ struct Hit {
 // shadow rays towards one light, pass. O(n), a few operations per ray.
 inline constexpr float kCoherentCos = 0.99f;
 bool coherent_packet(const Ray* rays, std::size_t n);
+// Whether every group of 8 consecutive rays of rays[0 .. n) (the last one shorter) passes
+// coherent_packet; in SIMD where the CPU has it (the Embree backend's coherent flag).
+bool coherent_groups(const Ray* rays, std::size_t n);
 
 class SceneBackend {
  public:

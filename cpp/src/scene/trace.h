@@ -61,5 +61,7 @@ void trace_occluded(const detail::TraceScene& s, const detail::Ray* rays, bool* 
 namespace avx2 {
 void trace_intersect(const detail::TraceScene& s, const detail::Ray* rays, detail::Hit* hits, std::size_t n);
 void trace_occluded(const detail::TraceScene& s, const detail::Ray* rays, bool* out, std::size_t n);
+// detail::coherent_groups in 8 lanes.
+bool coherent_groups(const detail::Ray* rays, std::size_t n);
 }  // namespace avx2
 }  // namespace gfxcore

@@ -397,6 +397,49 @@ bool trace_packet(const detail::TraceScene& s, const detail::Ray* rays, detail::
   return true;
 }
 
+// Whether every group of 8 consecutive rays of rays[0, n) (the last one shorter) passes
+// detail::coherent_packet, as the Embree backend asks before flagging a batch coherent.
+// Full groups are tested in lanes with coherent_packet's own float operations (the same
+// answer, bit for bit); a short last group by coherent_packet itself.
+template <int W>
+bool coherent_groups(const detail::Ray* rays, std::size_t n) {
+  static_assert(W == 8, "groups of 8 rays, one per lane");
+  using vf = simd::vfloat<W>;
+  using vi = simd::vint<W>;
+  using vm = simd::vmask<W>;
+  std::size_t i = 0;
+  for (; i + W <= n; i += W) {
+    const detail::Ray* g = rays + i;
+    const std::byte* in = reinterpret_cast<const std::byte*>(g);
+    vf o[3], d[3], tnear, tfar;
+    simd::load4(in, sizeof(detail::Ray), o[0], o[1], o[2], d[0]);
+    simd::load4(in + 4 * sizeof(float), sizeof(detail::Ray), d[1], d[2], tnear, tfar);
+    const float* d0 = g[0].d;
+    // Signs: each component's sign bits all equal to the first ray's.
+    for (int k = 0; k < 3; ++k) {
+      const unsigned signs = simd::sign_bits(d[k]);
+      if (signs != (__builtin_signbit(d0[k]) ? 0xffu : 0u)) return false;
+    }
+    // Dominant axis, as make_watertight_ray picks it.
+    const vi magnitude = vi::broadcast(0x7fffffff);
+    const vf ax = simd::as_float(simd::as_int(d[0]) & magnitude), ay = simd::as_float(simd::as_int(d[1]) & magnitude),
+             az = simd::as_float(simd::as_int(d[2]) & magnitude);
+    const vi axis = simd::select(ax > ay, simd::select(ax > az, vi::broadcast(0), vi::broadcast(2)),
+                                 simd::select(ay > az, vi::broadcast(1), vi::broadcast(2)));
+    const float bx = __builtin_fabsf(d0[0]), by = __builtin_fabsf(d0[1]), bz = __builtin_fabsf(d0[2]);
+    const int axis0 = bx > by ? (bx > bz ? 0 : 2) : (by > bz ? 1 : 2);
+    const vm one_axis = axis == vi::broadcast(axis0);
+    // The cone (lanes 1 .. 7; coherent_packet does not test the first ray against itself).
+    const float len0 = d0[0] * d0[0] + d0[1] * d0[1] + d0[2] * d0[2];
+    const vf dot = d[0] * vf::broadcast(d0[0]) + d[1] * vf::broadcast(d0[1]) + d[2] * vf::broadcast(d0[2]);
+    const vf len = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    const vf bound = vf::broadcast(detail::kCoherentCos * detail::kCoherentCos * len0) * len;
+    const vm ok = one_axis & (dot * dot >= bound);
+    if ((simd::bits(ok) | 1u) != 0xffu) return false;
+  }
+  return i == n || detail::coherent_packet(rays + i, n - i);
+}
+
 // The batch entry points: each group of W consecutive rays that detail::coherent_packet
 // accepts (checked by trace_packet, in SIMD) is traced as a packet, the other rays (and a
 // tail of fewer than W) one by one.
