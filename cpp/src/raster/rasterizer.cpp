@@ -41,7 +41,7 @@ namespace {
 // in triangle order (contiguous per tile, so the tile pass streams them), and tiles walk
 // the chunks in order, so the draw order survives any split.
 struct Chunk {
-  std::vector<std::vector<RasterTriangle>> bins;  // per tile
+  std::vector<raster::TileBin> bins;           // per tile
   std::unique_ptr<raster::PieceBatch> pieces;     // setup's scratch
   raster::SetupCounts counts;
 };
@@ -465,7 +465,7 @@ std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw) 
     bool any = false;
     for (const Chunk& ch : chunks) {
       if (ch.bins.empty() || ch.bins[std::size_t(tile)].empty()) continue;
-      const std::vector<RasterTriangle>& bin = ch.bins[std::size_t(tile)];
+      const raster::TileBin& bin = ch.bins[std::size_t(tile)];
       any = true;
 #if GFXCORE_HAVE_AVX2
       if (isa == Isa::avx2) {

@@ -7,6 +7,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <new>
+#include <type_traits>
 
 namespace gfxcore::raster {
 namespace {
@@ -63,31 +66,23 @@ bool prepare(const std::int32_t x_in[3], const std::int32_t y_in[3], const Setup
   return s.min_x <= s.max_x && s.min_y <= s.max_y;
 }
 
-// Appends piece `s` of triangle `id`, whose original vertices are v, to the batch.
-void add_piece(PieceBatch& b, const Snapped& s, const Xydw v[3], std::int32_t id) {
+// Appends piece `s` of triangle `id`, whose original vertices are `vertex`, to the batch.
+void add_piece(PieceBatch& b, const Snapped& s, const std::uint32_t vertex[3], std::int32_t id) {
   const std::size_t i = b.count++;
   b.id[i] = id;
   for (int k = 0; k < 3; ++k) {
+    b.vertex[k][i] = vertex[k];
     b.x[k][i] = s.x[k];
     b.y[k][i] = s.y[k];
-    b.X[k][i] = v[k].X;
-    b.Y[k][i] = v[k].Y;
-    b.D[k][i] = v[k].D;
-    b.W[k][i] = v[k].W;
   }
   b.min_x[i] = s.min_x;
   b.min_y[i] = s.min_y;
   b.max_x[i] = s.max_x;
   b.max_y[i] = s.max_y;
-  b.center_x[i] = s.min_x + 0.5;
-  b.center_y[i] = s.min_y + 0.5;
-  b.sum_x[i] = double(s.x[0] + s.x[1] + s.x[2]);
-  b.sum_y[i] = double(s.y[0] + s.y[1] + s.y[2]);
 }
 
-// Piece i of the batch with its edge equations (exact, int64) and its planes.
-RasterTriangle raster_triangle(const PieceBatch& b, std::size_t i) {
-  RasterTriangle t;
+// Piece i of the batch with its edge equations (exact, int64) and its planes, into t.
+void write_record(const PieceBatch& b, std::size_t i, RasterTriangle& t) {
   t.min_x = b.min_x[i];
   t.min_y = b.min_y[i];
   t.max_x = b.max_x[i];
@@ -106,13 +101,13 @@ RasterTriangle raster_triangle(const PieceBatch& b, std::size_t i) {
   Plane* planes[4] = {&t.z, &t.e1, &t.e2, &t.s};
   for (int k = 0; k < 4; ++k) *planes[k] = {b.plane[3 * k][i], b.plane[3 * k + 1][i], b.plane[3 * k + 2][i]};
   t.triangle_id = b.id[i];
-  return t;
 }
 
 // Clips the triangle with vertices v against the planes in `code`, then adds the
 // polygon's fan to the batch, piece by piece (the caller leaves room for kMaxFan).
 constexpr std::size_t kMaxFan = max_clipped_vertices(6) - 2;
-void clip_pieces(const Xydw v[3], unsigned code, std::int32_t id, const SetupParams& p, PieceBatch& b) {
+void clip_pieces(const Xydw v[3], const std::uint32_t vertex[3], unsigned code, std::int32_t id, const SetupParams& p,
+                 PieceBatch& b) {
   ClipPlane planes[6];
   std::size_t count = 0;
   for (int k = 0; k < 6; ++k)
@@ -139,23 +134,54 @@ void clip_pieces(const Xydw v[3], unsigned code, std::int32_t id, const SetupPar
   for (std::size_t i = 1; i + 1 < n; ++i) {
     const std::int32_t fx[3] = {x[0], x[i], x[i + 1]}, fy[3] = {y[0], y[i], y[i + 1]};
     Snapped s;
-    if (prepare(fx, fy, p, s)) add_piece(b, s, v, id);
+    if (prepare(fx, fy, p, s)) add_piece(b, s, vertex, id);
   }
 }
 
 }  // namespace
 
-void Bins::add(const RasterTriangle& t) const {
+TileBin& TileBin::operator=(TileBin&& o) noexcept {
+  if (this != &o) {
+    std::free(m_data);
+    m_data = o.m_data;
+    m_size = o.m_size;
+    m_capacity = o.m_capacity;
+    o.m_data = nullptr;
+    o.m_size = o.m_capacity = 0;
+  }
+  return *this;
+}
+
+TileBin::~TileBin() { std::free(m_data); }
+
+void TileBin::grow() {
+  static_assert(std::is_trivially_copyable_v<RasterTriangle>);
+  const std::size_t capacity = std::max<std::size_t>(64, 2 * m_capacity);
+  void* p = std::realloc(m_data, capacity * sizeof(RasterTriangle));
+  if (p == nullptr) throw std::bad_alloc();
+  m_data = static_cast<RasterTriangle*>(p);
+  m_capacity = capacity;
+}
+
+void Bins::add(const PieceBatch& b, std::size_t i) const {
   // The pixel range lies in the viewport (non-negative), so unsigned division: a shift.
   constexpr unsigned kT = kTileSize;
-  const unsigned tx0 = unsigned(t.min_x) / kT, tx1 = unsigned(t.max_x) / kT;
-  const unsigned ty0 = unsigned(t.min_y) / kT, ty1 = unsigned(t.max_y) / kT;
+  const unsigned tx0 = unsigned(b.min_x[i]) / kT, tx1 = unsigned(b.max_x[i]) / kT;
+  const unsigned ty0 = unsigned(b.min_y[i]) / kT, ty1 = unsigned(b.max_y[i]) / kT;
+  // The record is built in the first tile's bin and copied to the others.
+  const RasterTriangle* first = nullptr;
   for (unsigned ty = ty0; ty <= ty1; ++ty)
     for (unsigned tx = tx0; tx <= tx1; ++tx) {
-      std::vector<RasterTriangle>& bin = tile[std::size_t(ty) * std::size_t(tiles_x) + std::size_t(tx)];
-      bin.push_back(t);
+      TileBin& bin = tile[std::size_t(ty) * std::size_t(tiles_x) + std::size_t(tx)];
+      RasterTriangle* t = bin.append();
+      if (first == nullptr) {
+        write_record(b, i, *t);
+        first = t;
+      } else {
+        *t = *first;
+      }
       // (Past the capacity this prefetches memory it does not own: harmless, never a fault.)
-      const char* next = reinterpret_cast<const char*>(bin.data() + bin.size());
+      const char* next = reinterpret_cast<const char*>(bin.next());
       __builtin_prefetch(next, 1);
       __builtin_prefetch(next + 64, 1);
       __builtin_prefetch(next + sizeof(RasterTriangle) - 1, 1);
@@ -176,17 +202,18 @@ void cull_batch(const VertexSnap* snaps, std::size_t vertex_count, const Triangl
 
 // The planes of the batch's pieces; the valid ones are binned, in order. `drawn` counts
 // the triangles with a valid piece (a triangle's pieces are consecutive, ids increase).
-void flush(PieceBatch& b, const SetupParams& p, Bins& out, std::int32_t& last_drawn, std::size_t& drawn) {
+void flush(const Xydw* verts, PieceBatch& b, const SetupParams& p, Bins& out, std::int32_t& last_drawn,
+           std::size_t& drawn) {
 #if GFXCORE_HAVE_AVX2
-  if (p.isa == Isa::avx2) avx2::plane_batch(b);
-  else scalar::plane_batch(b);
+  if (p.isa == Isa::avx2) avx2::plane_batch(verts, b);
+  else scalar::plane_batch(verts, b);
 #else
-  scalar::plane_batch(b);
+  scalar::plane_batch(verts, b);
 #endif
   for (std::size_t w = 0; w < kPieceBatch / 64; ++w)
     for (std::uint64_t m = b.valid[w]; m != 0; m &= m - 1) {
       const std::size_t i = w * 64 + std::size_t(__builtin_ctzll(m));
-      out.add(raster_triangle(b, i));
+      out.add(b, i);
       if (b.id[i] != last_drawn) {
         last_drawn = b.id[i];
         ++drawn;
@@ -212,22 +239,22 @@ void setup_triangles(const Xydw* verts, const VertexSnap* snaps, std::size_t ver
         const std::size_t i = w * 64 + std::size_t(__builtin_ctzll(m));
         const Triangle& tri = tris[b0 + i];
         const auto id = static_cast<std::int32_t>(id_base + std::int64_t(b0 + i));
-        const Xydw v[3] = {verts[tri.v[0]], verts[tri.v[1]], verts[tri.v[2]]};
-        if (pieces.count + kMaxFan > kPieceBatch) flush(pieces, params, out, last_drawn, drawn);
+        if (pieces.count + kMaxFan > kPieceBatch) flush(verts, pieces, params, out, last_drawn, drawn);
         if (batch.clip[w] >> (i % 64) & 1) {
           ++counts.clipped;
-          clip_pieces(v, std::uint32_t(batch.code[i]) & ~kBehindEye, id, params, pieces);
+          const Xydw v[3] = {verts[tri.v[0]], verts[tri.v[1]], verts[tri.v[2]]};
+          clip_pieces(v, tri.v, std::uint32_t(batch.code[i]) & ~kBehindEye, id, params, pieces);
         } else {
           // Unclipped and kept by the first pass.
           const Snapped sn{{batch.x[0][i], batch.x[1][i], batch.x[2][i]},
                            {batch.y[0][i], batch.y[1][i], batch.y[2][i]},
                            batch.min_x[i], batch.min_y[i], batch.max_x[i], batch.max_y[i]};
-          add_piece(pieces, sn, v, id);
+          add_piece(pieces, sn, tri.v, id);
         }
       }
     }
   }
-  flush(pieces, params, out, last_drawn, drawn);
+  flush(verts, pieces, params, out, last_drawn, drawn);
   counts.culled += (end - begin) - drawn;
 }
 

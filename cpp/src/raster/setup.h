@@ -83,22 +83,20 @@ struct SetupParams {
 
 // Setup's last pass (plane_batch in setup_kernel.h) over up to kPieceBatch pieces, each
 // an oriented snapped triangle (x, y) covering the pixel range min / max, from the
-// original triangle with vertices (X, Y, D, W) in its input order (the same for every
-// piece of a clipped triangle). The depth plane and the barycentric planes come from the
-// adjugate of M = [X; Y; W] in double precision (setup.cpp) and are stored as floats,
-// relative to pixel (min_x, min_y) and scaled so that s = 1 at the piece's centroid: in
-// `plane`, rows z.c, z.cx, z.cy, e1.c, ..., s.cy. Bit i of `valid` is set when piece i's
-// planes are finite (det(M) and s at the centroid non-zero and finite); the rest are
-// not drawn.
+// original triangle with vertices `vertex` (indices into the vertex stage's output, in
+// the triangle's input order: the same for every piece of a clipped triangle). The depth
+// plane and the barycentric planes come from the adjugate of M = [X; Y; W] in double
+// precision (setup_kernel.h) and are stored as floats, relative to pixel (min_x, min_y)
+// and scaled so that s = 1 at the piece's centroid: in `plane`, rows z.c, z.cx, z.cy,
+// e1.c, ..., s.cy. Bit i of `valid` is set when piece i's planes are finite (det(M) and s
+// at the centroid non-zero and finite); the rest are not drawn.
 inline constexpr std::size_t kPieceBatch = 256;
 struct PieceBatch {
   std::size_t count = 0;
   std::int32_t id[kPieceBatch];
+  std::uint32_t vertex[3][kPieceBatch];
   std::int32_t x[3][kPieceBatch], y[3][kPieceBatch];
   std::int32_t min_x[kPieceBatch], min_y[kPieceBatch], max_x[kPieceBatch], max_y[kPieceBatch];
-  double X[3][kPieceBatch], Y[3][kPieceBatch], D[3][kPieceBatch], W[3][kPieceBatch];
-  double center_x[kPieceBatch], center_y[kPieceBatch];  // min_x + 0.5, min_y + 0.5
-  double sum_x[kPieceBatch], sum_y[kPieceBatch];        // x[0] + x[1] + x[2], and for y
   float plane[12][kPieceBatch];
   std::uint64_t valid[kPieceBatch / 64];
 };
@@ -116,17 +114,51 @@ struct CullBatch {
   std::int32_t code[kSetupBatch];
 };
 
+// One tile's records in draw order: a growable array that setup writes in place (a
+// std::vector would zero a new record or copy one built elsewhere). Capacity is kept
+// across clear(), so steady-state draws allocate nothing.
+class TileBin {
+ public:
+  TileBin() = default;
+  TileBin(TileBin&& o) noexcept : m_data(o.m_data), m_size(o.m_size), m_capacity(o.m_capacity) {
+    o.m_data = nullptr;
+    o.m_size = o.m_capacity = 0;
+  }
+  TileBin& operator=(TileBin&& o) noexcept;
+  TileBin(const TileBin&) = delete;
+  TileBin& operator=(const TileBin&) = delete;
+  ~TileBin();
+
+  const RasterTriangle* data() const { return m_data; }
+  std::size_t size() const { return m_size; }
+  bool empty() const { return m_size == 0; }
+  void clear() { m_size = 0; }
+  // A new record at the end, uninitialized (the caller writes every field).
+  RasterTriangle* append() {
+    if (m_size == m_capacity) grow();
+    return m_data + m_size++;
+  }
+  // The memory the next record will take (possibly past the capacity: only for prefetch).
+  const RasterTriangle* next() const { return m_data + m_size; }
+
+ private:
+  void grow();
+  RasterTriangle* m_data = nullptr;
+  std::size_t m_size = 0, m_capacity = 0;
+};
+
 // Where setup puts its pieces: per-tile bins (tiles_x per row of tiles); each piece is
-// copied, in order, into the bin of every tile its pixel range touches. Appends to the
+// written, in order, into the bin of every tile its pixel range touches. Appends to the
 // bins land all over memory (small triangles: a random bin each time), so each one
 // prefetches, for writing, the memory the bin's next record will take: it is written
 // hundreds of records later, by when the lines are in cache, and the stores need not
 // wait for them (without this, W1's setup stalled on a full store buffer).
 struct Bins {
-  std::vector<RasterTriangle>* tile = nullptr;
+  TileBin* tile = nullptr;
   int tiles_x = 0;
-  // (Defined in setup.cpp, the only caller: no ISA variant file may emit a copy.)
-  void add(const RasterTriangle& t) const;
+  // Piece i of `b`, with its edge equations, into its tiles' bins. (Defined in
+  // setup.cpp, the only caller: no ISA variant file may emit a copy.)
+  void add(const PieceBatch& b, std::size_t i) const;
 };
 
 struct SetupCounts {
@@ -149,12 +181,12 @@ std::int32_t snap(float pixels);
 
 namespace gfxcore {
 namespace scalar {
-void plane_batch(raster::PieceBatch& b);
+void plane_batch(const raster::Xydw* verts, raster::PieceBatch& b);
 void cull_batch(const raster::VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris, std::size_t n,
                 const raster::SetupParams& p, raster::CullBatch& out);
 }
 namespace avx2 {
-void plane_batch(raster::PieceBatch& b);
+void plane_batch(const raster::Xydw* verts, raster::PieceBatch& b);
 void cull_batch(const raster::VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris, std::size_t n,
                 const raster::SetupParams& p, raster::CullBatch& out);
 }

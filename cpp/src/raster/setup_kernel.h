@@ -94,15 +94,12 @@ inline void cull_batch(const raster::VertexSnap* snaps, std::size_t vertex_count
 // and s = e_0 + e_1 + e_2. Every operation is one rounded double operation, in the same
 // order in every width (so the variants agree bit for bit).
 template <int W>
-inline void plane_lanes(raster::PieceBatch& b, std::size_t i) {
+inline void plane_lanes(const raster::Xydw* verts, raster::PieceBatch& b, std::size_t i) {
   using vd = simd::vdouble<W>;
+  static_assert(sizeof(raster::Xydw) == 4 * sizeof(float));
+  const auto* words = reinterpret_cast<const float*>(verts);
   vd X[3], Y[3], Wc[3], D[3];
-  for (int k = 0; k < 3; ++k) {
-    X[k] = vd::load(b.X[k] + i);
-    Y[k] = vd::load(b.Y[k] + i);
-    Wc[k] = vd::load(b.W[k] + i);
-    D[k] = vd::load(b.D[k] + i);
-  }
+  for (int k = 0; k < 3; ++k) simd::load4_indexed(words, b.vertex[k] + i, X[k], Y[k], D[k], Wc[k]);
   vd a[3], bb[3], c[3];
   for (int n = 0; n < 3; ++n) {
     const int j = (n + 1) % 3, k = (n + 2) % 3;
@@ -116,7 +113,8 @@ inline void plane_lanes(raster::PieceBatch& b, std::size_t i) {
   const vd zc = (c[0] * D[0] + c[1] * D[1] + c[2] * D[2]) / det;
   unsigned ok = simd::finite_nonzero_bits(det) & simd::finite_bits(zx) & simd::finite_bits(zy) & simd::finite_bits(zc);
   // Planes relative to the first pixel's center (px, py): f = (fx px + fy py + fc) scale.
-  const vd px = vd::load(b.center_x + i), py = vd::load(b.center_y + i);
+  const vd half = vd::broadcast(0.5);
+  const vd px = vd::load_int(b.min_x + i) + half, py = vd::load_int(b.min_y + i) + half;
   auto store = [&](int row, vd fx, vd fy, vd fc, vd scale) {
     simd::store_float(b.plane[row] + i, (fx * px + fy * py + fc) * scale);
     simd::store_float(b.plane[row + 1] + i, fx * scale);
@@ -129,7 +127,10 @@ inline void plane_lanes(raster::PieceBatch& b, std::size_t i) {
   // Scale by 1 / s at the piece's centroid: inside the visible triangle, where
   // s = det(M) / w is finite and non-zero (at a bounding-box corner it might not be).
   const vd unit3 = vd::broadcast(3.0 * (1 << kSubpixelBits));
-  const vd s_mid = sa * (vd::load(b.sum_x + i) / unit3) + sb * (vd::load(b.sum_y + i) / unit3) + sc;
+  // (The vertex sums are exact in double, as in int32: |x|, |y| < 2^23.)
+  const vd sum_x = vd::load_int(b.x[0] + i) + vd::load_int(b.x[1] + i) + vd::load_int(b.x[2] + i);
+  const vd sum_y = vd::load_int(b.y[0] + i) + vd::load_int(b.y[1] + i) + vd::load_int(b.y[2] + i);
+  const vd s_mid = sa * (sum_x / unit3) + sb * (sum_y / unit3) + sc;
   ok &= simd::finite_nonzero_bits(s_mid);
   const vd k = vd::broadcast(1.0) / s_mid;
   store(3, a[1], bb[1], c[1], k);
@@ -139,11 +140,11 @@ inline void plane_lanes(raster::PieceBatch& b, std::size_t i) {
 }
 
 template <int W>
-inline void plane_batch(raster::PieceBatch& b) {
+inline void plane_batch(const raster::Xydw* verts, raster::PieceBatch& b) {
   for (auto& m : b.valid) m = 0;
   std::size_t i = 0;
-  for (; i + W <= b.count; i += W) plane_lanes<W>(b, i);
-  for (; i < b.count; ++i) plane_lanes<1>(b, i);
+  for (; i + W <= b.count; i += W) plane_lanes<W>(verts, b, i);
+  for (; i < b.count; ++i) plane_lanes<1>(verts, b, i);
 }
 
 }  // namespace gfxcore::GFXCORE_ISA

@@ -2,7 +2,7 @@
 
 namespace gfxcore::scalar {
 
-void plane_batch(raster::PieceBatch& b) { plane_batch<1>(b); }
+void plane_batch(const raster::Xydw* verts, raster::PieceBatch& b) { plane_batch<1>(verts, b); }
 
 void cull_batch(const raster::VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris, std::size_t n,
                 const raster::SetupParams& p, raster::CullBatch& out) {

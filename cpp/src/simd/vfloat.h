@@ -215,6 +215,8 @@ struct vdouble<1> {
   double v;
   static vdouble broadcast(double x) { return {x}; }
   static vdouble load(const double* p) { return {*p}; }
+  // Lanes from W int32 at p (exact).
+  static vdouble load_int(const std::int32_t* p) { return {double(*p)}; }
   friend vdouble operator+(vdouble a, vdouble b) { return {a.v + b.v}; }
   friend vdouble operator-(vdouble a, vdouble b) { return {a.v - b.v}; }
   friend vdouble operator*(vdouble a, vdouble b) { return {a.v * b.v}; }
@@ -222,6 +224,16 @@ struct vdouble<1> {
 };
 // Each lane rounded to float.
 inline void store_float(float* p, vdouble<1> a) { *p = static_cast<float>(a.v); }
+// Lane l from the 4-float element base + 4 idx[l], its components widened (exactly) to
+// x, y, z, w.
+inline void load4_indexed(const float* base, const std::uint32_t* idx, vdouble<1>& x, vdouble<1>& y, vdouble<1>& z,
+                          vdouble<1>& w) {
+  const float* e = base + 4 * std::size_t(idx[0]);
+  x.v = e[0];
+  y.v = e[1];
+  z.v = e[2];
+  w.v = e[3];
+}
 // Bit i set for the lanes that are finite and non-zero.
 inline unsigned finite_nonzero_bits(vdouble<1> a) { return (a.v != 0.0 && a.v - a.v == 0.0) ? 1u : 0u; }
 // Bit i set for the lanes that are finite.
@@ -512,12 +524,25 @@ struct vdouble<4> {
   __m256d v;
   static vdouble broadcast(double x) { return {_mm256_set1_pd(x)}; }
   static vdouble load(const double* p) { return {_mm256_loadu_pd(p)}; }
+  static vdouble load_int(const std::int32_t* p) {
+    return {_mm256_cvtepi32_pd(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)))};
+  }
   friend vdouble operator+(vdouble a, vdouble b) { return {_mm256_add_pd(a.v, b.v)}; }
   friend vdouble operator-(vdouble a, vdouble b) { return {_mm256_sub_pd(a.v, b.v)}; }
   friend vdouble operator*(vdouble a, vdouble b) { return {_mm256_mul_pd(a.v, b.v)}; }
   friend vdouble operator/(vdouble a, vdouble b) { return {_mm256_div_pd(a.v, b.v)}; }
 };
 inline void store_float(float* p, vdouble<4> a) { _mm_storeu_ps(p, _mm256_cvtpd_ps(a.v)); }
+inline void load4_indexed(const float* base, const std::uint32_t* idx, vdouble<4>& x, vdouble<4>& y, vdouble<4>& z,
+                          vdouble<4>& w) {
+  __m128 r0 = _mm_loadu_ps(base + 4 * std::size_t(idx[0])), r1 = _mm_loadu_ps(base + 4 * std::size_t(idx[1]));
+  __m128 r2 = _mm_loadu_ps(base + 4 * std::size_t(idx[2])), r3 = _mm_loadu_ps(base + 4 * std::size_t(idx[3]));
+  _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+  x.v = _mm256_cvtps_pd(r0);
+  y.v = _mm256_cvtps_pd(r1);
+  z.v = _mm256_cvtps_pd(r2);
+  w.v = _mm256_cvtps_pd(r3);
+}
 inline unsigned finite_bits(vdouble<4> a) {
   return static_cast<unsigned>(
       _mm256_movemask_pd(_mm256_cmp_pd(_mm256_sub_pd(a.v, a.v), _mm256_setzero_pd(), _CMP_EQ_OQ)));
