@@ -81,22 +81,16 @@ void add_piece(PieceBatch& b, const Snapped& s, const std::uint32_t vertex[3], s
   b.max_y[i] = s.max_y;
 }
 
-// Piece i of the batch with its edge equations (exact, int64) and its planes, into t.
+// Piece i of the batch, with its edge equations and planes (plane_batch), into t.
 void write_record(const PieceBatch& b, std::size_t i, RasterTriangle& t) {
   t.min_x = b.min_x[i];
   t.min_y = b.min_y[i];
   t.max_x = b.max_x[i];
   t.max_y = b.max_y[i];
-  const std::int64_t cx = std::int64_t(t.min_x) * kUnit + kHalf, cy = std::int64_t(t.min_y) * kUnit + kHalf;
   for (int e = 0; e < 3; ++e) {
-    // Edge e runs from vertex e + 1 to vertex e + 2 (it is opposite vertex e).
-    const int a = (e + 1) % 3, c = (e + 2) % 3;
-    const std::int64_t dx = b.x[c][i] - b.x[a][i], dy = b.y[c][i] - b.y[a][i];
-    const int top_left = (dy < 0 || (dy == 0 && dx > 0)) ? 1 : 0;
-    const std::int64_t f = dx * (cy - b.y[a][i]) - dy * (cx - b.x[a][i]) - 1 + top_left;
-    t.q0[e] = f >> kSubpixelBits;  // arithmetic shift: floor division by 256
-    t.qx[e] = static_cast<std::int32_t>(-dy);
-    t.qy[e] = static_cast<std::int32_t>(dx);
+    t.q0[e] = b.q0[e][i];
+    t.qx[e] = b.qx[e][i];
+    t.qy[e] = b.qy[e][i];
   }
   Plane* planes[4] = {&t.z, &t.e1, &t.e2, &t.s};
   for (int k = 0; k < 4; ++k) *planes[k] = {b.plane[3 * k][i], b.plane[3 * k + 1][i], b.plane[3 * k + 2][i]};
@@ -192,12 +186,14 @@ std::int32_t snap(float pixels) { return static_cast<std::int32_t>(std::nearbyin
 
 namespace {
 
-void cull_batch(const VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris, std::size_t n,
-                const SetupParams& p, CullBatch& out) {
+std::size_t cull_pieces(const VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris, std::size_t begin,
+                        std::size_t n, const SetupParams& p, std::int32_t id_base, CullBatch& out, PieceBatch& pieces,
+                        std::size_t& group_end) {
 #if GFXCORE_HAVE_AVX2
-  if (p.isa == Isa::avx2) return avx2::cull_batch(snaps, vertex_count, tris, n, p, out);
+  if (p.isa == Isa::avx2)
+    return avx2::cull_pieces(snaps, vertex_count, tris, begin, n, p, id_base, out, pieces, group_end);
 #endif
-  scalar::cull_batch(snaps, vertex_count, tris, n, p, out);
+  return scalar::cull_pieces(snaps, vertex_count, tris, begin, n, p, id_base, out, pieces, group_end);
 }
 
 // The planes of the batch's pieces; the valid ones are binned, in order. `drawn` counts
@@ -233,19 +229,29 @@ void setup_triangles(const Xydw* verts, const VertexSnap* snaps, std::size_t ver
   std::size_t drawn = 0;
   for (std::size_t b0 = begin; b0 < end; b0 += kSetupBatch) {
     const std::size_t n = std::min(end - b0, kSetupBatch);
-    cull_batch(snaps, vertex_count, tris + b0, n, params, batch);
-    for (std::size_t w = 0; w < kSetupBatch / 64; ++w) {
-      for (std::uint64_t m = batch.draw[w] | batch.clip[w]; m != 0; m &= m - 1) {
-        const std::size_t i = w * 64 + std::size_t(__builtin_ctzll(m));
+    const auto batch_id = static_cast<std::int32_t>(id_base + std::int64_t(b0));
+    for (auto& m : batch.draw) m = 0;
+    for (auto& m : batch.clip) m = 0;
+    std::size_t i = 0;
+    while (i < n) {
+      std::size_t group_end;
+      i = cull_pieces(snaps, vertex_count, tris + b0, i, n, params, batch_id, batch, pieces, group_end);
+      if (i == group_end) {
+        if (i < n) flush(verts, pieces, params, out, last_drawn, drawn);  // no room for the next group
+        continue;
+      }
+      // A group with a triangle for the clipper: triangle by triangle, in order.
+      for (; i < group_end; ++i) {
+        const bool draw = batch.draw[i / 64] >> (i % 64) & 1, clip = batch.clip[i / 64] >> (i % 64) & 1;
+        if (!draw && !clip) continue;
         const Triangle& tri = tris[b0 + i];
         const auto id = static_cast<std::int32_t>(id_base + std::int64_t(b0 + i));
         if (pieces.count + kMaxFan > kPieceBatch) flush(verts, pieces, params, out, last_drawn, drawn);
-        if (batch.clip[w] >> (i % 64) & 1) {
+        if (clip) {
           ++counts.clipped;
           const Xydw v[3] = {verts[tri.v[0]], verts[tri.v[1]], verts[tri.v[2]]};
           clip_pieces(v, tri.v, std::uint32_t(batch.code[i]) & ~kBehindEye, id, params, pieces);
         } else {
-          // Unclipped and kept by the first pass.
           const Snapped sn{{batch.x[0][i], batch.x[1][i], batch.x[2][i]},
                            {batch.y[0][i], batch.y[1][i], batch.y[2][i]},
                            batch.min_x[i], batch.min_y[i], batch.max_x[i], batch.max_y[i]};

@@ -78,7 +78,7 @@ struct RasterTriangle {
 struct SetupParams {
   int width = 0, height = 0;
   CullMode cull = CullMode::back;
-  Isa isa = Isa::scalar;  // of the first pass (cull_batch)
+  Isa isa = Isa::scalar;  // of the first and last passes (cull_pieces, plane_batch)
 };
 
 // Setup's last pass (plane_batch in setup_kernel.h) over up to kPieceBatch pieces, each
@@ -88,8 +88,9 @@ struct SetupParams {
 // plane and the barycentric planes come from the adjugate of M = [X; Y; W] in double
 // precision (setup_kernel.h) and are stored as floats, relative to pixel (min_x, min_y)
 // and scaled so that s = 1 at the piece's centroid: in `plane`, rows z.c, z.cx, z.cy,
-// e1.c, ..., s.cy. Bit i of `valid` is set when piece i's planes are finite (det(M) and s
-// at the centroid non-zero and finite); the rest are not drawn.
+// e1.c, ..., s.cy. The same pass computes the edge equations q0, qx, qy of the record.
+// Bit i of `valid` is set when piece i's planes are finite (det(M) and s at the centroid
+// non-zero and finite); the rest are not drawn.
 inline constexpr std::size_t kPieceBatch = 256;
 struct PieceBatch {
   std::size_t count = 0;
@@ -98,14 +99,18 @@ struct PieceBatch {
   std::int32_t x[3][kPieceBatch], y[3][kPieceBatch];
   std::int32_t min_x[kPieceBatch], min_y[kPieceBatch], max_x[kPieceBatch], max_y[kPieceBatch];
   float plane[12][kPieceBatch];
+  std::int64_t q0[3][kPieceBatch];  // the record's edge equations (RasterTriangle)
+  std::int32_t qx[3][kPieceBatch], qy[3][kPieceBatch];
   std::uint64_t valid[kPieceBatch / 64];
 };
 
-// Setup's first pass (setup_kernel.h) over up to kSetupBatch triangles, what it leaves
-// for the rest: bit i of `draw` marks triangle i as unclipped, kept by culling and
-// covering a pixel-center range of the viewport, with its oriented snapped vertices
-// (x, y) and that range; bit i of `clip` marks one for the clipper, `code` holding the
-// union of its vertices' outcodes. Triangles in neither set are dropped.
+// Setup's first pass (cull_pieces, setup_kernel.h) over up to kSetupBatch triangles
+// appends the drawn ones to the piece batch; a group of lanes holding a triangle for
+// the clipper is left here instead, for the rest of setup to take triangle by triangle:
+// bit i of `draw` marks triangle i as unclipped, kept by culling and covering a
+// pixel-center range of the viewport, with its oriented snapped vertices (x, y) and that
+// range; bit i of `clip` marks one for the clipper, `code` holding the union of its
+// vertices' outcodes. Triangles in neither set are dropped.
 inline constexpr std::size_t kSetupBatch = 256;
 struct CullBatch {
   std::uint64_t draw[kSetupBatch / 64], clip[kSetupBatch / 64];
@@ -182,12 +187,14 @@ std::int32_t snap(float pixels);
 namespace gfxcore {
 namespace scalar {
 void plane_batch(const raster::Xydw* verts, raster::PieceBatch& b);
-void cull_batch(const raster::VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris, std::size_t n,
-                const raster::SetupParams& p, raster::CullBatch& out);
+std::size_t cull_pieces(const raster::VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris,
+                        std::size_t begin, std::size_t n, const raster::SetupParams& p, std::int32_t id_base,
+                        raster::CullBatch& out, raster::PieceBatch& pieces, std::size_t& group_end);
 }
 namespace avx2 {
 void plane_batch(const raster::Xydw* verts, raster::PieceBatch& b);
-void cull_batch(const raster::VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris, std::size_t n,
-                const raster::SetupParams& p, raster::CullBatch& out);
+std::size_t cull_pieces(const raster::VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris,
+                        std::size_t begin, std::size_t n, const raster::SetupParams& p, std::int32_t id_base,
+                        raster::CullBatch& out, raster::PieceBatch& pieces, std::size_t& group_end);
 }
 }  // namespace gfxcore

@@ -91,6 +91,19 @@ template <>
 inline vmask<1> lanes_below<1>(std::int32_t first, std::int32_t limit) { return {first < limit}; }
 inline vint<1> select(vmask<1> m, vint<1> a, vint<1> b) { return m.v ? a : b; }
 
+// Stream compaction: the lanes of a mask, in order, stored contiguously. store(p, a)
+// writes the selected lanes of a to p[0, count()), and may write up to W words (the
+// destination must have room for W).
+template <int W>
+struct Compress;
+template <>
+struct Compress<1> {
+  bool on;
+  explicit Compress(vmask<1> m) : on(m.v) {}
+  int count() const { return on ? 1 : 0; }
+  void store(std::int32_t* p, vint<1> a) const { *p = a.v; }
+};
+
 template <>
 struct vfloat<1> {
   static constexpr int width = 1;
@@ -234,6 +247,12 @@ inline void load4_indexed(const float* base, const std::uint32_t* idx, vdouble<1
   z.v = e[2];
   w.v = e[3];
 }
+inline vdouble<1> min(vdouble<1> a, vdouble<1> b) { return {b.v < a.v ? b.v : a.v}; }
+inline vdouble<1> max(vdouble<1> a, vdouble<1> b) { return {b.v > a.v ? b.v : a.v}; }
+inline vdouble<1> floor(vdouble<1> a) { return {std::floor(a.v)}; }
+// Lanes holding integers: as int32 (|a| < 2^31), as int64 (|a| < 2^51).
+inline void store_int(std::int32_t* p, vdouble<1> a) { *p = static_cast<std::int32_t>(a.v); }
+inline void store_int64(std::int64_t* p, vdouble<1> a) { *p = static_cast<std::int64_t>(a.v); }
 // Bit i set for the lanes that are finite and non-zero.
 inline unsigned finite_nonzero_bits(vdouble<1> a) { return (a.v != 0.0 && a.v - a.v == 0.0) ? 1u : 0u; }
 // Bit i set for the lanes that are finite.
@@ -304,6 +323,37 @@ inline void cross_sign(vint<8> a, vint<8> b, vint<8> c, vint<8> d, vmask<8>& pos
   positive = narrow(p0, p1);
   negative = narrow(n0, n1);
 }
+// Per 8-bit mask, the indices of its set lanes in order, 3 bits each from bit 0.
+struct CompressTable {
+  std::uint32_t packed[256];
+  constexpr CompressTable() : packed() {
+    for (unsigned m = 0; m < 256; ++m) {
+      std::uint32_t v = 0;
+      unsigned k = 0;
+      for (unsigned l = 0; l < 8; ++l)
+        if (m >> l & 1u) v |= l << (3 * k++);
+      packed[m] = v;
+    }
+  }
+};
+inline constexpr CompressTable kCompressTable{};
+template <>
+struct Compress<8> {
+  __m256i perm;
+  int n;
+  explicit Compress(vmask<8> m) {
+    const unsigned b = static_cast<unsigned>(_mm256_movemask_ps(m.v));
+    const __m256i packed = _mm256_set1_epi32(static_cast<int>(kCompressTable.packed[b]));
+    perm = _mm256_and_si256(_mm256_srlv_epi32(packed, _mm256_setr_epi32(0, 3, 6, 9, 12, 15, 18, 21)),
+                            _mm256_set1_epi32(7));
+    n = __builtin_popcount(b);
+  }
+  int count() const { return n; }
+  void store(std::int32_t* p, vint<8> a) const {
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), _mm256_permutevar8x32_epi32(a.v, perm));
+  }
+};
+
 inline vmask<8> is_zero(vint<8> a) {
   return {_mm256_castsi256_ps(_mm256_cmpeq_epi32(a.v, _mm256_setzero_si256()))};
 }
@@ -542,6 +592,19 @@ inline void load4_indexed(const float* base, const std::uint32_t* idx, vdouble<4
   y.v = _mm256_cvtps_pd(r1);
   z.v = _mm256_cvtps_pd(r2);
   w.v = _mm256_cvtps_pd(r3);
+}
+inline vdouble<4> min(vdouble<4> a, vdouble<4> b) { return {_mm256_min_pd(b.v, a.v)}; }
+inline vdouble<4> max(vdouble<4> a, vdouble<4> b) { return {_mm256_max_pd(b.v, a.v)}; }
+inline vdouble<4> floor(vdouble<4> a) { return {_mm256_floor_pd(a.v)}; }
+inline void store_int(std::int32_t* p, vdouble<4> a) {
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(p), _mm256_cvttpd_epi32(a.v));
+}
+// Adding 1.5 * 2^52 puts an integer |a| < 2^51 in the low mantissa bits, offset by the
+// constant's own bits.
+inline void store_int64(std::int64_t* p, vdouble<4> a) {
+  const __m256d magic = _mm256_set1_pd(0x1.8p52);
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(p),
+                      _mm256_sub_epi64(_mm256_castpd_si256(_mm256_add_pd(a.v, magic)), _mm256_castpd_si256(magic)));
 }
 inline unsigned finite_bits(vdouble<4> a) {
   return static_cast<unsigned>(
