@@ -157,28 +157,33 @@ void TileBin::grow() {
   m_capacity = capacity;
 }
 
+namespace {
+// Prefetches, for writing, the memory of the bin's next record (see Bins). (Past the
+// capacity this prefetches memory the bin does not own: harmless, never a fault.)
+void prefetch_next(const TileBin& bin) {
+  const char* next = reinterpret_cast<const char*>(bin.next());
+  __builtin_prefetch(next, 1);
+  __builtin_prefetch(next + 64, 1);
+  __builtin_prefetch(next + sizeof(RasterTriangle) - 1, 1);
+}
+}  // namespace
+
 void Bins::add(const PieceBatch& b, std::size_t i) const {
   // The pixel range lies in the viewport (non-negative), so unsigned division: a shift.
   constexpr unsigned kT = kTileSize;
   const unsigned tx0 = unsigned(b.min_x[i]) / kT, tx1 = unsigned(b.max_x[i]) / kT;
   const unsigned ty0 = unsigned(b.min_y[i]) / kT, ty1 = unsigned(b.max_y[i]) / kT;
-  // The record is built in the first tile's bin and copied to the others.
-  const RasterTriangle* first = nullptr;
+  TileBin& first_bin = tile[std::size_t(ty0) * std::size_t(tiles_x) + std::size_t(tx0)];
+  RasterTriangle* first = first_bin.append();
+  write_record(b, i, *first);
+  prefetch_next(first_bin);
+  if (tx0 == tx1 && ty0 == ty1) return;  // most small triangles
+  // The other tiles get copies, in the same row-major order.
   for (unsigned ty = ty0; ty <= ty1; ++ty)
-    for (unsigned tx = tx0; tx <= tx1; ++tx) {
+    for (unsigned tx = ty == ty0 ? tx0 + 1 : tx0; tx <= tx1; ++tx) {
       TileBin& bin = tile[std::size_t(ty) * std::size_t(tiles_x) + std::size_t(tx)];
-      RasterTriangle* t = bin.append();
-      if (first == nullptr) {
-        write_record(b, i, *t);
-        first = t;
-      } else {
-        *t = *first;
-      }
-      // (Past the capacity this prefetches memory it does not own: harmless, never a fault.)
-      const char* next = reinterpret_cast<const char*>(bin.next());
-      __builtin_prefetch(next, 1);
-      __builtin_prefetch(next + 64, 1);
-      __builtin_prefetch(next + sizeof(RasterTriangle) - 1, 1);
+      *bin.append() = *first;
+      prefetch_next(bin);
     }
 }
 
