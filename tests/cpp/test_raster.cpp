@@ -380,6 +380,55 @@ TEST_P(Raster, HierarchicalDepthKeepsNearTies) {
     }
 }
 
+// Draw order through setup's batches: the first pass appends each 8-lane group's drawn
+// triangles to the piece batch at once, and a group holding a triangle for the clipper
+// goes triangle by triangle, so groups mixing drawn, clipped (guard band, near plane),
+// culled and dropped triangles, the 256-piece batch filling up and clipped triangles'
+// fans must all keep the draw order. With coplanar ties (two depths) and each test,
+// one draw of all the triangles must equal the same triangles drawn one per draw call,
+// where the order is the calls' (draw_id of the latter = triangle_id of the former).
+TEST_P(Raster, OneDrawEqualsOneTrianglePerDraw) {
+  constexpr int kS = 160;
+  std::mt19937 rng(19);
+  std::uniform_real_distribution<double> u(0, 1);
+  Scene s;
+  for (int i = 0; i < 1500; ++i) {
+    const double kind = u(rng), cx = kS * u(rng), cy = kS * u(rng), z = u(rng) < 0.5 ? 0.0 : -0.5;
+    ClipPoint v[3];
+    for (int k = 0; k < 3; ++k) v[k] = at_pixel(cx + 30 * (u(rng) - 0.5), cy + 30 * (u(rng) - 0.5), z, kS, kS);
+    if (kind < 0.2) {
+      v[0] = at_pixel(u(rng) < 0.5 ? -1e5 : 1e5, cy, z, kS, kS);  // beyond the guard band
+    } else if (kind < 0.35) {
+      v[1] = at_pixel(cx, cy, -3.0, kS, kS);  // in front of the near plane
+    } else if (kind < 0.4) {
+      v[2] = v[1];  // zero area
+    } else if (kind < 0.45) {
+      for (auto& p : v) p.x += 4 * p.w;  // off screen
+    }
+    s.add(v[0], v[1], v[2]);
+  }
+  for (const CullMode cull : {CullMode::back, CullMode::none})
+    for (const DepthTest test : {DepthTest::less, DepthTest::off}) {
+      Rasterizer one(kS, kS, threads()), each(kS, kS, threads());
+      const DrawStats st = one.draw(clip_call(s, cull, test));
+      std::uint64_t clipped = 0, culled = 0;
+      for (std::size_t t = 0; t < s.tris.size(); ++t) {
+        DrawCall c = clip_call(s, cull, test);
+        c.triangles = {s.tris.data() + t, 1};
+        const DrawStats e = each.draw(c);
+        clipped += e.triangles_clipped;
+        culled += e.triangles_culled;
+      }
+      EXPECT_GT(st.triangles_clipped, 300u);
+      EXPECT_EQ(st.triangles_clipped, clipped);
+      EXPECT_EQ(st.triangles_culled, culled);
+      const std::size_t n = std::size_t(kS) * kS;
+      EXPECT_EQ(std::memcmp(one.triangle_id(), each.draw_id(), n * 4), 0) << int(cull) << " " << int(test);
+      EXPECT_EQ(std::memcmp(one.depth(), each.depth(), n * 4), 0);
+      EXPECT_EQ(std::memcmp(one.barycentrics(), each.barycentrics(), n * 8), 0);
+    }
+}
+
 INSTANTIATE_TEST_SUITE_P(IsaThreads, Raster,
                          ::testing::Combine(::testing::Values(Isa::scalar, Isa::avx2), ::testing::Values(1, 2)),
                          [](const auto& info) {
