@@ -166,9 +166,11 @@ void prefetch_next(const TileBin& bin) {
   __builtin_prefetch(next + 64, 1);
   __builtin_prefetch(next + sizeof(RasterTriangle) - 1, 1);
 }
-}  // namespace
 
-void Bins::add(const PieceBatch& b, std::size_t i) const {
+// Piece i of `b` into its tiles' bins.
+[[gnu::always_inline]] inline void bin_piece(const Bins& bins, const PieceBatch& b, std::size_t i) {
+  TileBin* const tile = bins.tile;
+  const int tiles_x = bins.tiles_x;
   // The pixel range lies in the viewport (non-negative), so unsigned division: a shift.
   constexpr unsigned kT = kTileSize;
   const unsigned tx0 = unsigned(b.min_x[i]) / kT, tx1 = unsigned(b.max_x[i]) / kT;
@@ -185,6 +187,13 @@ void Bins::add(const PieceBatch& b, std::size_t i) const {
       *bin.append() = *first;
       prefetch_next(bin);
     }
+}
+
+}  // namespace
+
+void Bins::add(const PieceBatch& b) const {
+  for (std::size_t w = 0; w < kPieceBatch / 64; ++w)
+    for (std::uint64_t m = b.valid[w]; m != 0; m &= m - 1) bin_piece(*this, b, w * 64 + std::size_t(__builtin_ctzll(m)));
 }
 
 std::int32_t snap(float pixels) { return static_cast<std::int32_t>(std::nearbyint(pixels * float(kUnit))); }
@@ -211,10 +220,10 @@ void flush(const Xydw* verts, PieceBatch& b, const SetupParams& p, Bins& out, st
 #else
   scalar::plane_batch(verts, b);
 #endif
+  out.add(b);
   for (std::size_t w = 0; w < kPieceBatch / 64; ++w)
     for (std::uint64_t m = b.valid[w]; m != 0; m &= m - 1) {
       const std::size_t i = w * 64 + std::size_t(__builtin_ctzll(m));
-      out.add(b, i);
       if (b.id[i] != last_drawn) {
         last_drawn = b.id[i];
         ++drawn;

@@ -161,9 +161,9 @@ class TileBin {
 struct Bins {
   TileBin* tile = nullptr;
   int tiles_x = 0;
-  // Piece i of `b`, with its edge equations, into its tiles' bins. (Defined in
-  // setup.cpp, the only caller: no ISA variant file may emit a copy.)
-  void add(const PieceBatch& b, std::size_t i) const;
+  // The valid pieces of `b`, in order, into their tiles' bins. (Defined in setup.cpp,
+  // the only caller: no ISA variant file may emit a copy.)
+  void add(const PieceBatch& b) const;
 };
 
 struct SetupCounts {
