@@ -193,7 +193,8 @@ void prefetch_next(const TileBin& bin) {
 
 void Bins::add(const PieceBatch& b) const {
   for (std::size_t w = 0; w < kPieceBatch / 64; ++w)
-    for (std::uint64_t m = b.valid[w]; m != 0; m &= m - 1) bin_piece(*this, b, w * 64 + std::size_t(__builtin_ctzll(m)));
+    for (std::uint64_t m = b.valid[w]; m != 0; m &= m - 1)
+      bin_piece(*this, b, w * 64 + std::size_t(__builtin_ctzll(m)));
 }
 
 std::int32_t snap(float pixels) { return static_cast<std::int32_t>(std::nearbyint(pixels * float(kUnit))); }

@@ -21,7 +21,6 @@
 #include <gfxcore/raster.h>
 
 #include <cstdint>
-#include <vector>
 
 namespace gfxcore::raster {
 
@@ -121,7 +120,8 @@ struct CullBatch {
 
 // One tile's records in draw order: a growable array that setup writes in place (a
 // std::vector would zero a new record or copy one built elsewhere). Capacity is kept
-// across clear(), so steady-state draws allocate nothing.
+// across clear(), so steady-state draws allocate nothing. (Used by setup.cpp and
+// rasterizer.cpp only: no ISA variant file may emit a copy of its inline members.)
 class TileBin {
  public:
   TileBin() = default;

@@ -119,8 +119,8 @@ inline void append_pieces(const CullLanes<W>& c, std::int32_t id, raster::PieceB
 
 // Triangles [begin, n) of `tris` (n <= kSetupBatch), W at a time, the tail one at a
 // time: each group's drawn triangles become pieces of `pieces` (triangle t gets id
-// id_base + t), until the end (returns n), a group with room for none of its
-// triangles in `pieces` (returns its start, group_end = the same), or a group holding
+// id_base + t), until the end (returns n), a group for which `pieces` lacks room for W
+// more (returns its start, group_end = the same: flush and call again), or a group holding
 // a triangle for the clipper (returns its start; group_end is its end, and its lanes
 // and bits are in `out`: the caller takes it triangle by triangle). out.draw and
 // out.clip are cleared by the caller at the start of each batch.
