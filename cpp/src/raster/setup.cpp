@@ -98,8 +98,12 @@ void write_record(const PieceBatch& b, std::size_t i, RasterTriangle& t) {
 }
 
 // Clips the triangle with vertices v against the planes in `code`, then adds the
-// polygon's fan to the batch, piece by piece (the caller leaves room for kMaxFan).
-constexpr std::size_t kMaxFan = max_clipped_vertices(6) - 2;
+// polygon's fan to the batch, piece by piece (the caller leaves room for kMaxFan). A
+// clipped triangle is convex (at most 9 vertices) but for rounding, which can leave it
+// very slightly non-convex so that a later plane adds more than one vertex: the buffers
+// take any polygon clip_polygon can return (max_clipped_vertices_any), so no draw fails.
+constexpr std::size_t kMaxClipped = max_clipped_vertices_any(3, 6);
+constexpr std::size_t kMaxFan = kMaxClipped - 2;
 void clip_pieces(const Xydw v[3], const std::uint32_t vertex[3], unsigned code, std::int32_t id, const SetupParams& p,
                  PieceBatch& b) {
   ClipPlane planes[6];
@@ -108,10 +112,10 @@ void clip_pieces(const Xydw v[3], const std::uint32_t vertex[3], unsigned code, 
     if (code & (1u << k)) planes[count++] = kPlanes[k];
   const Vec4d in[3] = {{v[0].X, v[0].Y, v[0].D, v[0].W}, {v[1].X, v[1].Y, v[1].D, v[1].W},
                        {v[2].X, v[2].Y, v[2].D, v[2].W}};
-  Vec4d poly[max_clipped_vertices(6)];
-  int original[max_clipped_vertices(6)];
-  const std::size_t n = clip_polygon(in, 3, planes, count, poly, max_clipped_vertices(6), original);
-  std::int32_t x[max_clipped_vertices(6)], y[max_clipped_vertices(6)];
+  Vec4d poly[kMaxClipped];
+  int original[kMaxClipped];
+  const std::size_t n = clip_polygon(in, 3, planes, count, poly, kMaxClipped, original);
+  std::int32_t x[kMaxClipped], y[kMaxClipped];
   for (std::size_t i = 0; i < n; ++i) {
     if (!(poly[i].w > 0.0)) return;  // only the degenerate point w = 0 can remain
     if (original[i] >= 0) {
@@ -277,6 +281,7 @@ void setup_triangles(const Xydw* verts, const VertexSnap* snaps, std::size_t ver
   }
   flush(verts, pieces, params, out, last_drawn, drawn);
   counts.culled += (end - begin) - drawn;
+  counts.bad_index = counts.bad_index || batch.bad_index;
 }
 
 }  // namespace gfxcore::raster
