@@ -813,3 +813,56 @@ TEST(RasterApi, NonFinitePositionsAreFoundInEveryLane) {
   }
   set_max_isa(Isa::avx2);
 }
+
+// Setup's cull pass checks the indices (in 8-lane groups and a scalar tail): an index
+// equal to the vertex count, or one past 2^31 (negative as int32), in any lane, of a
+// triangle that would be drawn, culled or clipped, rejects the draw with
+// std::out_of_range naming the first bad triangle, and leaves the rasterizer as it was.
+TEST(RasterApi, OutOfRangeIndicesAreFoundInEveryLane) {
+  const Isa isas[] = {Isa::scalar, Isa::avx2};
+  for (Isa isa : isas) {
+    if (supported_isa() < isa) continue;
+    set_max_isa(isa);
+    const std::uint32_t n = 30;
+    std::vector<ClipPoint> pts;
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const float x = -0.9f + 0.06f * float(i);
+      // Vertex 27 lies beyond the near plane, so triangles 9 and 19 need the clipper.
+      pts.push_back({x, (i % 3 == 1) ? 0.5f : -0.5f, i == 27 ? -2.0f : 0.25f, 1.0f});
+    }
+    std::vector<Triangle> tris;
+    for (std::uint32_t t = 0; t < 21; ++t) tris.push_back({{(3 * t) % n, (3 * t + 1) % n, (3 * t + 2) % n}});
+    for (std::size_t bad : {std::size_t(0), std::size_t(5), std::size_t(7), std::size_t(9), std::size_t(13), std::size_t(20)})
+      for (std::uint32_t value : {n, n + 1000, 0x80000000u, 0xffffffffu})
+        for (int corner = 0; corner < 3; ++corner)
+          for (CullMode cull : {CullMode::none, CullMode::back}) {
+            Rasterizer r(16, 16, 2);
+            std::vector<Triangle> t = tris;
+            t[bad].v[corner] = value;
+            DrawCall c;
+            c.clip_positions = {pts.data(), pts.size()};
+            c.triangles = {t.data(), t.size()};
+            c.cull = cull;
+            try {
+              r.draw(c);
+              ADD_FAILURE() << "index " << value << " of triangle " << bad << " was accepted";
+            } catch (const std::out_of_range& e) {
+              EXPECT_NE(std::string(e.what()).find("triangle " + std::to_string(bad) + " has vertex index"),
+                        std::string::npos)
+                  << e.what();
+            }
+            EXPECT_EQ(r.draw_count(), 0);
+            EXPECT_EQ(r.triangle_id()[0], -1);
+          }
+    // And the same draw with valid indices draws.
+    Rasterizer r(16, 16, 2);
+    DrawCall c;
+    c.clip_positions = {pts.data(), pts.size()};
+    c.triangles = {tris.data(), tris.size()};
+    c.cull = CullMode::none;
+    const DrawStats st = r.draw(c);
+    EXPECT_EQ(st.triangles_clipped, 2u);
+    EXPECT_GT(st.fragments, 0u);
+  }
+  set_max_isa(Isa::avx2);
+}

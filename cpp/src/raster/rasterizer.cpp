@@ -23,6 +23,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
@@ -47,6 +48,12 @@ struct Chunk {
 };
 
 [[noreturn]] void invalid(const std::string& what) { throw std::invalid_argument("draw: " + what); }
+
+// Whether setup's cull pass checks the indices of a draw with this many vertices
+// (raster::SetupParams::vertices).
+bool indices_checked_in_setup(std::size_t vertices) {
+  return vertices > 0 && vertices <= std::size_t(std::numeric_limits<std::int32_t>::max());
+}
 
 // A tile's visibility buffer in one pool thread's memory (kTileSize x kTileSize pixels,
 // 320 KB: it stays in L2). Tiles with many triangles are drawn into it and written to the
@@ -361,18 +368,22 @@ void Rasterizer::Impl::validate(const DrawCall& c) {
   if (c.mvp)
     for (double m : c.mvp->m)
       if (!std::isfinite(m)) invalid("mvp has a non-finite entry");
-  std::uint32_t largest = 0;
-  if (c.triangles.packed()) {
-    largest = reduce_chunks(
-        arena, c.triangles.size(),
-        [&](std::size_t b, std::size_t e) { return largest_word(c.triangles.data() + b, 3 * (e - b)); }, bit_max);
-  } else {
-    for (std::size_t t = 0; t < c.triangles.size(); ++t) {
-      const Triangle& tri = c.triangles[t];
-      largest = std::max({largest, tri.v[0], tri.v[1], tri.v[2]});
+  // Indices are checked by the cull pass, which loads them anyway (draw()), unless the
+  // vertex count is beyond its int32 lanes: then here.
+  if (!c.triangles.empty() && !indices_checked_in_setup(n)) {
+    std::uint32_t largest = 0;
+    if (c.triangles.packed()) {
+      largest = reduce_chunks(
+          arena, c.triangles.size(),
+          [&](std::size_t b, std::size_t e) { return largest_word(c.triangles.data() + b, 3 * (e - b)); }, bit_max);
+    } else {
+      for (std::size_t t = 0; t < c.triangles.size(); ++t) {
+        const Triangle& tri = c.triangles[t];
+        largest = std::max({largest, tri.v[0], tri.v[1], tri.v[2]});
+      }
     }
+    if (largest >= n) validate_indices(c, n);
   }
-  if (!c.triangles.empty() && largest >= n) validate_indices(c, n);
   if (c.attribute_count > 0) {
     if (c.attributes == nullptr) invalid("attribute_count > 0 but no attribute data");
     if (c.attribute_stride < c.attribute_count) invalid("attribute_stride < attribute_count");
@@ -458,7 +469,10 @@ void Rasterizer::Impl::setup(const DrawCall& c) {
   const std::size_t count = (m + per - 1) / per;
   const std::size_t tiles = std::size_t(tiles_x) * tiles_y;
   if (chunks.size() < count) chunks.resize(count);
-  const raster::SetupParams params{width, height, c.cull, active_isa()};
+  const std::size_t vertices = c.positions.empty() ? c.clip_positions.size() : c.positions.size();
+  const raster::SetupParams params{width, height, c.cull, active_isa(), indices_checked_in_setup(vertices)
+                                                                            ? static_cast<std::int32_t>(vertices)
+                                                                            : 0};
   // Setup bins each piece as it is made; index lists that are not packed are copied in
   // batches first.
   constexpr std::size_t kBatch = raster::kSetupBatch;
@@ -625,12 +639,18 @@ DrawStats Rasterizer::draw(const DrawCall& call) {
   std::lock_guard<std::mutex> lock(s.mutex);
   s.validate(call);
   // The positions' finiteness is checked by the vertex stage; until it has passed,
-  // nothing of the rasterizer's state has changed.
+  // nothing of the rasterizer's state changes.
   bool finite = true;
   if (!call.triangles.empty()) s.arena.execute([&] { finite = s.vertex_stage(call); });
   if (!finite) {
     const bool object = !call.positions.empty();
     s.validate_vertices(call, object, object ? call.positions.size() : call.clip_positions.size());
+  }
+  // So are the indices, by setup (its bins are scratch until the tile pass).
+  if (!call.triangles.empty()) {
+    s.arena.execute([&] { s.setup(call); });
+    for (const Chunk& ch : s.chunks)
+      if (ch.counts.bad_index) s.validate_indices(call, s.verts.size());  // (verts: one per vertex)
   }
   if (call.attribute_count > 0 && s.attribute_channels == 0) {
     const std::size_t n = s.depth.size() * call.attribute_count, tiles = std::size_t(s.tiles_x) * s.tiles_y;
@@ -644,10 +664,7 @@ DrawStats Rasterizer::draw(const DrawCall& call) {
   stats.triangles_in = call.triangles.size();
   const std::int32_t draw = s.draws++;
   if (call.triangles.empty()) return stats;
-  s.arena.execute([&] {
-    s.setup(call);
-    stats.fragments = s.tile_pass(call, draw);
-  });
+  s.arena.execute([&] { stats.fragments = s.tile_pass(call, draw); });
   for (const Chunk& ch : s.chunks) {
     stats.triangles_culled += ch.counts.culled;
     stats.triangles_clipped += ch.counts.clipped;

@@ -78,6 +78,11 @@ struct SetupParams {
   int width = 0, height = 0;
   CullMode cull = CullMode::back;
   Isa isa = Isa::scalar;  // of the first and last passes (cull_pieces, plane_batch)
+  // The vertex count when the cull pass checks the indices (it loads them anyway): a
+  // triangle with an index outside [0, vertices) is neither drawn nor clipped, its
+  // gathers read vertex 0, and SetupCounts::bad_index is set. 0: the draw checked them
+  // before setup (a vertex count beyond the int32 lanes' range).
+  std::int32_t vertices = 0;
 };
 
 // Setup's last pass (plane_batch in setup_kernel.h) over up to kPieceBatch pieces, each
@@ -116,6 +121,7 @@ struct CullBatch {
   std::int32_t x[3][kSetupBatch], y[3][kSetupBatch];
   std::int32_t min_x[kSetupBatch], min_y[kSetupBatch], max_x[kSetupBatch], max_y[kSetupBatch];
   std::int32_t code[kSetupBatch];
+  bool bad_index = false;  // a triangle of the batch has an index out of range
 };
 
 // One tile's records in draw order: a growable array that setup writes in place (a
@@ -169,6 +175,7 @@ struct Bins {
 struct SetupCounts {
   std::uint64_t culled = 0;
   std::uint64_t clipped = 0;
+  bool bad_index = false;  // see SetupParams::vertices
 };
 
 // Sets up triangles [begin, end) of `tris` (vertex indices into `verts`, `vertex_count`

@@ -29,6 +29,7 @@ struct CullLanes {
   simd::vint<W> min_x, min_y, max_x, max_y;    // pixel-center range in the viewport
   simd::vint<W> code;                          // union of the vertices' outcodes
   simd::vmask<W> draw, clip;
+  simd::vmask<W> bad;                          // an index out of range (SetupParams::vertices)
 };
 
 template <int W>
@@ -47,6 +48,14 @@ inline CullLanes<W> cull_lanes(const raster::VertexSnap* snaps, const Triangle* 
   c.vertex[0] = simd::as_int(f0);
   c.vertex[1] = simd::as_int(f1);
   c.vertex[2] = simd::as_int(f2);
+  c.bad = !vm::all();
+  if (p.vertices > 0) {  // indices as int32: those >= 2^31 are negative
+    const vi limit = vi::broadcast(p.vertices), minus_one = vi::broadcast(-1);
+    vm ok = vm::all();
+    for (int k = 0; k < 3; ++k) ok = ok & (c.vertex[k] > minus_one) & (limit > c.vertex[k]);
+    c.bad = !ok;
+    for (int k = 0; k < 3; ++k) c.vertex[k] = simd::select(ok, c.vertex[k], vi::broadcast(0));
+  }
   vi x[3], y[3], code[3];
   for (int k = 0; k < 3; ++k) {
     x[k] = simd::gather<4>(words, c.vertex[k]);
@@ -76,7 +85,8 @@ inline CullLanes<W> cull_lanes(const raster::VertexSnap* snaps, const Triangle* 
                       vi::broadcast(p.width - 1));
   c.max_y = simd::min(simd::shift_right<kSubpixelBits>(simd::max(simd::max(y[0], y[1]), y[2]) - half),
                       vi::broadcast(p.height - 1));
-  c.draw = simd::is_zero(any) & kept & !(c.min_x > c.max_x) & !(c.min_y > c.max_y);
+  c.draw = simd::is_zero(any) & kept & !(c.min_x > c.max_x) & !(c.min_y > c.max_y) & !c.bad;
+  c.clip = c.clip & !c.bad;
   c.code = any;
   return c;
 }
@@ -136,6 +146,7 @@ inline std::size_t cull_pieces(const raster::VertexSnap* snaps, std::size_t vert
       group_end = i;
       if (pieces.count + W > raster::kPieceBatch) return i;
       const CullLanes<W> c = cull_lanes<W>(snaps, tris, i, p);
+      if (simd::any(c.bad)) out.bad_index = true;
       if (simd::any(c.clip)) {
         store_lanes<W>(c, i, out);
         group_end = i + W;
@@ -147,6 +158,7 @@ inline std::size_t cull_pieces(const raster::VertexSnap* snaps, std::size_t vert
     group_end = i;
     if (pieces.count + 1 > raster::kPieceBatch) return i;
     const CullLanes<1> c = cull_lanes<1>(snaps, tris, i, p);
+    if (simd::any(c.bad)) out.bad_index = true;
     if (simd::any(c.clip)) {
       store_lanes<1>(c, i, out);
       group_end = i + 1;
