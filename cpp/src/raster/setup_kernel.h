@@ -21,7 +21,8 @@
 
 namespace gfxcore::GFXCORE_ISA {
 
-// Triangles [i, i + W) of a batch, classified.
+// Triangles [i, i + W) of a batch, classified. (Always inlined: out of line, its result
+// is returned through memory, 16 vectors of it.)
 template <int W>
 struct CullLanes {
   simd::vint<W> vertex[3];                     // vertex indices, input order
@@ -33,8 +34,8 @@ struct CullLanes {
 };
 
 template <int W>
-inline CullLanes<W> cull_lanes(const raster::VertexSnap* snaps, const Triangle* tris, std::size_t i,
-                               const raster::SetupParams& p) {
+[[gnu::always_inline]] inline CullLanes<W> cull_lanes(const raster::VertexSnap* snaps, const Triangle* tris,
+                                                      std::size_t i, const raster::SetupParams& p) {
   using vi = simd::vint<W>;
   using vm = simd::vmask<W>;
   using vf = simd::vfloat<W>;
