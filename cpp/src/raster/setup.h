@@ -33,11 +33,12 @@ struct Xydw {
 // Per-vertex setup, done once per vertex by the vertex stage: the outcode (bit k set when
 // clip plane k of kOutcodePlanes excludes the vertex; kBehindEye when no plane excludes it
 // but w <= 0, which only the degenerate w = 0 point can be) and, for a vertex with
-// outcode 0, its snapped screen position (1/256 px; 0 otherwise).
+// outcode 0, its snapped screen position (1/256 px; 0 otherwise). Packed in 8 bytes, so
+// that the cull pass's gathers (random in the vertex array) touch half the lines: x_code
+// = 256 x + outcode (|x| <= 2^22 in the guard band, the outcode below 128), so x =
+// x_code >> 8 (arithmetic) and outcode = x_code & 255.
 struct VertexSnap {
-  std::int32_t x, y;
-  std::uint32_t code;
-  std::uint32_t unused;
+  std::int32_t x_code, y;
 };
 inline constexpr std::uint32_t kOutNear = 1, kOutFar = 2, kOutLeft = 4, kOutRight = 8, kOutTop = 16,
                                kOutBottom = 32, kBehindEye = 64;

@@ -43,8 +43,8 @@ template <int W>
   CullLanes<W> c;
   vf f0, f1, f2;
   simd::load3(reinterpret_cast<const std::byte*>(tris + i), sizeof(Triangle), f0, f1, f2);
-  // A VertexSnap is four int32 words (x, y, code, unused).
-  static_assert(sizeof(raster::VertexSnap) == 4 * sizeof(std::int32_t));
+  // A VertexSnap is two int32 words (256 x + outcode, y).
+  static_assert(sizeof(raster::VertexSnap) == 2 * sizeof(std::int32_t));
   const auto* words = reinterpret_cast<const std::int32_t*>(snaps);
   c.vertex[0] = simd::as_int(f0);
   c.vertex[1] = simd::as_int(f1);
@@ -59,9 +59,10 @@ template <int W>
   }
   vi x[3], y[3], code[3];
   for (int k = 0; k < 3; ++k) {
-    x[k] = simd::gather<4>(words, c.vertex[k]);
-    y[k] = simd::gather<4>(words + 1, c.vertex[k]);
-    code[k] = simd::gather<4>(words + 2, c.vertex[k]);
+    const vi x_code = simd::gather<2>(words, c.vertex[k]);
+    y[k] = simd::gather<2>(words + 1, c.vertex[k]);
+    x[k] = simd::shift_right<8>(x_code);
+    code[k] = x_code & vi::broadcast(255);
   }
   const vi zero = vi::broadcast(0);
   const vi all = code[0] & code[1] & code[2] & vi::broadcast(~std::int32_t(raster::kBehindEye));
@@ -141,8 +142,8 @@ inline std::size_t cull_pieces(const raster::VertexSnap* snaps, std::size_t vert
                                std::int32_t id_base, raster::CullBatch& out, raster::PieceBatch& pieces,
                                std::size_t& group_end) {
   std::size_t i = begin;
-  // Gathers address a VertexSnap word by a 32-bit index (4 words per vertex).
-  if (W > 1 && vertex_count <= (std::size_t(1) << 29))
+  // Gathers address a VertexSnap word by a 32-bit index (2 words per vertex).
+  if (W > 1 && vertex_count <= (std::size_t(1) << 30))
     for (; i + W <= n; i += W) {
       group_end = i;
       if (pieces.count + W > raster::kPieceBatch) return i;

@@ -59,7 +59,8 @@ inline void transform_lanes(const detail::ScreenTransform& st, const std::byte* 
   const vf safe_w = simd::select(inside, Wc, vf::broadcast(1.0f));
   const vi sx = simd::select(inside, simd::round_to_int(X / safe_w * unit), vi::broadcast(0));
   const vi sy = simd::select(inside, simd::round_to_int(Y / safe_w * unit), vi::broadcast(0));
-  simd::store4(snap_out, simd::as_float(sx), simd::as_float(sy), simd::as_float(code), simd::as_float(vi::broadcast(0)));
+  const vi x_code = sx * vi::broadcast(256) + code;  // (raster::VertexSnap)
+  simd::store_pairs(reinterpret_cast<float*>(snap_out), simd::as_float(x_code), simd::as_float(sy));
 }
 
 // Returns whether every input coordinate was finite.

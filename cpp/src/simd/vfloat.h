@@ -169,6 +169,11 @@ inline vint<1> as_int(vfloat<1> a) {
   return {i};
 }
 
+// Pairs (a_i, b_i) at p[2 i], p[2 i + 1], every lane.
+inline void store_pairs(float* p, vfloat<1> a, vfloat<1> b) {
+  p[0] = a.v;
+  p[1] = b.v;
+}
 // Pairs (a_i, b_i) at p[2 i], p[2 i + 1] for the lanes in `m` (`full`: all W lanes
 // are inside the buffer).
 inline void store_pairs(float* p, vfloat<1> a, vfloat<1> b, vmask<1> m, bool /*full*/) {
@@ -498,6 +503,13 @@ inline void store3(std::byte* p, std::size_t stride, vfloat<8> x, vfloat<8> y, v
 
 inline vfloat<8> as_float(vint<8> a) { return {_mm256_castsi256_ps(a.v)}; }
 inline vint<8> as_int(vfloat<8> a) { return {_mm256_castps_si256(a.v)}; }
+
+// Pairs (a_i, b_i) at p[2 i], p[2 i + 1], every lane.
+inline void store_pairs(float* p, vfloat<8> a, vfloat<8> b) {
+  const __m256 lo = _mm256_unpacklo_ps(a.v, b.v), hi = _mm256_unpackhi_ps(a.v, b.v);
+  _mm256_storeu_ps(p, _mm256_permute2f128_ps(lo, hi, 0x20));
+  _mm256_storeu_ps(p + 8, _mm256_permute2f128_ps(lo, hi, 0x31));
+}
 
 inline void store_pairs(float* p, vfloat<8> a, vfloat<8> b, vmask<8> m, bool full) {
   // Interleave: lo = a0 b0 a1 b1 | a4 b4 a5 b5, hi = a2 b2 a3 b3 | a6 b6 a7 b7.
