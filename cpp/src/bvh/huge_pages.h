@@ -12,6 +12,8 @@
 #include <cstdint>
 #include <cstdlib>
 #include <new>
+#include <type_traits>
+#include <utility>
 
 #if defined(__linux__)
 #include <sys/mman.h>
@@ -35,7 +37,10 @@ inline void advise_huge_pages(void* p, std::size_t bytes) {
 }
 
 // Blocks of at least kHugePage bytes aligned to 2 MiB and advised whole; smaller ones are
-// ordinary 64-byte aligned allocations.
+// ordinary 64-byte aligned allocations. Elements made without arguments (resize,
+// emplace_back()) are default-initialised, not value-initialised: a trivial type is left
+// as it is, so a vector that is resized and then written does not first write zeros
+// over every fresh page (52 MB of leaf triangles for S1, in one serial memset).
 template <class T>
 struct HugePageAllocator {
   using value_type = T;
@@ -54,11 +59,45 @@ struct HugePageAllocator {
     return static_cast<T*>(p);
   }
   void deallocate(T* p, std::size_t) { std::free(p); }
+  template <class U>
+  void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
 
   template <class U>
   bool operator==(const HugePageAllocator<U>&) const { return true; }
   template <class U>
   bool operator!=(const HugePageAllocator<U>&) const { return false; }
+};
+
+// A fixed-size array of n elements that are never initialised here: for scratch that
+// the caller writes in full (each element made with placement new) before reading it.
+// On huge pages like HugePageAllocator's blocks; fresh pages are only paid for when
+// first written, so writing them in a parallel loop also spreads the kernel's page
+// clearing over the threads.
+template <class T>
+class UninitArray {
+  static_assert(std::is_trivially_destructible_v<T>, "elements are never destroyed");
+
+ public:
+  explicit UninitArray(std::size_t n) : m_data(HugePageAllocator<T>().allocate(n)), m_size(n) {}
+  ~UninitArray() { HugePageAllocator<T>().deallocate(m_data, m_size); }
+  UninitArray(const UninitArray&) = delete;
+  UninitArray& operator=(const UninitArray&) = delete;
+
+  T* data() { return m_data; }
+  const T* data() const { return m_data; }
+  std::size_t size() const { return m_size; }
+  T& operator[](std::size_t i) { return m_data[i]; }
+  const T& operator[](std::size_t i) const { return m_data[i]; }
+
+ private:
+  T* m_data;
+  std::size_t m_size;
 };
 
 }  // namespace gfxcore::detail

@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <new>
 #include <vector>
 
 namespace gfxcore::detail {
@@ -107,10 +108,10 @@ class NativeBackend final : public SceneBackend {
     const GeometryData& geom = *m_data->geoms[g];
     Bottom& b = m_bottom[g];
     if (geom.change == Change::none && !b.bvh.empty()) return;
-    std::vector<Aabb> boxes(geom.prim_count);
+    UninitArray<Aabb> boxes(geom.prim_count);  // written in parallel, not first filled with empty boxes
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, geom.prim_count, 4096),
                       [&](const tbb::blocked_range<std::size_t>& r) {
-                        for (std::size_t p = r.begin(); p < r.end(); ++p) boxes[p] = geom.prim_bounds(p);
+                        for (std::size_t p = r.begin(); p < r.end(); ++p) ::new (&boxes[p]) Aabb(geom.prim_bounds(p));
                       });
     if (geom.change == Change::refit && !b.bvh.empty()) {
       b.bvh.refit({boxes.data(), boxes.size()});
