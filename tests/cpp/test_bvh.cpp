@@ -741,6 +741,36 @@ TEST_P(NativeIsa, WideTraversalEqualsBruteForceAndAfterRefit) {
   }
 }
 
+// A mesh above the collapse's task size (kCollapseTask, 4096 primitives: the wide nodes
+// over it are planned serially, the subtrees below emitted in parallel and stitched
+// together): hits equal the brute-force loop, and one worker thread and two give the same
+// wide tree (node count) and the same hits bit for bit.
+TEST_P(NativeIsa, ParallelCollapseEqualsBruteForceAndOneThread) {
+  const Soup soup = random_soup(40000, 85, 10.0f, 0.3f);
+  std::vector<Point3f> o;
+  std::vector<Vector3f> d;
+  random_rays(400, 87, 12.0f, o, d);
+  Hits hits[2];
+  std::size_t wide[2];
+  for (int threads : {1, 2}) {
+    SceneOptions opt;
+    opt.threads = threads;
+    Scene scene(opt);
+    scene.add_mesh({soup.v.data(), soup.v.size()}, {soup.f.data(), soup.f.size()});
+    scene.commit();
+    wide[threads - 1] = scene.stats().bottom[0].wide_node_count;
+    EXPECT_GT(wide[threads - 1], 40000u / 64) << "several collapse tasks";
+    expect_brute_force(scene, soup, o, d, kInf);
+    const float tnear = 0, tfar = kInf;
+    scene.intersect(rows(o, d, tnear, tfar), hits[threads - 1]);
+  }
+  EXPECT_EQ(wide[0], wide[1]);
+  for (std::size_t i = 0; i < o.size(); ++i) {
+    ASSERT_EQ(hits[0].prim_id[i], hits[1].prim_id[i]) << "ray " << i;
+    ASSERT_EQ(std::memcmp(&hits[0].t[i], &hits[1].t[i], 4), 0) << "ray " << i;
+  }
+}
+
 // A mesh large enough (800,000 triangles: 32 MB of leaf triangles, 40 bytes each, plus
 // the nodes) that a scene of it alone walks rays in turns (TraceScene::interleave), against
 // the same mesh beside a second, unreachable geometry, which takes the top level and

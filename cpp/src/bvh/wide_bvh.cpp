@@ -3,34 +3,45 @@
 
 #include "bvh/aabb_ops.h"
 
+#include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
+
 #include <algorithm>
+#include <cstddef>
 #include <limits>
+#include <utility>
 
 namespace gfxcore::detail {
 
 namespace {
-constexpr float kInf = std::numeric_limits<float>::infinity();
-}
 
-void WideBvh::set_slot(std::size_t node, int slot, const Aabb& b) {
-  WideNode& n = m_nodes[node];
+void set_slot(WideNode& n, int slot, const Aabb& b) {
   n.lo[0][slot] = b.lo.x, n.lo[1][slot] = b.lo.y, n.lo[2][slot] = b.lo.z;
   n.hi[0][slot] = b.hi.x, n.hi[1][slot] = b.hi.y, n.hi[2][slot] = b.hi.z;
 }
 
+}  // namespace
+
 bool WideBvh::is_wide_leaf(std::uint32_t b) const { return m_spans[b].wide_leaf; }
 
-// Emits the wide node standing for binary node `index` (its children, opened up to
-// kWide slots) and, depth first, the wide nodes of its interior slots.
-std::uint32_t WideBvh::emit(const std::vector<BvhNode>& binary, std::uint32_t index) {
-  std::uint32_t slots[kWide];
+// The slots of the wide node standing for binary node `index`: its two children,
+// opened (the interior one of largest area first) up to kWide slots. Returns how many.
+int WideBvh::open(const std::vector<BvhNode>& binary, std::uint32_t index, std::uint32_t (&slots)[kWide]) const {
   int size = 0;
+  // A new slot's children are fetched at once, before the loop below decides whether to
+  // open it: the openings then do not wait on one cache miss after another (the parallel
+  // build spreads a subtree's binary nodes over the array).
+  auto fetch_children = [&](std::uint32_t b) {
+    const BvhNode& n = binary[b];
+    if (!n.is_leaf()) __builtin_prefetch(&binary[n.first]), __builtin_prefetch(&m_spans[n.first]);
+  };
   const BvhNode& root = binary[index];
   if (is_wide_leaf(index)) {
     slots[size++] = index;
   } else {
     slots[size++] = root.first;
     slots[size++] = root.first + 1;
+    fetch_children(root.first), fetch_children(root.first + 1);
   }
   while (size < kWide) {
     int widest = -1;
@@ -44,28 +55,59 @@ std::uint32_t WideBvh::emit(const std::vector<BvhNode>& binary, std::uint32_t in
     const std::uint32_t first = binary[slots[widest]].first;
     slots[widest] = first;
     slots[size++] = first + 1;
+    fetch_children(first), fetch_children(first + 1);
   }
+  return size;
+}
 
-  const std::uint32_t w = static_cast<std::uint32_t>(m_nodes.size());
-  m_nodes.emplace_back();
-  m_source.resize(m_nodes.size() * kWide, 0);
-  Aabb empty;
-  empty.lo = {kInf, kInf, kInf};
-  empty.hi = {-kInf, -kInf, -kInf};
+// Writes wide node `w` of `out` for these slots; a wide leaf slot gets its span, an
+// interior slot child[i] = 0 (set by the caller). Unused slots are empty.
+void WideBvh::write_node(const std::vector<BvhNode>& binary, const std::uint32_t (&slots)[kWide], int size, Nodes& out,
+                         std::size_t w) const {
+  WideNode& n = out.nodes[w];
   for (int i = 0; i < kWide; ++i) {
-    set_slot(w, i, i < size ? binary[slots[i]].bounds : empty);
-    m_nodes[w].child[i] = 0;
-    m_nodes[w].count[i] = 0;
+    set_slot(n, i, i < size ? binary[slots[i]].bounds : Aabb{});  // Aabb{} is empty
+    const bool leaf = i < size && is_wide_leaf(slots[i]);
+    n.child[i] = leaf ? m_spans[slots[i]].first : 0;
+    n.count[i] = leaf ? m_spans[slots[i]].count : 0;
+    out.source[w * kWide + i] = i < size ? slots[i] : 0;
   }
-  for (int i = 0; i < size; ++i) {
-    const Span span = m_spans[slots[i]];
-    const bool leaf = is_wide_leaf(slots[i]);
-    m_source[std::size_t(w) * kWide + i] = slots[i];
-    const std::uint32_t child = leaf ? span.first : emit(binary, slots[i]);
-    m_nodes[w].child[i] = child;  // after emit: m_nodes may have moved
-    m_nodes[w].count[i] = leaf ? span.count : 0;
-  }
+}
+
+// Emits into `out` the wide node standing for binary node `index` and, depth first,
+// the wide nodes of its interior slots; returns the node's index in `out`.
+std::uint32_t WideBvh::emit(const std::vector<BvhNode>& binary, std::uint32_t index, Nodes& out) const {
+  std::uint32_t slots[kWide];
+  const int size = open(binary, index, slots);
+  const std::uint32_t w = static_cast<std::uint32_t>(out.nodes.size());
+  out.nodes.emplace_back();  // default-initialised (HugePageAllocator), written in full below
+  out.source.resize(out.nodes.size() * kWide);
+  write_node(binary, slots, size, out, w);
+  for (int i = 0; i < size; ++i)
+    if (!is_wide_leaf(slots[i])) {
+      const std::uint32_t child = emit(binary, slots[i], out);
+      out.nodes[w].child[i] = child;  // after emit: out.nodes may have moved
+    }
   return w;
+}
+
+// The wide nodes above every subtree of at most kCollapseTask primitives, depth first:
+// each is one item, and so is each such subtree (a task). Records in `top` the item of
+// every interior slot of the top nodes.
+void WideBvh::plan(const std::vector<BvhNode>& binary, std::uint32_t index, std::vector<Item>& items) const {
+  if (m_spans[index].count <= kCollapseTask) {
+    items.push_back({index, true, {}, 0});
+    return;
+  }
+  Item item{index, false, {}, 0};
+  item.size = open(binary, index, item.slots);
+  const std::size_t at = items.size();
+  items.push_back(item);
+  for (int i = 0; i < item.size; ++i)
+    if (!is_wide_leaf(item.slots[i])) {
+      items[at].child_item[i] = std::uint32_t(items.size());
+      plan(binary, item.slots[i], items);
+    }
 }
 
 void WideBvh::collapse(const Bvh& bvh, std::uint32_t max_leaf) {
@@ -87,16 +129,52 @@ void WideBvh::collapse(const Bvh& bvh, std::uint32_t max_leaf) {
     const std::uint32_t count = l.count + r.count;
     m_spans[i] = {std::min(l.first, r.first), count, contiguous, contiguous && count <= max_leaf};
   }
-  emit(binary, 0);
+  emit_all(binary);
   m_spans = {};
-  m_nodes.shrink_to_fit();
-  m_source.shrink_to_fit();
+}
+
+// The top items one after another, then the tasks in parallel, each into its own
+// buffer; then every item's place in depth-first order (the order one serial emit()
+// from the root gives, node for node) and one parallel copy into storage of the exact
+// size, shifting the tasks' interior child indices by their offset.
+void WideBvh::emit_all(const std::vector<BvhNode>& binary) {
+  std::vector<Item> items;
+  plan(binary, 0, items);
+  std::vector<Nodes> tasks(items.size());
+  tbb::parallel_for(std::size_t(0), items.size(), [&](std::size_t k) {
+    if (items[k].task) emit(binary, items[k].binary, tasks[k]);
+  }, tbb::simple_partitioner{});
+  std::vector<std::uint32_t> offset(items.size() + 1, 0);
+  for (std::size_t k = 0; k < items.size(); ++k)
+    offset[k + 1] = offset[k] + std::uint32_t(items[k].task ? tasks[k].nodes.size() : 1);
+  m_nodes.resize(offset.back());  // default-initialised, written in full below
+  m_source.resize(m_nodes.size() * kWide);
+  Nodes all{std::move(m_nodes), std::move(m_source)};
+  tbb::parallel_for(std::size_t(0), items.size(), [&](std::size_t k) {
+    const Item& item = items[k];
+    if (!item.task) {
+      write_node(binary, item.slots, item.size, all, offset[k]);
+      for (int i = 0; i < item.size; ++i)
+        if (!is_wide_leaf(item.slots[i])) all.nodes[offset[k]].child[i] = offset[item.child_item[i]];
+      return;
+    }
+    const Nodes& t = tasks[k];
+    for (std::size_t w = 0; w < t.nodes.size(); ++w) {
+      WideNode& n = all.nodes[offset[k] + w];
+      n = t.nodes[w];
+      for (int i = 0; i < kWide; ++i)
+        if (n.count[i] == 0 && n.child[i] != 0) n.child[i] += offset[k];  // interior (0: an empty slot)
+    }
+    std::copy(t.source.begin(), t.source.end(), all.source.begin() + std::ptrdiff_t(offset[k]) * kWide);
+  });
+  m_nodes = std::move(all.nodes);
+  m_source = std::move(all.source);
 }
 
 void WideBvh::refit(const Bvh& bvh) {
   const std::vector<BvhNode>& binary = bvh.nodes();
   for (std::size_t w = 0; w < m_nodes.size(); ++w)
-    for (int i = 0; i < kWide && !m_nodes[w].empty_slot(i); ++i) set_slot(w, i, binary[m_source[w * kWide + i]].bounds);
+    for (int i = 0; i < kWide && !m_nodes[w].empty_slot(i); ++i) set_slot(m_nodes[w], i, binary[m_source[w * kWide + i]].bounds);
 }
 
 }  // namespace gfxcore::detail

@@ -25,6 +25,11 @@ inline constexpr int kWide = 8;
 // node fetches (Embree's BVH8 ends in blocks of 4 or 8 triangles for the same reason).
 inline constexpr std::uint32_t kWideLeafSize = kWide;
 
+// The collapse emits the wide nodes of each subtree of at most this many primitives as
+// one parallel task (S1: some 300 tasks of about 300 wide nodes each); what lies above
+// them is a few hundred nodes, planned serially.
+inline constexpr std::uint32_t kCollapseTask = 4096;
+
 // One node, structure of arrays, 256 bytes on a cache-line boundary (the boxes take
 // three lines, child indices and counts the fourth): child slot i's box is
 // (lo[0][i], lo[1][i], lo[2][i]) to (hi[0][i], hi[1][i], hi[2][i]). A slot with
@@ -64,13 +69,31 @@ class WideBvh {
     std::uint32_t first, count;
     bool contiguous, wide_leaf;
   };
+  // Wide nodes and, kWide per node, the binary node behind each slot (0 if unused).
+  struct Nodes {
+    std::vector<WideNode, HugePageAllocator<WideNode>> nodes;
+    std::vector<std::uint32_t, HugePageAllocator<std::uint32_t>> source;
+  };
+  // A step of the parallel collapse: a top wide node (its slots, and the item of each
+  // interior slot) or a task (the subtree of binary node `binary`, emitted on its own).
+  struct Item {
+    std::uint32_t binary;
+    bool task;
+    std::uint32_t slots[kWide];
+    int size;
+    std::uint32_t child_item[kWide] = {};
+  };
   bool is_wide_leaf(std::uint32_t binary_index) const;
-  std::uint32_t emit(const std::vector<BvhNode>& binary, std::uint32_t index);
-  void set_slot(std::size_t node, int slot, const Aabb& b);
+  int open(const std::vector<BvhNode>& binary, std::uint32_t index, std::uint32_t (&slots)[kWide]) const;
+  void write_node(const std::vector<BvhNode>& binary, const std::uint32_t (&slots)[kWide], int size, Nodes& out,
+                  std::size_t w) const;
+  std::uint32_t emit(const std::vector<BvhNode>& binary, std::uint32_t index, Nodes& out) const;
+  void plan(const std::vector<BvhNode>& binary, std::uint32_t index, std::vector<Item>& items) const;
+  void emit_all(const std::vector<BvhNode>& binary);
 
   std::vector<WideNode, HugePageAllocator<WideNode>> m_nodes;
-  std::vector<std::uint32_t> m_source;  // kWide per node: the binary node behind each slot
-  std::vector<Span> m_spans;            // per binary node, during collapse
+  std::vector<std::uint32_t, HugePageAllocator<std::uint32_t>> m_source;  // kWide per node: the binary node behind each slot
+  std::vector<Span, HugePageAllocator<Span>> m_spans;  // per binary node, during collapse (resize: not zeroed)
 };
 
 }  // namespace gfxcore::detail
