@@ -28,7 +28,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <memory>
+#include <new>
 #include <optional>
+#include <utility>
 #include <vector>
 
 namespace gfxcore {
@@ -74,6 +77,29 @@ struct BvhNode {
   bool is_leaf() const { return count != 0; }
 };
 
+// The allocator of a Bvh's node array: std::allocator, except that a node made without
+// arguments (resize) is left as the storage holds it. The builders size the array for the
+// worst case, 2N - 1 nodes, write every node they make straight into it and then shrink
+// it to the nodes made: no scratch array, no copy, and pages never written are never
+// paid for (BvhNode is an aggregate with a trivial destructor, so raw storage holds one).
+template <class T>
+struct BvhNodeAllocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = BvhNodeAllocator<U>;
+  };
+  BvhNodeAllocator() = default;
+  template <class U>
+  BvhNodeAllocator(const BvhNodeAllocator<U>&) noexcept {}
+  template <class U>
+  void construct(U*) noexcept {}
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+using BvhNodeVector = std::vector<BvhNode, BvhNodeAllocator<BvhNode>>;
+
 struct BvhStats {
   std::size_t primitive_count = 0;
   std::size_t node_count = 0;
@@ -111,7 +137,7 @@ class GFXCORE_API Bvh {
   // which a rebuild restores.
   void refit(StridedView<const Aabb> prim_bounds);
 
-  const std::vector<BvhNode>& nodes() const { return m_nodes; }  // root is nodes()[0]
+  const BvhNodeVector& nodes() const { return m_nodes; }  // root is nodes()[0]
   const std::vector<std::uint32_t>& prim_indices() const { return m_prims; }
   const BuildOptions& options() const { return m_options; }
   bool empty() const { return m_nodes.empty(); }
@@ -119,7 +145,7 @@ class GFXCORE_API Bvh {
   BvhStats stats() const;
 
  private:
-  std::vector<BvhNode> m_nodes;
+  BvhNodeVector m_nodes;
   std::vector<std::uint32_t> m_prims;
   BuildOptions m_options;
 };

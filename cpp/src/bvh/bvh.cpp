@@ -8,7 +8,6 @@
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
-#include <functional>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -80,20 +79,17 @@ Bvh Bvh::build(StridedView<const Aabb> prim_bounds, const BuildOptions& options)
 
   Bvh bvh;
   bvh.m_options = options;
-  // The worst case, 2N - 1 nodes, as raw storage: only the nodes built are ever
-  // written (pages never touched are never paid for), then copied out once.
-  std::allocator<BvhNode> alloc;
-  const std::unique_ptr<BvhNode, std::function<void(BvhNode*)>> nodes(
-      alloc.allocate(2 * n - 1), [&](BvhNode* p) { alloc.deallocate(p, 2 * n - 1); });
-  detail::advise_huge_pages(nodes.get(), (2 * n - 1) * sizeof(BvhNode));
-  detail::BuildState state(options, prim_bounds, nodes.get());
+  // The worst case, 2N - 1 nodes, reserved but not initialised (BvhNodeAllocator): only
+  // the nodes built are ever written (pages never touched are never paid for); the array
+  // is then shrunk to them in place.
+  bvh.m_nodes.reserve(2 * n - 1);
+  detail::advise_huge_pages(bvh.m_nodes.data(), (2 * n - 1) * sizeof(BvhNode));
+  bvh.m_nodes.resize(2 * n - 1);
+  detail::BuildState state(options, prim_bounds, bvh.m_nodes.data());
   if (options.method == BuildMethod::sweep) detail::build_sweep(state, bvh.m_prims);
   else detail::build_binned(state, bvh.m_prims);
   if (state.first_bad < n) throw_bad_box(prim_bounds, state.first_bad, "Bvh::build");
-  const std::size_t count = state.next_node.load();
-  bvh.m_nodes.reserve(count);
-  detail::advise_huge_pages(bvh.m_nodes.data(), count * sizeof(BvhNode));
-  bvh.m_nodes.assign(nodes.get(), nodes.get() + count);
+  bvh.m_nodes.resize(state.next_node.load());
   return bvh;
 }
 

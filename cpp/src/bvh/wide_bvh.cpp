@@ -26,7 +26,7 @@ bool WideBvh::is_wide_leaf(std::uint32_t b) const { return m_spans[b].wide_leaf;
 
 // The slots of the wide node standing for binary node `index`: its two children,
 // opened (the interior one of largest area first) up to kWide slots. Returns how many.
-int WideBvh::open(const std::vector<BvhNode>& binary, std::uint32_t index, std::uint32_t (&slots)[kWide]) const {
+int WideBvh::open(const BvhNodeVector& binary, std::uint32_t index, std::uint32_t (&slots)[kWide]) const {
   int size = 0;
   // A new slot's children are fetched at once, before the loop below decides whether to
   // open it: the openings then do not wait on one cache miss after another (the parallel
@@ -62,7 +62,7 @@ int WideBvh::open(const std::vector<BvhNode>& binary, std::uint32_t index, std::
 
 // Writes wide node `w` of `out` for these slots; a wide leaf slot gets its span, an
 // interior slot child[i] = 0 (set by the caller). Unused slots are empty.
-void WideBvh::write_node(const std::vector<BvhNode>& binary, const std::uint32_t (&slots)[kWide], int size, Nodes& out,
+void WideBvh::write_node(const BvhNodeVector& binary, const std::uint32_t (&slots)[kWide], int size, Nodes& out,
                          std::size_t w) const {
   WideNode& n = out.nodes[w];
   for (int i = 0; i < kWide; ++i) {
@@ -76,7 +76,7 @@ void WideBvh::write_node(const std::vector<BvhNode>& binary, const std::uint32_t
 
 // Emits into `out` the wide node standing for binary node `index` and, depth first,
 // the wide nodes of its interior slots; returns the node's index in `out`.
-std::uint32_t WideBvh::emit(const std::vector<BvhNode>& binary, std::uint32_t index, Nodes& out) const {
+std::uint32_t WideBvh::emit(const BvhNodeVector& binary, std::uint32_t index, Nodes& out) const {
   std::uint32_t slots[kWide];
   const int size = open(binary, index, slots);
   const std::uint32_t w = static_cast<std::uint32_t>(out.nodes.size());
@@ -94,7 +94,7 @@ std::uint32_t WideBvh::emit(const std::vector<BvhNode>& binary, std::uint32_t in
 // The wide nodes above every subtree of at most kCollapseTask primitives, depth first:
 // each is one item, and so is each such subtree (a task). Records in `top` the item of
 // every interior slot of the top nodes.
-void WideBvh::plan(const std::vector<BvhNode>& binary, std::uint32_t index, std::vector<Item>& items) const {
+void WideBvh::plan(const BvhNodeVector& binary, std::uint32_t index, std::vector<Item>& items) const {
   if (m_spans[index].count <= kCollapseTask) {
     items.push_back({index, true, {}, 0});
     return;
@@ -114,7 +114,7 @@ void WideBvh::collapse(const Bvh& bvh, std::uint32_t max_leaf) {
   m_nodes.clear();
   m_source.clear();
   if (bvh.empty()) return;
-  const std::vector<BvhNode>& binary = bvh.nodes();
+  const BvhNodeVector& binary = bvh.nodes();
   // Children have larger indices than their parent: one reverse pass is bottom-up.
   m_spans.resize(binary.size());
   for (std::size_t i = binary.size(); i-- > 0;) {
@@ -137,7 +137,7 @@ void WideBvh::collapse(const Bvh& bvh, std::uint32_t max_leaf) {
 // buffer; then every item's place in depth-first order (the order one serial emit()
 // from the root gives, node for node) and one parallel copy into storage of the exact
 // size, shifting the tasks' interior child indices by their offset.
-void WideBvh::emit_all(const std::vector<BvhNode>& binary) {
+void WideBvh::emit_all(const BvhNodeVector& binary) {
   std::vector<Item> items;
   plan(binary, 0, items);
   std::vector<Nodes> tasks(items.size());
@@ -172,7 +172,7 @@ void WideBvh::emit_all(const std::vector<BvhNode>& binary) {
 }
 
 void WideBvh::refit(const Bvh& bvh) {
-  const std::vector<BvhNode>& binary = bvh.nodes();
+  const BvhNodeVector& binary = bvh.nodes();
   for (std::size_t w = 0; w < m_nodes.size(); ++w)
     for (int i = 0; i < kWide && !m_nodes[w].empty_slot(i); ++i) set_slot(m_nodes[w], i, binary[m_source[w * kWide + i]].bounds);
 }

@@ -84,12 +84,12 @@ class WideBvh {
     std::uint32_t child_item[kWide] = {};
   };
   bool is_wide_leaf(std::uint32_t binary_index) const;
-  int open(const std::vector<BvhNode>& binary, std::uint32_t index, std::uint32_t (&slots)[kWide]) const;
-  void write_node(const std::vector<BvhNode>& binary, const std::uint32_t (&slots)[kWide], int size, Nodes& out,
+  int open(const BvhNodeVector& binary, std::uint32_t index, std::uint32_t (&slots)[kWide]) const;
+  void write_node(const BvhNodeVector& binary, const std::uint32_t (&slots)[kWide], int size, Nodes& out,
                   std::size_t w) const;
-  std::uint32_t emit(const std::vector<BvhNode>& binary, std::uint32_t index, Nodes& out) const;
-  void plan(const std::vector<BvhNode>& binary, std::uint32_t index, std::vector<Item>& items) const;
-  void emit_all(const std::vector<BvhNode>& binary);
+  std::uint32_t emit(const BvhNodeVector& binary, std::uint32_t index, Nodes& out) const;
+  void plan(const BvhNodeVector& binary, std::uint32_t index, std::vector<Item>& items) const;
+  void emit_all(const BvhNodeVector& binary);
 
   std::vector<WideNode, HugePageAllocator<WideNode>> m_nodes;
   std::vector<std::uint32_t, HugePageAllocator<std::uint32_t>> m_source;  // kWide per node: the binary node behind each slot
