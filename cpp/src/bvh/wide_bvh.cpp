@@ -4,11 +4,13 @@
 #include "bvh/aabb_ops.h"
 
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #include <tbb/partitioner.h>
 
 #include <algorithm>
 #include <cstddef>
-#include <limits>
+#include <cstdint>
+#include <memory>
 #include <utility>
 
 namespace gfxcore::detail {
@@ -110,27 +112,50 @@ void WideBvh::plan(const BvhNodeVector& binary, std::uint32_t index, std::vector
     }
 }
 
-void WideBvh::collapse(const Bvh& bvh, std::uint32_t max_leaf) {
+void WideBvh::collapse(const Bvh& bvh, std::uint32_t max_leaf, void* scratch, std::size_t scratch_bytes) {
   m_nodes.clear();
   m_source.clear();
   if (bvh.empty()) return;
   const BvhNodeVector& binary = bvh.nodes();
-  // Children have larger indices than their parent: one reverse pass is bottom-up.
-  m_spans.resize(binary.size());
-  for (std::size_t i = binary.size(); i-- > 0;) {
-    const BvhNode& n = binary[i];
-    if (n.is_leaf()) {
-      m_spans[i] = {n.first, n.count, true, true};
-      continue;
+  std::unique_ptr<UninitArray<Span>> own;
+  const bool fits = scratch_bytes >= binary.size() * sizeof(Span) &&
+                    reinterpret_cast<std::uintptr_t>(scratch) % alignof(Span) == 0;
+  if (fits) {
+    m_spans = static_cast<Span*>(scratch);
+  } else {
+    own = std::make_unique<UninitArray<Span>>(binary.size());
+    m_spans = own->data();
+  }
+  make_spans(binary, 0, max_leaf, 0);
+  emit_all(binary);
+  m_spans = nullptr;
+}
+
+// The span of binary node `index`, and of every node below it (bottom-up by recursion;
+// the top kSpanTaskDepth levels in parallel).
+WideBvh::Span WideBvh::make_spans(const BvhNodeVector& binary, std::uint32_t index, std::uint32_t max_leaf,
+                                  int depth) {
+  constexpr int kSpanTaskDepth = 6;  // 64 subtrees for the threads to share
+  const BvhNode& n = binary[index];
+  Span s;
+  if (n.is_leaf()) {
+    s = {n.first, n.count, true, true};
+  } else {
+    Span l, r;
+    if (depth < kSpanTaskDepth) {
+      tbb::parallel_invoke([&] { l = make_spans(binary, n.first, max_leaf, depth + 1); },
+                           [&] { r = make_spans(binary, n.first + 1, max_leaf, depth + 1); });
+    } else {
+      l = make_spans(binary, n.first, max_leaf, depth + 1);
+      r = make_spans(binary, n.first + 1, max_leaf, depth + 1);
     }
-    const Span l = m_spans[n.first], r = m_spans[n.first + 1];
     const bool adjacent = l.first + l.count == r.first || r.first + r.count == l.first;
     const bool contiguous = l.contiguous && r.contiguous && adjacent;
     const std::uint32_t count = l.count + r.count;
-    m_spans[i] = {std::min(l.first, r.first), count, contiguous, contiguous && count <= max_leaf};
+    s = {std::min(l.first, r.first), count, contiguous, contiguous && count <= max_leaf};
   }
-  emit_all(binary);
-  m_spans = {};
+  m_spans[index] = s;
+  return s;
 }
 
 // The top items one after another, then the tasks in parallel, each into its own

@@ -54,7 +54,12 @@ class WideBvh {
   // with the largest surface area is replaced by its two children until kWide slots are
   // filled or only leaves remain (Embree's BVH8 collapse); subtrees of at most
   // max_leaf (1..kWideLeafSize) primitives are leaves. O(N).
-  void collapse(const Bvh& bvh, std::uint32_t max_leaf = kWideLeafSize);
+  // `scratch` (optional): memory the collapse may use for its per-node spans, 12 bytes per
+  // binary node (the builders make at most 2N - 1 nodes, so the N primitive boxes the
+  // tree was built from, 24 bytes each, always suffice): the caller's dead build input,
+  // so that no fresh pages are touched for them; without it the collapse allocates its own.
+  void collapse(const Bvh& bvh, std::uint32_t max_leaf = kWideLeafSize, void* scratch = nullptr,
+                std::size_t scratch_bytes = 0);
   // Copies the binary tree's boxes into the wide nodes after Bvh::refit (same tree). O(N).
   void refit(const Bvh& bvh);
 
@@ -83,6 +88,7 @@ class WideBvh {
     int size;
     std::uint32_t child_item[kWide] = {};
   };
+  Span make_spans(const BvhNodeVector& binary, std::uint32_t index, std::uint32_t max_leaf, int depth);
   bool is_wide_leaf(std::uint32_t binary_index) const;
   int open(const BvhNodeVector& binary, std::uint32_t index, std::uint32_t (&slots)[kWide]) const;
   void write_node(const BvhNodeVector& binary, const std::uint32_t (&slots)[kWide], int size, Nodes& out,
@@ -93,7 +99,7 @@ class WideBvh {
 
   std::vector<WideNode, HugePageAllocator<WideNode>> m_nodes;
   std::vector<std::uint32_t, HugePageAllocator<std::uint32_t>> m_source;  // kWide per node: the binary node behind each slot
-  std::vector<Span, HugePageAllocator<Span>> m_spans;  // per binary node, during collapse (resize: not zeroed)
+  Span* m_spans = nullptr;  // per binary node, during collapse
 };
 
 }  // namespace gfxcore::detail

@@ -118,7 +118,7 @@ class NativeBackend final : public SceneBackend {
       b.wide.refit(b.bvh);
     } else {
       b.bvh = Bvh::build({boxes.data(), boxes.size()}, m_options);
-      b.wide.collapse(b.bvh);
+      b.wide.collapse(b.bvh, kWideLeafSize, boxes.data(), boxes.size() * sizeof(Aabb));  // the boxes are dead now
     }
     b.triangles.clear();
     if (geom.kind == GeomKind::mesh) copy_leaf_triangles(geom, b);
