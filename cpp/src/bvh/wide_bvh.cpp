@@ -126,36 +126,32 @@ void WideBvh::collapse(const Bvh& bvh, std::uint32_t max_leaf, void* scratch, st
     own = std::make_unique<UninitArray<Span>>(binary.size());
     m_spans = own->data();
   }
-  make_spans(binary, 0, max_leaf, 0);
+  make_spans(binary.data(), 0, max_leaf, 0);
   emit_all(binary);
   m_spans = nullptr;
 }
 
-// The span of binary node `index`, and of every node below it (bottom-up by recursion;
-// the top kSpanTaskDepth levels in parallel).
-WideBvh::Span WideBvh::make_spans(const BvhNodeVector& binary, std::uint32_t index, std::uint32_t max_leaf,
-                                  int depth) {
+// The spans of binary node `index` and of every node below it, bottom-up by recursion
+// (children first); the top kSpanTaskDepth levels as parallel tasks.
+void WideBvh::make_spans(const BvhNode* binary, std::uint32_t index, std::uint32_t max_leaf, int depth) {
   constexpr int kSpanTaskDepth = 6;  // 64 subtrees for the threads to share
   const BvhNode& n = binary[index];
-  Span s;
   if (n.is_leaf()) {
-    s = {n.first, n.count, true, true};
-  } else {
-    Span l, r;
-    if (depth < kSpanTaskDepth) {
-      tbb::parallel_invoke([&] { l = make_spans(binary, n.first, max_leaf, depth + 1); },
-                           [&] { r = make_spans(binary, n.first + 1, max_leaf, depth + 1); });
-    } else {
-      l = make_spans(binary, n.first, max_leaf, depth + 1);
-      r = make_spans(binary, n.first + 1, max_leaf, depth + 1);
-    }
-    const bool adjacent = l.first + l.count == r.first || r.first + r.count == l.first;
-    const bool contiguous = l.contiguous && r.contiguous && adjacent;
-    const std::uint32_t count = l.count + r.count;
-    s = {std::min(l.first, r.first), count, contiguous, contiguous && count <= max_leaf};
+    m_spans[index] = {n.first, n.count, true, true};
+    return;
   }
-  m_spans[index] = s;
-  return s;
+  if (depth < kSpanTaskDepth) {
+    tbb::parallel_invoke([&] { make_spans(binary, n.first, max_leaf, depth + 1); },
+                         [&] { make_spans(binary, n.first + 1, max_leaf, depth + 1); });
+  } else {
+    make_spans(binary, n.first, max_leaf, depth + 1);
+    make_spans(binary, n.first + 1, max_leaf, depth + 1);
+  }
+  const Span l = m_spans[n.first], r = m_spans[n.first + 1];
+  const bool adjacent = l.first + l.count == r.first || r.first + r.count == l.first;
+  const bool contiguous = l.contiguous && r.contiguous && adjacent;
+  const std::uint32_t count = l.count + r.count;
+  m_spans[index] = {std::min(l.first, r.first), count, contiguous, contiguous && count <= max_leaf};
 }
 
 // The top items one after another, then the tasks in parallel, each into its own

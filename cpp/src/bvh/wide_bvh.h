@@ -88,7 +88,7 @@ class WideBvh {
     int size;
     std::uint32_t child_item[kWide] = {};
   };
-  Span make_spans(const BvhNodeVector& binary, std::uint32_t index, std::uint32_t max_leaf, int depth);
+  void make_spans(const BvhNode* binary, std::uint32_t index, std::uint32_t max_leaf, int depth);
   bool is_wide_leaf(std::uint32_t binary_index) const;
   int open(const BvhNodeVector& binary, std::uint32_t index, std::uint32_t (&slots)[kWide]) const;
   void write_node(const BvhNodeVector& binary, const std::uint32_t (&slots)[kWide], int size, Nodes& out,
