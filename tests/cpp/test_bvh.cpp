@@ -15,6 +15,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 using namespace gfxcore;
@@ -342,6 +343,72 @@ TEST(Bvh, TheFirstBadBoxIsReported) {
         EXPECT_NE(std::string(e.what()).find("primitive 13001 "), std::string::npos) << e.what();
       }
     }
+  }
+}
+
+// Boxes laid out for Bvh::build_in_place: one per 32 bytes.
+struct alignas(32) PaddedBox {
+  Aabb box;
+  float room[2];
+};
+StridedView<Aabb> padded_view(std::vector<PaddedBox>& p) { return {&p[0].box, p.size(), sizeof(PaddedBox)}; }
+std::vector<PaddedBox> padded(const std::vector<Aabb>& boxes) {
+  std::vector<PaddedBox> p(boxes.size());
+  for (std::size_t i = 0; i < boxes.size(); ++i) p[i].box = boxes[i];
+  return p;
+}
+
+TEST(Bvh, BuildInPlaceGivesBuildsTree) {
+  // The binned builder turns the boxes into its references in place; the tree must be
+  // build()'s node for node (nodes are compared in depth-first order: their indices
+  // depend on scheduling), and so for the sweep, which only reads them.
+  const std::vector<Aabb> boxes = random_soup(30000, 7).boxes();
+  for (BuildMethod m : {BuildMethod::binned, BuildMethod::sweep}) {
+    BuildOptions o;
+    o.method = m;
+    const Bvh a = Bvh::build({boxes.data(), boxes.size()}, o);
+    std::vector<PaddedBox> p = padded(boxes);
+    const Bvh b = Bvh::build_in_place(padded_view(p), o);
+    ASSERT_EQ(a.nodes().size(), b.nodes().size());
+    EXPECT_EQ(a.prim_indices(), b.prim_indices());
+    EXPECT_EQ(a.stats().sah_cost, b.stats().sah_cost);
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> stack{{0, 0}};
+    while (!stack.empty()) {
+      const auto [i, j] = stack.back();
+      stack.pop_back();
+      const BvhNode &x = a.nodes()[i], &y = b.nodes()[j];
+      ASSERT_EQ(x.count, y.count);
+      ASSERT_EQ(std::memcmp(&x.bounds, &y.bounds, sizeof(Aabb)), 0);
+      if (x.is_leaf()) {
+        ASSERT_EQ(x.first, y.first);
+      } else {
+        stack.push_back({x.first, y.first});
+        stack.push_back({x.first + 1, y.first + 1});
+      }
+    }
+  }
+}
+
+TEST(Bvh, BuildInPlaceChecksItsInput) {
+  std::vector<Aabb> boxes = random_soup(20000, 5).boxes();
+  std::vector<Aabb> packed = boxes;
+  EXPECT_THROW((void)Bvh::build_in_place({packed.data(), packed.size()}), std::invalid_argument);  // stride 24
+  // The bad box is named as it was given, though the builder has overwritten the storage.
+  boxes[13001].lo.y = std::numeric_limits<float>::quiet_NaN();
+  boxes[17777].hi.x = kInf;
+  std::string expected;
+  try {
+    (void)Bvh::build({boxes.data(), boxes.size()});
+  } catch (const std::invalid_argument& e) {
+    expected = e.what();
+  }
+  ASSERT_NE(expected.find("primitive 13001 "), std::string::npos) << expected;
+  std::vector<PaddedBox> p = padded(boxes);
+  try {
+    (void)Bvh::build_in_place(padded_view(p));
+    ADD_FAILURE() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ("Bvh::build_in_place" + expected.substr(std::string("Bvh::build").size()), std::string(e.what()));
   }
 }
 

@@ -130,6 +130,14 @@ class GFXCORE_API Bvh {
   // coordinates, valid options; throws std::invalid_argument naming the bad value.
   // Cost: binned O(N log N) with small constants; sweep O(N log N) with a sort first.
   static Bvh build(StridedView<const Aabb> prim_bounds, const BuildOptions& options = {});
+  // As build(), over boxes the caller is done with: `prim_bounds` must have a stride of
+  // kInPlaceStride bytes on a 32-byte boundary (room after each box), and the binned
+  // builder turns its storage into its working array of primitive references in place
+  // (no array of its own: 32 bytes less fresh memory per primitive), so the boxes'
+  // contents are unspecified afterwards (the sweep builder only reads them). Same tree as
+  // build() on the same boxes, same exceptions (the bad box named as it was given).
+  static constexpr std::size_t kInPlaceStride = 32;
+  static Bvh build_in_place(StridedView<Aabb> prim_bounds, const BuildOptions& options = {});
 
   // Recomputes every node's box bottom-up from new primitive boxes, keeping the tree
   // (O(N)). Valid whenever the primitive count is unchanged (throws
@@ -145,6 +153,8 @@ class GFXCORE_API Bvh {
   BvhStats stats() const;
 
  private:
+  static Bvh build_impl(StridedView<const Aabb> prim_bounds, void* in_place, const BuildOptions& options);
+
   BvhNodeVector m_nodes;
   std::vector<std::uint32_t> m_prims;
   BuildOptions m_options;

@@ -30,8 +30,13 @@ struct BuildState {
   BvhNode* nodes;                       // room for 2N - 1
   std::atomic<std::uint32_t> next_node{1};
   // build_binned checks the boxes as it copies them: the lowest index of an empty or
-  // non-finite one (nothing is built then), else N. build_sweep expects checked boxes.
+  // non-finite one (nothing is built then), else N, and that box as it was given.
+  // build_sweep expects checked boxes.
   std::size_t first_bad;
+  Aabb first_bad_box;
+  // build_binned: if set, the storage of `boxes` (stride 32, on a 32-byte boundary),
+  // which it may overwrite with its references instead of allocating them.
+  void* refs_in_place = nullptr;
 
   BuildState(const BuildOptions& o, StridedView<const Aabb> b, BvhNode* n)
       : options(o), boxes(b), nodes(n), first_bad(b.size()) {}

@@ -191,10 +191,16 @@ class BinnedBuilder {
 
   void run() {
     const std::size_t n = m_s.boxes.size();
-    m_refs.reset(new PrimRef[n]);  // default-initialised: written once below, never zeroed
-    advise_huge_pages(m_refs.get(), n * sizeof(PrimRef));
+    if (m_s.refs_in_place != nullptr) {
+      m_refs = static_cast<PrimRef*>(m_s.refs_in_place);  // each box becomes its reference
+    } else {
+      m_own_refs.reset(new PrimRef[n]);  // default-initialised: written once below, never zeroed
+      m_refs = m_own_refs.get();
+      advise_huge_pages(m_refs, n * sizeof(PrimRef));
+    }
     const RootScan root = make_refs();
     m_s.first_bad = root.first_bad;
+    m_s.first_bad_box = root.bad_box;
     if (root.first_bad < n) return;  // the caller throws
     recurse(0, 0, std::uint32_t(n), root.bounds, 1);
     m_prims.resize(n);
@@ -207,6 +213,7 @@ class BinnedBuilder {
   struct RootScan {
     Bounds bounds;
     std::size_t first_bad;  // lowest index of an empty or non-finite box, or N
+    Aabb bad_box;           // that box
   };
 
   // The references in input order, the root's bounds, and the check of every box
@@ -214,27 +221,25 @@ class BinnedBuilder {
   RootScan make_refs() {
     const std::size_t n = m_s.boxes.size();
     return tbb::parallel_reduce(
-        tbb::blocked_range<std::size_t>(0, n, 4096), RootScan{Bounds{}, n},
+        tbb::blocked_range<std::size_t>(0, n, 4096), RootScan{Bounds{}, n, Aabb{}},
         [&](const tbb::blocked_range<std::size_t>& r, RootScan scan) {
-          V4i good = V4i{-1, -1, -1, -1};
           for (std::size_t i = r.begin(); i < r.end(); ++i) {
-            const Aabb& box = m_s.boxes[i];
-            PrimRef& ref = m_refs[i];
+            const Aabb box = m_s.boxes[i];  // a copy: in place, the reference overwrites it
+            PrimRef ref;
             ref.lo = V4{box.lo.x, box.lo.y, box.lo.z, 0.0f};
             ref.hi = V4{box.hi.x, box.hi.y, box.hi.z, 0.0f};
-            good &= (ref.lo <= ref.hi) & (ref.lo - ref.lo == splat(0.0f)) & (ref.hi - ref.hi == splat(0.0f));
+            const V4i good = (ref.lo <= ref.hi) & (ref.lo - ref.lo == splat(0.0f)) & (ref.hi - ref.hi == splat(0.0f));
+            if (__builtin_expect(!(good[0] & good[1] & good[2]), 0) && i < scan.first_bad) scan.first_bad = i, scan.bad_box = box;
             const std::uint32_t id = std::uint32_t(i);
             std::memcpy(reinterpret_cast<char*>(&ref.lo) + 12, &id, sizeof id);
+            m_refs[i] = ref;
             scan.bounds.add(ref);
           }
-          if (!(good[0] & good[1] & good[2]))
-            for (std::size_t i = r.begin(); i < r.end() && i < scan.first_bad; ++i)
-              if (!is_finite(m_s.boxes[i]) || is_empty(m_s.boxes[i])) scan.first_bad = i;
           return scan;
         },
         [](RootScan a, const RootScan& b) {
           a.bounds.merge(b.bounds);
-          a.first_bad = std::min(a.first_bad, b.first_bad);
+          if (b.first_bad < a.first_bad) a.first_bad = b.first_bad, a.bad_box = b.bad_box;
           return a;
         });
   }
@@ -242,7 +247,7 @@ class BinnedBuilder {
   template <int Cap>
   void bin(std::uint32_t begin, std::uint32_t end, const BinMap& map, Bins<Cap>& bins) const {
     const int nb = m_s.options.bins;
-    const PrimRef* refs = m_refs.get() + begin;
+    const PrimRef* refs = m_refs + begin;
     const std::size_t n = end - begin;
     if (Cap == 64 && n <= kSmallNode) {  // clear only the bins used, marking them
       V4i ids[kSmallNode];
@@ -391,8 +396,8 @@ class BinnedBuilder {
   template <int Axis>
   std::uint32_t partition_on(std::uint32_t begin, std::uint32_t end, const BinMap& map, int plane, Bounds& left_out,
                              Bounds& right_out) {
-    PrimRef* l = m_refs.get() + begin;
-    PrimRef* r = m_refs.get() + end;
+    PrimRef* l = m_refs + begin;
+    PrimRef* r = m_refs + end;
     Bounds left, right;
     const float lo = map.lo[Axis], scale = map.scale[Axis], limit = float(plane);
     auto goes_left = [&](const PrimRef& p) { return (p.centroid()[Axis] - lo) * scale < limit; };
@@ -405,7 +410,7 @@ class BinnedBuilder {
       right.add(*r);
     }
     left_out = left, right_out = right;
-    return std::uint32_t(l - m_refs.get());
+    return std::uint32_t(l - m_refs);
   }
 
   Bounds scan(std::uint32_t begin, std::uint32_t end) const {
@@ -421,7 +426,7 @@ class BinnedBuilder {
     for (int a = 0; a < 3; ++a)
       if (b.chi[a] - b.clo[a] > w) w = b.chi[a] - b.clo[a], axis = a;
     const std::uint32_t mid = begin + (end - begin) / 2;
-    std::nth_element(m_refs.get() + begin, m_refs.get() + mid, m_refs.get() + end,
+    std::nth_element(m_refs + begin, m_refs + mid, m_refs + end,
                      [axis](const PrimRef& p, const PrimRef& q) {
                        const float cp = p.centroid()[axis], cq = q.centroid()[axis];
                        return cp < cq || (cp == cq && p.id() < q.id());
@@ -473,7 +478,7 @@ class BinnedBuilder {
       m_s.nodes[node] = BvhNode{box, begin, 1};
       return;
     }
-    PrimRef* p = m_refs.get() + begin;
+    PrimRef* p = m_refs + begin;
     constexpr std::uint32_t kSubsets = 1u << kExactNode;
     constexpr float kCount[kSubsets] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};  // members
     V4 sub_lo[kSubsets], sub_hi[kSubsets];
@@ -516,7 +521,8 @@ class BinnedBuilder {
 
   BuildState& m_s;
   std::vector<std::uint32_t>& m_prims;
-  std::unique_ptr<PrimRef[]> m_refs;
+  std::unique_ptr<PrimRef[]> m_own_refs;  // unless built in place
+  PrimRef* m_refs = nullptr;
 };
 
 }  // namespace

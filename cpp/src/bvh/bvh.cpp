@@ -8,6 +8,7 @@
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -50,9 +51,9 @@ std::string box_text(const Aabb& b) {
          std::to_string(b.hi.x) + ", " + std::to_string(b.hi.y) + ", " + std::to_string(b.hi.z) + ")]";
 }
 
-[[noreturn]] void throw_bad_box(StridedView<const Aabb> boxes, std::size_t bad, const char* fn) {
+[[noreturn]] void throw_bad_box(const Aabb& box, std::size_t bad, const char* fn) {
   throw std::invalid_argument(std::string(fn) + ": primitive " + std::to_string(bad) +
-                              " has an empty or non-finite box " + box_text(boxes[bad]));
+                              " has an empty or non-finite box " + box_text(box));
 }
 
 // In parallel; the first bad box (lowest index) is the one reported.
@@ -65,17 +66,30 @@ void check_boxes(StridedView<const Aabb> boxes, const char* fn) {
         return first;
       },
       [](std::size_t a, std::size_t b) { return std::min(a, b); });
-  if (bad < boxes.size()) throw_bad_box(boxes, bad, fn);
+  if (bad < boxes.size()) throw_bad_box(boxes[bad], bad, fn);
 }
 
 }  // namespace
 
 Bvh Bvh::build(StridedView<const Aabb> prim_bounds, const BuildOptions& options) {
+  return build_impl(prim_bounds, nullptr, options);
+}
+
+Bvh Bvh::build_in_place(StridedView<Aabb> prim_bounds, const BuildOptions& options) {
+  if (prim_bounds.stride_bytes() != kInPlaceStride || reinterpret_cast<std::uintptr_t>(prim_bounds.data()) % 32 != 0)
+    throw std::invalid_argument("Bvh::build_in_place: the boxes need a stride of " + std::to_string(kInPlaceStride) +
+                                " bytes on a 32-byte boundary, got a stride of " +
+                                std::to_string(prim_bounds.stride_bytes()));
+  return build_impl(prim_bounds, prim_bounds.data(), options);
+}
+
+Bvh Bvh::build_impl(StridedView<const Aabb> prim_bounds, void* in_place, const BuildOptions& options) {
+  const char* fn = in_place != nullptr ? "Bvh::build_in_place" : "Bvh::build";
   check_options(options);
   const std::size_t n = prim_bounds.size();
-  if (n == 0) throw std::invalid_argument("Bvh::build: no primitives");
-  if (n > 0x7fffffffu) throw std::invalid_argument("Bvh::build: too many primitives (" + std::to_string(n) + ")");
-  if (options.method == BuildMethod::sweep) check_boxes(prim_bounds, "Bvh::build");  // binned: as it copies them
+  if (n == 0) throw std::invalid_argument(std::string(fn) + ": no primitives");
+  if (n > 0x7fffffffu) throw std::invalid_argument(std::string(fn) + ": too many primitives (" + std::to_string(n) + ")");
+  if (options.method == BuildMethod::sweep) check_boxes(prim_bounds, fn);  // binned: as it copies them
 
   Bvh bvh;
   bvh.m_options = options;
@@ -86,9 +100,13 @@ Bvh Bvh::build(StridedView<const Aabb> prim_bounds, const BuildOptions& options)
   detail::advise_huge_pages(bvh.m_nodes.data(), (2 * n - 1) * sizeof(BvhNode));
   bvh.m_nodes.resize(2 * n - 1);
   detail::BuildState state(options, prim_bounds, bvh.m_nodes.data());
-  if (options.method == BuildMethod::sweep) detail::build_sweep(state, bvh.m_prims);
-  else detail::build_binned(state, bvh.m_prims);
-  if (state.first_bad < n) throw_bad_box(prim_bounds, state.first_bad, "Bvh::build");
+  if (options.method == BuildMethod::sweep) {
+    detail::build_sweep(state, bvh.m_prims);
+  } else {
+    state.refs_in_place = in_place;
+    detail::build_binned(state, bvh.m_prims);
+  }
+  if (state.first_bad < n) throw_bad_box(state.first_bad_box, state.first_bad, fn);
   bvh.m_nodes.resize(state.next_node.load());
   return bvh;
 }

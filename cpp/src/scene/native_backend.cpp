@@ -96,6 +96,12 @@ class NativeBackend final : public SceneBackend {
   }
 
  private:
+  struct alignas(Bvh::kInPlaceStride) PaddedBox {
+    Aabb box;
+    float room[2];
+  };
+  static_assert(sizeof(PaddedBox) == Bvh::kInPlaceStride, "Bvh::build_in_place's layout");
+
   struct Bottom {
     Bvh bvh;
     WideBvh wide;
@@ -108,17 +114,21 @@ class NativeBackend final : public SceneBackend {
     const GeometryData& geom = *m_data->geoms[g];
     Bottom& b = m_bottom[g];
     if (geom.change == Change::none && !b.bvh.empty()) return;
-    UninitArray<Aabb> boxes(geom.prim_count);  // written in parallel, not first filled with empty boxes
+    // One box per 32 bytes, written in parallel (never first filled with empty boxes):
+    // the binned builder turns them into its references in place (Bvh::build_in_place),
+    // and the collapse then keeps its spans in the same storage.
+    UninitArray<PaddedBox> boxes(geom.prim_count);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, geom.prim_count, 4096),
                       [&](const tbb::blocked_range<std::size_t>& r) {
-                        for (std::size_t p = r.begin(); p < r.end(); ++p) ::new (&boxes[p]) Aabb(geom.prim_bounds(p));
+                        for (std::size_t p = r.begin(); p < r.end(); ++p) ::new (&boxes[p]) PaddedBox{geom.prim_bounds(p), {}};
                       });
+    const StridedView<Aabb> view(&boxes[0].box, boxes.size(), sizeof(PaddedBox));
     if (geom.change == Change::refit && !b.bvh.empty()) {
-      b.bvh.refit({boxes.data(), boxes.size()});
+      b.bvh.refit(view);
       b.wide.refit(b.bvh);
     } else {
-      b.bvh = Bvh::build({boxes.data(), boxes.size()}, m_options);
-      b.wide.collapse(b.bvh, kWideLeafSize, boxes.data(), boxes.size() * sizeof(Aabb));  // the boxes are dead now
+      b.bvh = Bvh::build_in_place(view, m_options);
+      b.wide.collapse(b.bvh, kWideLeafSize, boxes.data(), boxes.size() * sizeof(PaddedBox));  // dead storage now
     }
     b.triangles.clear();
     if (geom.kind == GeomKind::mesh) copy_leaf_triangles(geom, b);
