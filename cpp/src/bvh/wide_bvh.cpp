@@ -29,35 +29,34 @@ bool WideBvh::is_wide_leaf(std::uint32_t b) const { return m_spans[b].wide_leaf;
 // The slots of the wide node standing for binary node `index`: its two children,
 // opened (the interior one of largest area first) up to kWide slots. Returns how many.
 int WideBvh::open(const BvhNodeVector& binary, std::uint32_t index, std::uint32_t (&slots)[kWide]) const {
+  if (is_wide_leaf(index)) {
+    slots[0] = index;
+    return 1;
+  }
+  // Per slot the area it is opened by, -1 for a wide leaf (never opened), computed once
+  // when it becomes a slot. Its children are fetched then too, before the loop decides
+  // whether to open it: the openings do not wait on one cache miss after another (the
+  // parallel build spreads a subtree's binary nodes over the array).
+  double area[kWide];
   int size = 0;
-  // A new slot's children are fetched at once, before the loop below decides whether to
-  // open it: the openings then do not wait on one cache miss after another (the parallel
-  // build spreads a subtree's binary nodes over the array).
-  auto fetch_children = [&](std::uint32_t b) {
+  auto add = [&](std::uint32_t b, int at) {
     const BvhNode& n = binary[b];
+    slots[at] = b;
+    area[at] = is_wide_leaf(b) ? -1.0 : half_area(n.bounds);
     if (!n.is_leaf()) __builtin_prefetch(&binary[n.first]), __builtin_prefetch(&m_spans[n.first]);
   };
-  const BvhNode& root = binary[index];
-  if (is_wide_leaf(index)) {
-    slots[size++] = index;
-  } else {
-    slots[size++] = root.first;
-    slots[size++] = root.first + 1;
-    fetch_children(root.first), fetch_children(root.first + 1);
-  }
+  const std::uint32_t first = binary[index].first;
+  add(first, size++);
+  add(first + 1, size++);
   while (size < kWide) {
     int widest = -1;
     double widest_area = -1;
-    for (int i = 0; i < size; ++i) {
-      const BvhNode& n = binary[slots[i]];
-      const double a = half_area(n.bounds);
-      if (!is_wide_leaf(slots[i]) && a > widest_area) widest = i, widest_area = a;
-    }
+    for (int i = 0; i < size; ++i)
+      if (area[i] > widest_area) widest = i, widest_area = area[i];
     if (widest < 0) break;
-    const std::uint32_t first = binary[slots[widest]].first;
-    slots[widest] = first;
-    slots[size++] = first + 1;
-    fetch_children(first), fetch_children(first + 1);
+    const std::uint32_t child = binary[slots[widest]].first;
+    add(child, widest);
+    add(child + 1, size++);
   }
   return size;
 }
@@ -163,7 +162,11 @@ void WideBvh::emit_all(const BvhNodeVector& binary) {
   plan(binary, 0, items);
   std::vector<Nodes> tasks(items.size());
   tbb::parallel_for(std::size_t(0), items.size(), [&](std::size_t k) {
-    if (items[k].task) emit(binary, items[k].binary, tasks[k]);
+    if (!items[k].task) return;
+    // About one wide node per 28 primitives on S1; a guess, the vectors grow past it.
+    const std::size_t guess = m_spans[items[k].binary].count / 16 + 1;
+    tasks[k].nodes.reserve(guess), tasks[k].source.reserve(guess * kWide);
+    emit(binary, items[k].binary, tasks[k]);
   }, tbb::simple_partitioner{});
   std::vector<std::uint32_t> offset(items.size() + 1, 0);
   for (std::size_t k = 0; k < items.size(); ++k)
