@@ -125,28 +125,30 @@ void WideBvh::collapse(const Bvh& bvh, std::uint32_t max_leaf, void* scratch, st
     own = std::make_unique<UninitArray<Span>>(binary.size());
     m_spans = own->data();
   }
-  make_spans(binary.data(), 0, max_leaf, 0);
+  if (binary[0].is_leaf()) m_spans[0] = {binary[0].first, binary[0].count, true, true};
+  else make_spans(binary.data(), 0, max_leaf, 0);
   emit_all(binary);
   m_spans = nullptr;
 }
 
-// The spans of binary node `index` and of every node below it, bottom-up by recursion
-// (children first); the top kSpanTaskDepth levels as parallel tasks.
+// The spans of binary node `index` (interior) and of every node below it, bottom-up by
+// recursion (children first; leaf children without a call, they are half the nodes);
+// the top kSpanTaskDepth levels as parallel tasks.
 void WideBvh::make_spans(const BvhNode* binary, std::uint32_t index, std::uint32_t max_leaf, int depth) {
   constexpr int kSpanTaskDepth = 6;  // 64 subtrees for the threads to share
-  const BvhNode& n = binary[index];
-  if (n.is_leaf()) {
-    m_spans[index] = {n.first, n.count, true, true};
-    return;
-  }
+  const std::uint32_t first = binary[index].first;
+  auto child = [&](std::uint32_t c) {
+    const BvhNode& n = binary[c];
+    if (n.is_leaf()) m_spans[c] = {n.first, n.count, true, true};
+    else make_spans(binary, c, max_leaf, depth + 1);
+  };
   if (depth < kSpanTaskDepth) {
-    tbb::parallel_invoke([&] { make_spans(binary, n.first, max_leaf, depth + 1); },
-                         [&] { make_spans(binary, n.first + 1, max_leaf, depth + 1); });
+    tbb::parallel_invoke([&] { child(first); }, [&] { child(first + 1); });
   } else {
-    make_spans(binary, n.first, max_leaf, depth + 1);
-    make_spans(binary, n.first + 1, max_leaf, depth + 1);
+    child(first);
+    child(first + 1);
   }
-  const Span l = m_spans[n.first], r = m_spans[n.first + 1];
+  const Span l = m_spans[first], r = m_spans[first + 1];
   const bool adjacent = l.first + l.count == r.first || r.first + r.count == l.first;
   const bool contiguous = l.contiguous && r.contiguous && adjacent;
   const std::uint32_t count = l.count + r.count;
