@@ -13,6 +13,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -42,6 +43,18 @@ Aabb transform_box(const Aabb& b, const Mat4& m) {
     get(out.hi, r) = std::nextafter(static_cast<float>(hi[r]), kInf);
   }
   return out;
+}
+
+// GeometryData::prim_bounds of a triangle, inline for the loop over a mesh: the same
+// std::min / std::max in the same order from the empty box, so the same box bit for bit.
+inline Aabb triangle_box(const GeometryData& geom, std::size_t prim) {
+  const float* a = geom.triangle_vertex(prim, 0);
+  const float* b = geom.triangle_vertex(prim, 1);
+  const float* c = geom.triangle_vertex(prim, 2);
+  Aabb box;
+  box.lo = {std::min(std::min(a[0], b[0]), c[0]), std::min(std::min(a[1], b[1]), c[1]), std::min(std::min(a[2], b[2]), c[2])};
+  box.hi = {std::max(std::max(a[0], b[0]), c[0]), std::max(std::max(a[1], b[1]), c[1]), std::max(std::max(a[2], b[2]), c[2])};
+  return box;
 }
 
 class NativeBackend final : public SceneBackend {
@@ -120,7 +133,10 @@ class NativeBackend final : public SceneBackend {
     UninitArray<PaddedBox> boxes(geom.prim_count);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, geom.prim_count, 4096),
                       [&](const tbb::blocked_range<std::size_t>& r) {
-                        for (std::size_t p = r.begin(); p < r.end(); ++p) ::new (&boxes[p]) PaddedBox{geom.prim_bounds(p), {}};
+                        if (geom.kind == GeomKind::mesh)
+                          for (std::size_t p = r.begin(); p < r.end(); ++p) ::new (&boxes[p]) PaddedBox{triangle_box(geom, p), {}};
+                        else
+                          for (std::size_t p = r.begin(); p < r.end(); ++p) ::new (&boxes[p]) PaddedBox{geom.prim_bounds(p), {}};
                       });
     const StridedView<Aabb> view(&boxes[0].box, boxes.size(), sizeof(PaddedBox));
     if (geom.change == Change::refit && !b.bvh.empty()) {
