@@ -29,6 +29,7 @@
 #include <cstring>
 #include <limits>
 #include <memory>
+#include <new>
 #include <vector>
 
 namespace gfxcore::detail {
@@ -224,7 +225,8 @@ class BinnedBuilder {
         tbb::blocked_range<std::size_t>(0, n, 4096), RootScan{Bounds{}, n, Aabb{}},
         [&](const tbb::blocked_range<std::size_t>& r, RootScan scan) {
           for (std::size_t i = r.begin(); i < r.end(); ++i) {
-            const Aabb box = m_s.boxes[i];  // a copy: in place, the reference overwrites it
+            Aabb box;  // a copy (bytes: it may alias the reference written below, in place)
+            std::memcpy(&box, &m_s.boxes[i], sizeof box);
             PrimRef ref;
             ref.lo = V4{box.lo.x, box.lo.y, box.lo.z, 0.0f};
             ref.hi = V4{box.hi.x, box.hi.y, box.hi.z, 0.0f};
@@ -232,7 +234,7 @@ class BinnedBuilder {
             if (__builtin_expect(!(good[0] & good[1] & good[2]), 0) && i < scan.first_bad) scan.first_bad = i, scan.bad_box = box;
             const std::uint32_t id = std::uint32_t(i);
             std::memcpy(reinterpret_cast<char*>(&ref.lo) + 12, &id, sizeof id);
-            m_refs[i] = ref;
+            ::new (&m_refs[i]) PrimRef(ref);  // in place: ends the caller's box there
             scan.bounds.add(ref);
           }
           return scan;

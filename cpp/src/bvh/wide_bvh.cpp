@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <new>
 #include <utility>
 
 namespace gfxcore::detail {
@@ -120,12 +121,12 @@ void WideBvh::collapse(const Bvh& bvh, std::uint32_t max_leaf, void* scratch, st
   const bool fits = scratch_bytes >= binary.size() * sizeof(Span) &&
                     reinterpret_cast<std::uintptr_t>(scratch) % alignof(Span) == 0;
   if (fits) {
-    m_spans = static_cast<Span*>(scratch);
+    m_spans = static_cast<Span*>(scratch);  // each span made there with placement new
   } else {
     own = std::make_unique<UninitArray<Span>>(binary.size());
     m_spans = own->data();
   }
-  if (binary[0].is_leaf()) m_spans[0] = {binary[0].first, binary[0].count, true, true};
+  if (binary[0].is_leaf()) ::new (&m_spans[0]) Span{binary[0].first, binary[0].count, true, true};
   else make_spans(binary.data(), 0, max_leaf, 0);
   emit_all(binary);
   m_spans = nullptr;
@@ -139,7 +140,7 @@ void WideBvh::make_spans(const BvhNode* binary, std::uint32_t index, std::uint32
   const std::uint32_t first = binary[index].first;
   auto child = [&](std::uint32_t c) {
     const BvhNode& n = binary[c];
-    if (n.is_leaf()) m_spans[c] = {n.first, n.count, true, true};
+    if (n.is_leaf()) ::new (&m_spans[c]) Span{n.first, n.count, true, true};
     else make_spans(binary, c, max_leaf, depth + 1);
   };
   if (depth < kSpanTaskDepth) {
@@ -152,7 +153,7 @@ void WideBvh::make_spans(const BvhNode* binary, std::uint32_t index, std::uint32
   const bool adjacent = l.first + l.count == r.first || r.first + r.count == l.first;
   const bool contiguous = l.contiguous && r.contiguous && adjacent;
   const std::uint32_t count = l.count + r.count;
-  m_spans[index] = {std::min(l.first, r.first), count, contiguous, contiguous && count <= max_leaf};
+  ::new (&m_spans[index]) Span{std::min(l.first, r.first), count, contiguous, contiguous && count <= max_leaf};
 }
 
 // The top items one after another, then the tasks in parallel, each into its own
