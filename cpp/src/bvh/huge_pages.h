@@ -84,10 +84,21 @@ class UninitArray {
   static_assert(std::is_trivially_destructible_v<T>, "elements are never destroyed");
 
  public:
+  UninitArray() = default;
   explicit UninitArray(std::size_t n) : m_data(HugePageAllocator<T>().allocate(n)), m_size(n) {}
-  ~UninitArray() { HugePageAllocator<T>().deallocate(m_data, m_size); }
+  ~UninitArray() { reset(); }
+  UninitArray(UninitArray&& o) noexcept : m_data(o.m_data), m_size(o.m_size) { o.m_data = nullptr, o.m_size = 0; }
+  UninitArray& operator=(UninitArray&& o) noexcept {
+    if (this != &o) reset(), std::swap(m_data, o.m_data), std::swap(m_size, o.m_size);
+    return *this;
+  }
   UninitArray(const UninitArray&) = delete;
   UninitArray& operator=(const UninitArray&) = delete;
+  void reset() {
+    if (m_data != nullptr) HugePageAllocator<T>().deallocate(m_data, m_size);
+    m_data = nullptr, m_size = 0;
+  }
+  bool empty() const { return m_size == 0; }
 
   T* data() { return m_data; }
   const T* data() const { return m_data; }
@@ -96,8 +107,8 @@ class UninitArray {
   const T& operator[](std::size_t i) const { return m_data[i]; }
 
  private:
-  T* m_data;
-  std::size_t m_size;
+  T* m_data = nullptr;
+  std::size_t m_size = 0;
 };
 
 }  // namespace gfxcore::detail

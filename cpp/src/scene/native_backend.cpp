@@ -118,7 +118,7 @@ class NativeBackend final : public SceneBackend {
   struct Bottom {
     Bvh bvh;
     WideBvh wide;
-    std::vector<float, HugePageAllocator<float>> triangles;  // meshes: kLeafWords per leaf position (TraceGeometry)
+    UninitArray<float> triangles;  // meshes: kLeafWords per leaf position (TraceGeometry)
   };
 
   // The binary tree is built (or refit) first; the wide tree is collapsed from it (or
@@ -127,45 +127,51 @@ class NativeBackend final : public SceneBackend {
     const GeometryData& geom = *m_data->geoms[g];
     Bottom& b = m_bottom[g];
     if (geom.change == Change::none && !b.bvh.empty()) return;
-    // One box per 32 bytes, written in parallel (never first filled with empty boxes):
-    // the binned builder turns them into its references in place (Bvh::build_in_place),
-    // and the collapse then keeps its spans in the same storage.
-    UninitArray<PaddedBox> boxes(geom.prim_count);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, geom.prim_count, 4096),
-                      [&](const tbb::blocked_range<std::size_t>& r) {
-                        if (geom.kind == GeomKind::mesh)
-                          for (std::size_t p = r.begin(); p < r.end(); ++p) ::new (&boxes[p]) PaddedBox{triangle_box(geom, p), {}};
-                        else
-                          for (std::size_t p = r.begin(); p < r.end(); ++p) ::new (&boxes[p]) PaddedBox{geom.prim_bounds(p), {}};
-                      });
-    const StridedView<Aabb> view(&boxes[0].box, boxes.size(), sizeof(PaddedBox));
+    // One allocation serves the whole update: the boxes, one per 32 bytes, written in
+    // parallel (never first filled with empty boxes); in place, the binned builder's
+    // references (Bvh::build_in_place); then the collapse's spans; and last a mesh's leaf
+    // triangles (kLeafWords floats per primitive, more than a box's 32 bytes), which the
+    // geometry keeps: one fresh array per update instead of one per stage.
+    static_assert(kLeafWords * sizeof(float) >= sizeof(PaddedBox), "the triangles reuse the boxes' storage");
+    const std::size_t n = geom.prim_count;
+    const bool mesh = geom.kind == GeomKind::mesh;
+    UninitArray<float> storage((mesh ? kLeafWords : sizeof(PaddedBox) / sizeof(float)) * n);
+    PaddedBox* const boxes = reinterpret_cast<PaddedBox*>(storage.data());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+      if (mesh)
+        for (std::size_t p = r.begin(); p < r.end(); ++p) ::new (&boxes[p]) PaddedBox{triangle_box(geom, p), {}};
+      else
+        for (std::size_t p = r.begin(); p < r.end(); ++p) ::new (&boxes[p]) PaddedBox{geom.prim_bounds(p), {}};
+    });
+    const StridedView<Aabb> view(&boxes[0].box, n, sizeof(PaddedBox));
     if (geom.change == Change::refit && !b.bvh.empty()) {
       b.bvh.refit(view);
       b.wide.refit(b.bvh);
     } else {
       b.bvh = Bvh::build_in_place(view, m_options);
-      b.wide.collapse(b.bvh, kWideLeafSize, boxes.data(), boxes.size() * sizeof(PaddedBox));  // dead storage now
+      b.wide.collapse(b.bvh, kWideLeafSize, storage.data(), n * sizeof(PaddedBox));  // the references are dead now
     }
-    b.triangles.clear();
-    if (geom.kind == GeomKind::mesh) copy_leaf_triangles(geom, b);
+    b.triangles.reset();
+    if (!mesh) return;
+    copy_leaf_triangles(geom, b, storage.data());  // the spans are dead now
+    b.triangles = std::move(storage);
   }
 
-  // Each wide leaf's triangles as runs of `count` words (TraceGeometry::triangles), in
-  // parallel over the wide nodes (each leaf position belongs to one slot).
-  static void copy_leaf_triangles(const GeometryData& geom, Bottom& b) {
-    const std::vector<std::uint32_t>& order = b.bvh.prim_indices();
-    b.triangles.resize(kLeafWords * order.size());
+  // Each wide leaf's triangles as runs of `count` words (TraceGeometry::triangles) into
+  // `out` (kLeafWords per primitive), in parallel over the wide nodes (each leaf position
+  // belongs to one slot).
+  static void copy_leaf_triangles(const GeometryData& geom, const Bottom& b, float* out) {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, b.wide.node_count(), 256),
                       [&](const tbb::blocked_range<std::size_t>& r) {
-                        for (std::size_t w = r.begin(); w < r.end(); ++w) copy_node_triangles(geom, b, w);
+                        for (std::size_t w = r.begin(); w < r.end(); ++w) copy_node_triangles(geom, b, w, out);
                       });
   }
-  static void copy_node_triangles(const GeometryData& geom, Bottom& b, std::size_t w) {
+  static void copy_node_triangles(const GeometryData& geom, const Bottom& b, std::size_t w, float* base) {
     const std::vector<std::uint32_t>& order = b.bvh.prim_indices();
     const WideNode& n = b.wide.nodes()[w];
     for (int i = 0; i < kWide; ++i) {
       if (n.count[i] == 0) continue;
-      float* out = b.triangles.data() + kLeafWords * std::size_t(n.child[i]);
+      float* out = base + kLeafWords * std::size_t(n.child[i]);
       for (std::uint32_t j = 0; j < n.count[i]; ++j) {
         const std::uint32_t prim = order[n.child[i] + j];
         for (int c = 0; c < 9; ++c) out[std::size_t(c) * n.count[i] + j] = geom.triangle_vertex(prim, c / 3)[c % 3];
