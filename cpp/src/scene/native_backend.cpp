@@ -13,9 +13,11 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <new>
 #include <vector>
 
 namespace gfxcore::detail {
@@ -41,6 +43,18 @@ Aabb transform_box(const Aabb& b, const Mat4& m) {
     get(out.hi, r) = std::nextafter(static_cast<float>(hi[r]), kInf);
   }
   return out;
+}
+
+// GeometryData::prim_bounds of a triangle, inline for the loop over a mesh: the same
+// std::min / std::max in the same order from the empty box, so the same box bit for bit.
+inline Aabb triangle_box(const GeometryData& geom, std::size_t prim) {
+  const float* a = geom.triangle_vertex(prim, 0);
+  const float* b = geom.triangle_vertex(prim, 1);
+  const float* c = geom.triangle_vertex(prim, 2);
+  Aabb box;
+  box.lo = {std::min(std::min(a[0], b[0]), c[0]), std::min(std::min(a[1], b[1]), c[1]), std::min(std::min(a[2], b[2]), c[2])};
+  box.hi = {std::max(std::max(a[0], b[0]), c[0]), std::max(std::max(a[1], b[1]), c[1]), std::max(std::max(a[2], b[2]), c[2])};
+  return box;
 }
 
 class NativeBackend final : public SceneBackend {
@@ -95,10 +109,16 @@ class NativeBackend final : public SceneBackend {
   }
 
  private:
+  struct alignas(Bvh::kInPlaceStride) PaddedBox {
+    Aabb box;
+    float room[2];
+  };
+  static_assert(sizeof(PaddedBox) == Bvh::kInPlaceStride, "Bvh::build_in_place's layout");
+
   struct Bottom {
     Bvh bvh;
     WideBvh wide;
-    std::vector<float, HugePageAllocator<float>> triangles;  // meshes: kLeafWords per leaf position (TraceGeometry)
+    UninitArray<float> triangles;  // meshes: kLeafWords per leaf position (TraceGeometry)
   };
 
   // The binary tree is built (or refit) first; the wide tree is collapsed from it (or
@@ -107,38 +127,51 @@ class NativeBackend final : public SceneBackend {
     const GeometryData& geom = *m_data->geoms[g];
     Bottom& b = m_bottom[g];
     if (geom.change == Change::none && !b.bvh.empty()) return;
-    std::vector<Aabb> boxes(geom.prim_count);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, geom.prim_count, 4096),
-                      [&](const tbb::blocked_range<std::size_t>& r) {
-                        for (std::size_t p = r.begin(); p < r.end(); ++p) boxes[p] = geom.prim_bounds(p);
-                      });
+    // One allocation serves the whole update: the boxes, one per 32 bytes, written in
+    // parallel (never first filled with empty boxes); in place, the binned builder's
+    // references (Bvh::build_in_place); then the collapse's spans; and last a mesh's leaf
+    // triangles (kLeafWords floats per primitive, more than a box's 32 bytes), which the
+    // geometry keeps: one fresh array per update instead of one per stage.
+    static_assert(kLeafWords * sizeof(float) >= sizeof(PaddedBox), "the triangles reuse the boxes' storage");
+    const std::size_t n = geom.prim_count;
+    const bool mesh = geom.kind == GeomKind::mesh;
+    UninitArray<float> storage((mesh ? kLeafWords : sizeof(PaddedBox) / sizeof(float)) * n);
+    PaddedBox* const boxes = reinterpret_cast<PaddedBox*>(storage.data());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+      if (mesh)
+        for (std::size_t p = r.begin(); p < r.end(); ++p) ::new (&boxes[p]) PaddedBox{triangle_box(geom, p), {}};
+      else
+        for (std::size_t p = r.begin(); p < r.end(); ++p) ::new (&boxes[p]) PaddedBox{geom.prim_bounds(p), {}};
+    });
+    const StridedView<Aabb> view(&boxes[0].box, n, sizeof(PaddedBox));
     if (geom.change == Change::refit && !b.bvh.empty()) {
-      b.bvh.refit({boxes.data(), boxes.size()});
+      b.bvh.refit(view);
       b.wide.refit(b.bvh);
     } else {
-      b.bvh = Bvh::build({boxes.data(), boxes.size()}, m_options);
-      b.wide.collapse(b.bvh);
+      b.bvh = Bvh::build_in_place(view, m_options);
+      b.wide.collapse(b.bvh, kWideLeafSize, storage.data(), n * sizeof(PaddedBox));  // the references are dead now
     }
-    b.triangles.clear();
-    if (geom.kind == GeomKind::mesh) copy_leaf_triangles(geom, b);
+    b.triangles.reset();
+    if (!mesh) return;
+    copy_leaf_triangles(geom, b, storage.data());  // the spans are dead now
+    b.triangles = std::move(storage);
   }
 
-  // Each wide leaf's triangles as runs of `count` words (TraceGeometry::triangles), in
-  // parallel over the wide nodes (each leaf position belongs to one slot).
-  static void copy_leaf_triangles(const GeometryData& geom, Bottom& b) {
-    const std::vector<std::uint32_t>& order = b.bvh.prim_indices();
-    b.triangles.resize(kLeafWords * order.size());
+  // Each wide leaf's triangles as runs of `count` words (TraceGeometry::triangles) into
+  // `out` (kLeafWords per primitive), in parallel over the wide nodes (each leaf position
+  // belongs to one slot).
+  static void copy_leaf_triangles(const GeometryData& geom, const Bottom& b, float* out) {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, b.wide.node_count(), 256),
                       [&](const tbb::blocked_range<std::size_t>& r) {
-                        for (std::size_t w = r.begin(); w < r.end(); ++w) copy_node_triangles(geom, b, w);
+                        for (std::size_t w = r.begin(); w < r.end(); ++w) copy_node_triangles(geom, b, w, out);
                       });
   }
-  static void copy_node_triangles(const GeometryData& geom, Bottom& b, std::size_t w) {
+  static void copy_node_triangles(const GeometryData& geom, const Bottom& b, std::size_t w, float* base) {
     const std::vector<std::uint32_t>& order = b.bvh.prim_indices();
     const WideNode& n = b.wide.nodes()[w];
     for (int i = 0; i < kWide; ++i) {
       if (n.count[i] == 0) continue;
-      float* out = b.triangles.data() + kLeafWords * std::size_t(n.child[i]);
+      float* out = base + kLeafWords * std::size_t(n.child[i]);
       for (std::uint32_t j = 0; j < n.count[i]; ++j) {
         const std::uint32_t prim = order[n.child[i] + j];
         for (int c = 0; c < 9; ++c) out[std::size_t(c) * n.count[i] + j] = geom.triangle_vertex(prim, c / 3)[c % 3];
