@@ -1,0 +1,170 @@
+// The rasterizer's input checks: bad sizes, non-finite positions and attributes, indices
+// out of range, in every SIMD lane and tail, and that a rejected draw changes nothing.
+#include <gfxcore/cpu.h>
+#include <gfxcore/raster.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+using namespace gfxcore;
+
+TEST(RasterApi, BadInput) {
+  EXPECT_THROW(Rasterizer(0, 10), std::invalid_argument);
+  EXPECT_THROW(Rasterizer(10, kMaxFramebufferSize + 1), std::invalid_argument);
+  Rasterizer r(8, 8, 1);
+  std::vector<ClipPoint> pts = {{0, 0, 0, 1}, {1, 0, 0, 1}, {0, 1, 0, 1}};
+  Triangle t{{0, 1, 3}};
+  DrawCall c;
+  c.clip_positions = {pts.data(), 3};
+  c.triangles = {&t, 1};
+  EXPECT_THROW(r.draw(c), std::out_of_range);
+  t = {{0, 1, 2}};
+  pts[1].x = NAN;
+  EXPECT_THROW(r.draw(c), std::invalid_argument);
+  Point3f p3[3] = {};
+  DrawCall d;
+  d.positions = {p3, 3};
+  d.triangles = {&t, 1};
+  EXPECT_THROW(r.draw(d), std::invalid_argument);  // object space without an mvp
+  EXPECT_EQ(r.draw_count(), 0);
+}
+
+// Attributes are checked in the channels the draw names, not in the rest of a row's
+// stride: padding may hold anything. A non-finite named channel rejects the draw.
+TEST(RasterApi, StridedAttributesAreCheckedInTheirChannelsOnly) {
+  Rasterizer r(8, 8, 2);
+  const std::vector<ClipPoint> pts = {{-1, -1, 0, 1}, {3, -1, 0, 1}, {-1, 3, 0, 1}};
+  const Triangle t{{0, 1, 2}};
+  // Two channels per vertex, three floats apart; the third is padding.
+  std::vector<float> attr = {1, 2, NAN, 3, 4, INFINITY, 5, 6, NAN};
+  DrawCall c;
+  c.clip_positions = {pts.data(), 3};
+  c.triangles = {&t, 1};
+  c.attributes = attr.data();
+  c.attribute_count = 2;
+  c.attribute_stride = 3;
+  c.cull = CullMode::none;
+  ASSERT_NO_THROW(r.draw(c));
+  const std::shared_ptr<const float[]> a = r.attributes();
+  const float b1 = r.barycentrics()[0], b2 = r.barycentrics()[1], b0 = 1.0f - b1 - b2;
+  EXPECT_EQ(a[0], b0 * 1 + b1 * 3 + b2 * 5);
+  EXPECT_EQ(a[1], b0 * 2 + b1 * 4 + b2 * 6);
+  attr[7] = NAN;  // vertex 2, channel 1
+  try {
+    r.draw(c);
+    ADD_FAILURE() << "a NaN attribute was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("attribute 1 of vertex 2"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(r.draw_count(), 1);
+}
+
+// The vertex stage checks the positions' finiteness (in 8-lane steps and a scalar tail):
+// a NaN or an infinity anywhere, in either input form and either ISA, rejects the draw,
+// names the first bad vertex, and leaves the rasterizer as it was. Padding between
+// strided positions is not checked.
+TEST(RasterApi, NonFinitePositionsAreFoundInEveryLane) {
+  const Isa isas[] = {Isa::scalar, Isa::avx2};
+  for (Isa isa : isas) {
+    if (supported_isa() < isa) continue;
+    set_max_isa(isa);
+    const std::size_t n = 29;  // three 8-lane steps and a tail of five
+    std::vector<Triangle> tris;
+    for (std::uint32_t i = 0; i + 2 < n; i += 3) tris.push_back({{i, i + 1, i + 2}});
+    Mat4 identity = Mat4::identity();
+    for (std::size_t bad : {std::size_t(0), std::size_t(7), std::size_t(13), std::size_t(24), n - 1})
+      for (int component = 0; component < 4; ++component)
+        for (float value : {NAN, INFINITY, -INFINITY}) {
+          Rasterizer r(16, 16, 1);
+          // Object space with one padding float per point (which may hold anything), or clip space.
+          std::vector<float> object(4 * n, 0.25f);
+          std::vector<ClipPoint> clip(n, ClipPoint{0.25f, 0.25f, 0.25f, 1.0f});
+          for (std::size_t i = 0; i < n; ++i) object[4 * i + 3] = NAN;
+          DrawCall c;
+          c.triangles = {tris.data(), tris.size()};
+          c.cull = CullMode::none;
+          if (component < 3) {
+            object[4 * bad + std::size_t(component)] = value;
+            c.positions = {reinterpret_cast<const Point3f*>(object.data()), n, 4 * sizeof(float)};
+            c.mvp = &identity;
+          } else {
+            clip[bad].w = value;
+            c.clip_positions = {clip.data(), n};
+          }
+          try {
+            r.draw(c);
+            ADD_FAILURE() << "a non-finite position was accepted (vertex " << bad << ", component " << component << ")";
+          } catch (const std::invalid_argument& e) {
+            EXPECT_NE(std::string(e.what()).find("vertex " + std::to_string(bad) + " is not finite"), std::string::npos)
+                << e.what();
+          }
+          EXPECT_EQ(r.draw_count(), 0);
+          EXPECT_EQ(r.triangle_id()[0], -1);
+          // The same draw without the bad value passes, with the padding still NaN.
+          if (component < 3) object[4 * bad + std::size_t(component)] = 0.25f;
+          else clip[bad].w = 1.0f;
+          EXPECT_NO_THROW(r.draw(c));
+          EXPECT_EQ(r.draw_count(), 1);
+        }
+  }
+  set_max_isa(Isa::avx2);
+}
+
+// Setup's cull pass checks the indices (in 8-lane groups and a scalar tail): an index
+// equal to the vertex count, or one past 2^31 (negative as int32), in any lane, of a
+// triangle that would be drawn, culled or clipped, rejects the draw with
+// std::out_of_range naming the first bad triangle, and leaves the rasterizer as it was.
+TEST(RasterApi, OutOfRangeIndicesAreFoundInEveryLane) {
+  const Isa isas[] = {Isa::scalar, Isa::avx2};
+  for (Isa isa : isas) {
+    if (supported_isa() < isa) continue;
+    set_max_isa(isa);
+    const std::uint32_t n = 30;
+    std::vector<ClipPoint> pts;
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const float x = -0.9f + 0.06f * float(i);
+      // Vertex 27 lies beyond the near plane, so triangles 9 and 19 need the clipper.
+      pts.push_back({x, (i % 3 == 1) ? 0.5f : -0.5f, i == 27 ? -2.0f : 0.25f, 1.0f});
+    }
+    std::vector<Triangle> tris;
+    for (std::uint32_t t = 0; t < 21; ++t) tris.push_back({{(3 * t) % n, (3 * t + 1) % n, (3 * t + 2) % n}});
+    for (std::size_t bad : {std::size_t(0), std::size_t(5), std::size_t(7), std::size_t(9), std::size_t(13), std::size_t(20)})
+      for (std::uint32_t value : {n, n + 1000, 0x80000000u, 0xffffffffu})
+        for (int corner = 0; corner < 3; ++corner)
+          for (CullMode cull : {CullMode::none, CullMode::back}) {
+            Rasterizer r(16, 16, 2);
+            std::vector<Triangle> t = tris;
+            t[bad].v[corner] = value;
+            DrawCall c;
+            c.clip_positions = {pts.data(), pts.size()};
+            c.triangles = {t.data(), t.size()};
+            c.cull = cull;
+            try {
+              r.draw(c);
+              ADD_FAILURE() << "index " << value << " of triangle " << bad << " was accepted";
+            } catch (const std::out_of_range& e) {
+              EXPECT_NE(std::string(e.what()).find("triangle " + std::to_string(bad) + " has vertex index"),
+                        std::string::npos)
+                  << e.what();
+            }
+            EXPECT_EQ(r.draw_count(), 0);
+            EXPECT_EQ(r.triangle_id()[0], -1);
+          }
+    // And the same draw with valid indices draws.
+    Rasterizer r(16, 16, 2);
+    DrawCall c;
+    c.clip_positions = {pts.data(), pts.size()};
+    c.triangles = {tris.data(), tris.size()};
+    c.cull = CullMode::none;
+    const DrawStats st = r.draw(c);
+    EXPECT_EQ(st.triangles_clipped, 2u);
+    EXPECT_GT(st.fragments, 0u);
+  }
+  set_max_isa(Isa::avx2);
+}
