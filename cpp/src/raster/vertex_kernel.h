@@ -59,7 +59,9 @@ inline void transform_lanes(const detail::ScreenTransform& st, const std::byte* 
   const vf safe_w = simd::select(inside, Wc, vf::broadcast(1.0f));
   const vi sx = simd::select(inside, simd::round_to_int(X / safe_w * unit), vi::broadcast(0));
   const vi sy = simd::select(inside, simd::round_to_int(Y / safe_w * unit), vi::broadcast(0));
-  const vi x_code = sx * vi::broadcast(256) + code;  // (raster::VertexSnap)
+  // (raster::VertexSnap; the shift wraps, for the garbage of a non-finite vertex, which
+  // the draw then rejects.)
+  const vi x_code = simd::shift_left<8>(sx) | code;
   simd::store_pairs(reinterpret_cast<float*>(snap_out), simd::as_float(x_code), simd::as_float(sy));
 }
 

@@ -71,6 +71,11 @@ inline vint<1> max(vint<1> a, vint<1> b) { return {a.v > b.v ? a.v : b.v}; }
 // Arithmetic shift right: floor division by 2^k.
 template <int k>
 inline vint<1> shift_right(vint<1> a) { return {a.v >> k}; }
+// Shift left, bits shifted out dropped (two's complement wrap, as the vector lanes do).
+template <int k>
+inline vint<1> shift_left(vint<1> a) {
+  return {static_cast<std::int32_t>(static_cast<std::uint32_t>(a.v) << k)};
+}
 // base[kStride * idx] per lane, idx read as unsigned (in every width the caller keeps
 // kStride * idx below 2^31: the AVX2 gather's offsets are signed 32-bit).
 template <int kStride>
@@ -298,6 +303,8 @@ inline vint<8> min(vint<8> a, vint<8> b) { return {_mm256_min_epi32(a.v, b.v)}; 
 inline vint<8> max(vint<8> a, vint<8> b) { return {_mm256_max_epi32(a.v, b.v)}; }
 template <int k>
 inline vint<8> shift_right(vint<8> a) { return {_mm256_srai_epi32(a.v, k)}; }
+template <int k>
+inline vint<8> shift_left(vint<8> a) { return {_mm256_slli_epi32(a.v, k)}; }
 template <int kStride>
 inline vint<8> gather(const std::int32_t* base, vint<8> idx) {
   static_assert(kStride == 1 || kStride == 2 || kStride == 4 || kStride == 8);
