@@ -343,6 +343,27 @@ void packet_to_object(const detail::Affine& a, const Packet<W>& world, simd::vfl
   lanes &= ~simd::bits((d[0] == zero) & (d[1] == zero) & (d[2] == zero));
 }
 
+// W rays (8 floats each: o, d, tnear, tfar) transposed into lanes, in two halves.
+template <int W>
+inline void load_rays(const detail::Ray* rays, simd::vfloat<W> o[3], simd::vfloat<W> d[3], simd::vfloat<W>& tnear,
+                      simd::vfloat<W>& tfar) {
+  static_assert(sizeof(detail::Ray) == 8 * sizeof(float), "Ray is o[3], d[3], tnear, tfar");
+  const std::byte* in = reinterpret_cast<const std::byte*>(rays);
+  simd::load4(in, sizeof(detail::Ray), o[0], o[1], o[2], d[0]);
+  simd::load4(in + 4 * sizeof(float), sizeof(detail::Ray), d[1], d[2], tnear, tfar);
+}
+
+// The lanes whose direction d lies in detail::coherent_packet's cone around d0 (within
+// acos(kCoherentCos)), computed with its float operations.
+template <int W>
+inline simd::vmask<W> in_cone(const simd::vfloat<W> d[3], const float d0[3]) {
+  using vf = simd::vfloat<W>;
+  const float len0 = d0[0] * d0[0] + d0[1] * d0[1] + d0[2] * d0[2];
+  const vf dot = d[0] * vf::broadcast(d0[0]) + d[1] * vf::broadcast(d0[1]) + d[2] * vf::broadcast(d0[2]);
+  const vf len = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+  return dot * dot >= vf::broadcast(detail::kCoherentCos * detail::kCoherentCos * len0) * len;
+}
+
 // W prepared rays as one packet through the top level and the geometries' bottom
 // levels; `hits` come in as misses. Closest hits into hits, or any hit into occluded
 // (AnyHit; hits then holds the hits found). False, with nothing written, when the world rays do not form a packet
@@ -354,25 +375,15 @@ bool trace_packet(const detail::TraceScene& s, const detail::Ray* rays, detail::
   // Random directions mostly differ in some sign already between the first and last ray.
   for (int k = 0; k < 3; ++k)
     if (__builtin_signbit(rays[0].d[k]) != __builtin_signbit(rays[W - 1].d[k])) return false;
-  // The W rays (8 floats each: o, d, tnear, tfar) transposed into lanes, in two halves.
-  static_assert(sizeof(detail::Ray) == 8 * sizeof(float), "Ray is o[3], d[3], tnear, tfar");
-  const std::byte* in = reinterpret_cast<const std::byte*>(rays);
   vf o[3], d[3], tnear, tfar;
-  simd::load4(in, sizeof(detail::Ray), o[0], o[1], o[2], d[0]);
-  simd::load4(in + 4 * sizeof(float), sizeof(detail::Ray), d[1], d[2], tnear, tfar);
+  load_rays<W>(rays, o, d, tnear, tfar);
   PacketState<W> st;
   simd::store(st.tnear, tnear), simd::store(st.tfar, tfar);
   for (int i = 0; i < W; ++i) st.cull[i] = cull_far(st.tfar[i]);
   st.best = hits;
   st.live = kAll;
-  // detail::coherent_packet's cone (each direction within acos(kCoherentCos) of the first),
-  // lane by lane with its float operations; its sign and dominant-axis tests are make_packet's.
-  const float* d0 = rays[0].d;
-  const float len0 = d0[0] * d0[0] + d0[1] * d0[1] + d0[2] * d0[2];
-  const vf dot = d[0] * vf::broadcast(d0[0]) + d[1] * vf::broadcast(d0[1]) + d[2] * vf::broadcast(d0[2]);
-  const vf len = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-  const vf bound = vf::broadcast(detail::kCoherentCos * detail::kCoherentCos * len0) * len;
-  if (simd::bits(dot * dot >= bound) != kAll) return false;
+  // detail::coherent_packet's cone; its sign and dominant-axis tests are make_packet's.
+  if (simd::bits(in_cone<W>(d, rays[0].d)) != kAll) return false;
   Packet<W> world;
   if (!make_packet<W>(o, d, kAll, world)) return false;
   auto instances = [&](std::uint32_t first, std::uint32_t count, unsigned mask) {
@@ -410,10 +421,8 @@ bool coherent_groups(const detail::Ray* rays, std::size_t n) {
   std::size_t i = 0;
   for (; i + W <= n; i += W) {
     const detail::Ray* g = rays + i;
-    const std::byte* in = reinterpret_cast<const std::byte*>(g);
     vf o[3], d[3], tnear, tfar;
-    simd::load4(in, sizeof(detail::Ray), o[0], o[1], o[2], d[0]);
-    simd::load4(in + 4 * sizeof(float), sizeof(detail::Ray), d[1], d[2], tnear, tfar);
+    load_rays<W>(g, o, d, tnear, tfar);
     const float* d0 = g[0].d;
     // Signs: each component's sign bits all equal to the first ray's.
     for (int k = 0; k < 3; ++k) {
@@ -430,12 +439,7 @@ bool coherent_groups(const detail::Ray* rays, std::size_t n) {
     const int axis0 = bx > by ? (bx > bz ? 0 : 2) : (by > bz ? 1 : 2);
     const vm one_axis = axis == vi::broadcast(axis0);
     // The cone (lanes 1 .. 7; coherent_packet does not test the first ray against itself).
-    const float len0 = d0[0] * d0[0] + d0[1] * d0[1] + d0[2] * d0[2];
-    const vf dot = d[0] * vf::broadcast(d0[0]) + d[1] * vf::broadcast(d0[1]) + d[2] * vf::broadcast(d0[2]);
-    const vf len = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-    const vf bound = vf::broadcast(detail::kCoherentCos * detail::kCoherentCos * len0) * len;
-    const vm ok = one_axis & (dot * dot >= bound);
-    if ((simd::bits(ok) | 1u) != 0xffu) return false;
+    if ((simd::bits(one_axis & in_cone<W>(d, d0)) | 1u) != 0xffu) return false;
   }
   return i == n || detail::coherent_packet(rays + i, n - i);
 }
