@@ -141,6 +141,13 @@ struct Rasterizer::Impl {
   void zero_attributes(int tile);
   // Writes the clear values to the pending tiles (the mutex held).
   void complete_clear();
+  // One of the buffers, for an accessor: the deferred clear completed first.
+  template <class T>
+  const T* handed_out(const std::vector<T>& buffer) {
+    std::lock_guard<std::mutex> lock(mutex);
+    complete_clear();
+    return buffer.data();
+  }
   void clear_in_place(int tile);
   // The pixel rectangle of a tile.
   void tile_rect(int tile, int& x0, int& y0, int& x1, int& y1) const {
@@ -172,27 +179,10 @@ int Rasterizer::height() const { return m_impl->height; }
 int Rasterizer::threads() const { return m_impl->threads; }
 int Rasterizer::draw_count() const { return m_impl->draws; }
 std::size_t Rasterizer::attribute_channels() const { return m_impl->attribute_channels; }
-// The buffers' accessors complete a deferred clear first.
-const float* Rasterizer::depth() const {
-  std::lock_guard<std::mutex> lock(m_impl->mutex);
-  m_impl->complete_clear();
-  return m_impl->depth.data();
-}
-const std::int32_t* Rasterizer::draw_id() const {
-  std::lock_guard<std::mutex> lock(m_impl->mutex);
-  m_impl->complete_clear();
-  return m_impl->draw_id.data();
-}
-const std::int32_t* Rasterizer::triangle_id() const {
-  std::lock_guard<std::mutex> lock(m_impl->mutex);
-  m_impl->complete_clear();
-  return m_impl->triangle_id.data();
-}
-const float* Rasterizer::barycentrics() const {
-  std::lock_guard<std::mutex> lock(m_impl->mutex);
-  m_impl->complete_clear();
-  return m_impl->barycentrics.data();
-}
+const float* Rasterizer::depth() const { return m_impl->handed_out(m_impl->depth); }
+const std::int32_t* Rasterizer::draw_id() const { return m_impl->handed_out(m_impl->draw_id); }
+const std::int32_t* Rasterizer::triangle_id() const { return m_impl->handed_out(m_impl->triangle_id); }
+const float* Rasterizer::barycentrics() const { return m_impl->handed_out(m_impl->barycentrics); }
 std::shared_ptr<const void> Rasterizer::view_token() const { return m_impl->views; }
 std::shared_ptr<const float[]> Rasterizer::attributes() const {
   Impl& s = *m_impl;
@@ -506,8 +496,8 @@ void Rasterizer::Impl::setup(const DrawCall& c) {
 // Zeroes the attributes of a stale tile (a reused buffer's old values).
 void Rasterizer::Impl::zero_attributes(int tile) {
   const std::size_t k = attribute_channels;
-  const int x0 = (tile % tiles_x) * kTileSize, y0 = (tile / tiles_x) * kTileSize;
-  const int x1 = std::min(x0 + kTileSize, width), y1 = std::min(y0 + kTileSize, height);
+  int x0, y0, x1, y1;
+  tile_rect(tile, x0, y0, x1, y1);
   for (int y = y0; y < y1; ++y)
     std::fill_n(attributes.get() + (std::size_t(y) * width + x0) * k, std::size_t(x1 - x0) * k, 0.0f);
   attribute_stale[std::size_t(tile)] = 0;
@@ -576,10 +566,9 @@ std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw) 
     for (const Chunk& ch : chunks)
       if (!ch.bins.empty()) pieces += ch.bins[std::size_t(tile)].size();
     if (pieces == 0) return;
-    const int tx = tile % tiles_x, ty = tile / tiles_x;
     raster::TileJob job{frame, block_min.data(), block_max.data(), std::size_t(blocks_x),
-                        tx * kTileSize, ty * kTileSize, std::min((tx + 1) * kTileSize, width),
-                        std::min((ty + 1) * kTileSize, height), c.depth_test, draw};
+                        0, 0, 0, 0, c.depth_test, draw};
+    tile_rect(tile, job.x0, job.y0, job.x1, job.y1);
     const int w = job.x1 - job.x0, h = job.y1 - job.y0;
     const std::size_t corner = frame.index(job.x0, job.y0);
     const int slot = tbb::this_task_arena::current_thread_index();
