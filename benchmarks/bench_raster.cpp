@@ -53,8 +53,9 @@ void BM_raster(benchmark::State& state, std::string name, Isa isa) {
 
 // W2 shaded: W2 with normals and positions as attributes, then the shading pass with one
 // light: Lambert (W2_lambert, issue 3's "W2-shaded") or the seed's Cook-Torrance with a
-// point light (W2_ggx). Each iteration is clear + draw + shade.
-void BM_shaded(benchmark::State& state, Material::Model model, Isa isa) {
+// point light (W2_ggx). Each iteration is clear + draw + shade, or (one_pass) clear + a
+// shaded draw (DrawCall::shade): the same output, shaded as the tiles are drawn.
+void BM_shaded(benchmark::State& state, Material::Model model, bool one_pass, Isa isa) {
   if (supported_isa() < isa) {
     state.SkipWithError("ISA not supported on this CPU");
     return;
@@ -80,10 +81,11 @@ void BM_shaded(benchmark::State& state, Material::Model model, Isa isa) {
   p.lights = &light;
   p.light_count = 1;
   p.transfer = Transfer::gamma22;
+  if (one_pass) c.shade = &p;
   for (auto _ : state) {
     r.clear();
     r.draw(c);
-    r.shade(p);
+    if (!one_pass) r.shade(p);
   }
   state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(w.triangles.size()));
   state.counters["pixels_per_second"] =
@@ -100,12 +102,13 @@ void register_all() {
           ->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);
     }
   for (Isa isa : {Isa::scalar, Isa::avx2})
-    for (auto model : {Material::Model::lambert, Material::Model::metal_rough}) {
-      const std::string id = std::string("BM_raster/") + (model == Material::Model::lambert ? "W2_lambert" : "W2_ggx") +
-                             "/" + isa_name(isa);
-      benchmark::RegisterBenchmark(id.c_str(), BM_shaded, model, isa)
-          ->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);
-    }
+    for (bool one_pass : {false, true})
+      for (auto model : {Material::Model::lambert, Material::Model::metal_rough}) {
+        const std::string id = std::string("BM_raster/") + (model == Material::Model::lambert ? "W2_lambert" : "W2_ggx") +
+                               (one_pass ? "_one_pass/" : "/") + isa_name(isa);
+        benchmark::RegisterBenchmark(id.c_str(), BM_shaded, model, one_pass, isa)
+            ->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);
+      }
 }
 
 bool dump(const std::string& dir) {

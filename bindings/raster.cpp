@@ -52,8 +52,11 @@ nb::ndarray<nb::ro, nb::device::cpu> indices_array(nb::handle obj) {
   return as_input(obj, spec);
 }
 
+struct Shading;
+const ShadeParams* shading_params(nb::handle shade);
+
 nb::dict draw_py(Rasterizer& r, nb::handle positions, nb::handle indices, nb::handle mvp, nb::handle attributes,
-                 const std::string& cull, const std::string& depth_test) {
+                 const std::string& cull, const std::string& depth_test, nb::handle shade) {
   const auto pos = positions_array(positions);
   const auto idx = indices_array(indices);
   DrawCall call;
@@ -82,6 +85,7 @@ nb::dict draw_py(Rasterizer& r, nb::handle positions, nb::handle indices, nb::ha
   }
   call.cull = parse_cull(cull);
   call.depth_test = parse_depth_test(depth_test);
+  call.shade = shading_params(shade);
   DrawStats st;
   {
     nb::gil_scoped_release release;
@@ -127,24 +131,46 @@ std::vector<Light> parse_lights(nb::handle lights) {
   return out;
 }
 
-void shade_py(Rasterizer& r, int normal, int position, nb::handle eye, nb::handle lights, std::optional<int> uv,
-              nb::handle base_color, float metalness, float roughness, const Texture* base_tex, const Texture* mr_tex,
-              const std::string& model, nb::handle ambient, nb::handle background, float exposure,
-              const std::string& tone_map, const std::string& transfer) {
+// gfxcore.ShadeParams: shade()'s parameters, for Rasterizer.shade and for draw(shade=...).
+// It holds its lights and keeps its textures alive.
+struct Shading {
   ShadeParams p;
+  std::vector<Light> lights;
+  nb::object textures[2];
+
+  // The parameters, their light pointer set to this object's lights.
+  const ShadeParams& params() {
+    p.lights = lights.data();
+    p.light_count = lights.size();
+    return p;
+  }
+};
+
+void init_shading(Shading* out, int normal, int position, nb::handle eye, nb::handle lights, std::optional<int> uv,
+                  nb::handle base_color, float metalness, float roughness, nb::handle base_tex, nb::handle mr_tex,
+                  const std::string& model, nb::handle ambient, nb::handle background, float exposure,
+                  const std::string& tone_map, const std::string& transfer) {
+  Shading* sh = new (out) Shading();
+  ShadeParams& p = sh->p;
   p.normal_channel = normal;
   p.position_channel = position;
   p.uv_channel = uv.value_or(-1);
   const Vector3f e = vec3(eye, "eye");
   p.eye = {e.x, e.y, e.z};
-  const std::vector<Light> ls = parse_lights(lights);
-  p.lights = ls.data();
-  p.light_count = ls.size();
+  sh->lights = parse_lights(lights);
   p.material.base_color = vec3(base_color, "base_color");
   p.material.metalness = metalness;
   p.material.roughness = roughness;
-  p.material.base_color_texture = base_tex;
-  p.material.metal_rough_texture = mr_tex;
+  const nb::handle tex[2] = {base_tex, mr_tex};
+  const char* tex_names[2] = {"base_color_texture", "metal_rough_texture"};
+  for (int i = 0; i < 2; ++i) {
+    if (tex[i].is_none()) continue;
+    if (!nb::isinstance<Texture>(tex[i]))
+      throw nb::type_error(("shade(): " + std::string(tex_names[i]) + " must be a gfxcore.Texture or None").c_str());
+    sh->textures[i] = nb::borrow(tex[i]);
+  }
+  p.material.base_color_texture = base_tex.is_none() ? nullptr : nb::cast<const Texture*>(base_tex);
+  p.material.metal_rough_texture = mr_tex.is_none() ? nullptr : nb::cast<const Texture*>(mr_tex);
   if (model == "metal_rough") p.material.model = Material::Model::metal_rough;
   else if (model == "lambert") p.material.model = Material::Model::lambert;
   else throw std::invalid_argument("shade(): model must be 'metal_rough' or 'lambert', got '" + model + "'");
@@ -157,8 +183,25 @@ void shade_py(Rasterizer& r, int normal, int position, nb::handle eye, nb::handl
   if (transfer == "srgb") p.transfer = Transfer::srgb;
   else if (transfer == "gamma2.2") p.transfer = Transfer::gamma22;
   else throw std::invalid_argument("shade(): transfer must be 'srgb' or 'gamma2.2', got '" + transfer + "'");
+}
+
+// Rasterizer.shade(**kwargs): gfxcore.ShadeParams(**kwargs), so that both take the same
+// arguments with the same defaults.
+void shade_py(Rasterizer& r, nb::kwargs kwargs) {
+  nb::object obj = nb::steal(PyObject_Call(reinterpret_cast<PyObject*>(nb::type<Shading>().ptr()), nb::tuple().ptr(), kwargs.ptr()));
+  if (!obj.is_valid()) throw nb::python_error();
+  Shading& sh = nb::cast<Shading&>(obj);
+  const ShadeParams& p = sh.params();
   nb::gil_scoped_release release;
   r.shade(p);
+}
+
+// draw(shade=...): None or a gfxcore.ShadeParams.
+const ShadeParams* shading_params(nb::handle shade) {
+  if (shade.is_none()) return nullptr;
+  if (!nb::isinstance<Shading>(shade))
+    throw nb::type_error(("draw(): shade must be a gfxcore.ShadeParams or None (got " + describe(shade) + ")").c_str());
+  return &nb::cast<Shading&>(shade).params();
 }
 
 template <class T>
@@ -187,6 +230,18 @@ nb::ndarray<nb::numpy, const T> buffer_view(const Rasterizer& r, const T* data, 
 }  // namespace
 
 void bind_raster(nb::module_& m) {
+  nb::class_<Shading>(m, "ShadeParams",
+                      "The shading pass's parameters, as Rasterizer.shade() takes them, for draw(shade=...): "
+                      "a draw given one shades its pixels as its tiles are drawn.")
+      .def("__init__", &init_shading, nb::kw_only(), nb::arg("normal"), nb::arg("position"), nb::arg("eye"),
+           nb::arg("lights") = nb::none(), nb::arg("uv") = nb::none(), nb::arg("base_color") = nb::make_tuple(0.8, 0.8, 0.8),
+           nb::arg("metalness") = 0.0f, nb::arg("roughness") = 0.5f, nb::arg("base_color_texture") = nb::none(),
+           nb::arg("metal_rough_texture") = nb::none(), nb::arg("model") = "metal_rough",
+           nb::arg("ambient") = nb::make_tuple(0.0, 0.0, 0.0), nb::arg("background") = nb::make_tuple(0.0, 0.0, 0.0),
+           nb::arg("exposure") = 0.0f, nb::arg("tone_map") = "reinhard", nb::arg("transfer") = "srgb",
+           nb::sig("def __init__(self, *, normal: int, position: int, eye: numpy.typing.ArrayLike, lights: list[dict[str, typing.Any]] | None = None, uv: int | None = None, base_color: numpy.typing.ArrayLike = (0.8, 0.8, 0.8), metalness: float = 0.0, roughness: float = 0.5, base_color_texture: Texture | None = None, metal_rough_texture: Texture | None = None, model: str = 'metal_rough', ambient: numpy.typing.ArrayLike = (0.0, 0.0, 0.0), background: numpy.typing.ArrayLike = (0.0, 0.0, 0.0), exposure: float = 0.0, tone_map: str = 'reinhard', transfer: str = 'srgb') -> None"),
+           "The arguments of Rasterizer.shade(), with the same meaning and defaults.");
+
   nb::class_<Rasterizer>(m, "Rasterizer",
                          "Tiled edge-function rasterizer with a depth buffer and a visibility buffer "
                          "(see gfxcore/raster.h for the exact rules: 8 subpixel bits, top-left fill rule, "
@@ -204,19 +259,18 @@ void bind_raster(nb::module_& m) {
           "draw (which writes them with its own pixels) or the next buffer access.")
       .def("draw", &draw_py, nb::arg("positions"), nb::arg("indices"), nb::arg("mvp") = nb::none(),
            nb::arg("attributes") = nb::none(), nb::arg("cull") = "back", nb::arg("depth_test") = "less",
-           nb::sig("def draw(self, positions: numpy.typing.NDArray[numpy.float32], indices: numpy.typing.NDArray[numpy.int32] | numpy.typing.NDArray[numpy.uint32], mvp: numpy.typing.ArrayLike | None = None, attributes: numpy.typing.NDArray[numpy.float32] | None = None, cull: str = 'back', depth_test: str = 'less') -> dict[str, int]"),
+           nb::arg("shade") = nb::none(),
+           nb::sig("def draw(self, positions: numpy.typing.NDArray[numpy.float32], indices: numpy.typing.NDArray[numpy.int32] | numpy.typing.NDArray[numpy.uint32], mvp: numpy.typing.ArrayLike | None = None, attributes: numpy.typing.NDArray[numpy.float32] | None = None, cull: str = 'back', depth_test: str = 'less', shade: ShadeParams | None = None) -> dict[str, int]"),
            "Draws triangles. positions: (N, 3) float32 object space with mvp, or (N, 4) float32 clip space "
            "(mvp optional). indices: (M, 3) int32 or uint32. attributes: (N, K) float32 per vertex, "
            "interpolated perspective-correctly into `attributes` (K must match earlier draws since clear). "
            "cull: 'back' (counter-clockwise in NDC is front), 'front' or 'none'. depth_test: 'less', "
-           "'greater' (reversed-Z) or 'off'. All arrays are read in place; the GIL is released. Returns "
-           "counts: triangles, culled, clipped, fragments.")
-      .def("shade", &shade_py, nb::kw_only(), nb::arg("normal"), nb::arg("position"), nb::arg("eye"),
-           nb::arg("lights") = nb::none(), nb::arg("uv") = nb::none(), nb::arg("base_color") = nb::make_tuple(0.8, 0.8, 0.8),
-           nb::arg("metalness") = 0.0f, nb::arg("roughness") = 0.5f, nb::arg("base_color_texture") = nb::none(),
-           nb::arg("metal_rough_texture") = nb::none(), nb::arg("model") = "metal_rough",
-           nb::arg("ambient") = nb::make_tuple(0.0, 0.0, 0.0), nb::arg("background") = nb::make_tuple(0.0, 0.0, 0.0),
-           nb::arg("exposure") = 0.0f, nb::arg("tone_map") = "reinhard", nb::arg("transfer") = "srgb",
+           "'greater' (reversed-Z) or 'off'. shade: a gfxcore.ShadeParams to shade as the tiles are drawn "
+           "(one pass: the pixels this draw wins are lit into `hdr` and `color`, those no draw covered get "
+           "the background, the attribute buffer is not written; all draws since clear() shaded or none; "
+           "the result is shade()'s, see gfxcore/raster.h). All arrays are read in place; the GIL is "
+           "released. Returns counts: triangles, culled, clipped, fragments.")
+      .def("shade", &shade_py,
            nb::sig("def shade(self, *, normal: int, position: int, eye: numpy.typing.ArrayLike, lights: list[dict[str, typing.Any]] | None = None, uv: int | None = None, base_color: numpy.typing.ArrayLike = (0.8, 0.8, 0.8), metalness: float = 0.0, roughness: float = 0.5, base_color_texture: Texture | None = None, metal_rough_texture: Texture | None = None, model: str = 'metal_rough', ambient: numpy.typing.ArrayLike = (0.0, 0.0, 0.0), background: numpy.typing.ArrayLike = (0.0, 0.0, 0.0), exposure: float = 0.0, tone_map: str = 'reinhard', transfer: str = 'srgb') -> None"),
            "Shades every pixel once from the visibility buffer into `hdr` (linear, (H, W, 3) float32) and "
            "`color` ((H, W, 4) uint8, tone-mapped and encoded; alpha 255 where covered). normal, position, "
@@ -234,14 +288,14 @@ void bind_raster(nb::module_& m) {
             if (!r.hdr()) return std::nullopt;
             return view(r.hdr(), r.height(), r.width(), 3);
           },
-          nb::rv_policy::reference_internal, "(H, W, 3) float32 linear color of the last shade(), or None.")
+          nb::rv_policy::reference_internal, "(H, W, 3) float32 linear color of the last shade() or shaded draw, or None.")
       .def_prop_ro(
           "color",
           [](const Rasterizer& r) -> std::optional<nb::ndarray<nb::numpy, const std::uint8_t>> {
             if (!r.color()) return std::nullopt;
             return view(r.color(), r.height(), r.width(), 4);
           },
-          nb::rv_policy::reference_internal, "(H, W, 4) uint8 encoded color of the last shade(), or None.")
+          nb::rv_policy::reference_internal, "(H, W, 4) uint8 encoded color of the last shade() or shaded draw, or None.")
       .def_prop_ro("width", &Rasterizer::width)
       .def_prop_ro("height", &Rasterizer::height)
       .def_prop_ro("threads", &Rasterizer::threads)

@@ -5,8 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include "icosphere.h"
+
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -165,6 +168,74 @@ TEST(RasterApi, OutOfRangeIndicesAreFoundInEveryLane) {
     const DrawStats st = r.draw(c);
     EXPECT_EQ(st.triangles_clipped, 2u);
     EXPECT_GT(st.fragments, 0u);
+  }
+  set_max_isa(Isa::avx2);
+}
+
+// A shaded draw (DrawCall::shade) gives the hdr and color of drawing without shading and
+// calling shade(), bit for bit: a 20,480-triangle sphere (tiles drawn in their local
+// copies), then in the second frame a farther one behind it and an 80-triangle one in
+// front (few pieces per tile: drawn in place), at 1 and 2 threads, for both ISAs, with a
+// deferred clear before each frame.
+TEST(RasterApi, ShadedDrawEqualsDrawThenShade) {
+  const gfxcore::testing::IndexedMesh m = gfxcore::testing::make_icosphere(5);
+  std::vector<float> attributes;
+  for (const Point3f& p : m.vertices) attributes.insert(attributes.end(), {p.x, p.y, p.z, p.x, p.y, p.z});
+  const gfxcore::testing::IndexedMesh small = gfxcore::testing::make_icosphere(1);
+  std::vector<float> small_attributes;
+  for (const Point3f& q : small.vertices) small_attributes.insert(small_attributes.end(), {q.x, q.y, q.z, q.x, q.y, q.z});
+  const Mat4 near = perspective(40.0, 4.0 / 3.0, 0.5, 10.0) * look_at({0.3, 0.2, 2.6}, {0, 0, 0}, {0, 1, 0});
+  const Mat4 far = near * translate(0.5, 0.2, -1.0);
+  const Light light{Light::Type::point, {2.0f, 3.0f, 3.0f}, {3.0f, 3.0f, 3.0f}};
+  ShadeParams p;
+  p.normal_channel = 0;
+  p.position_channel = 3;
+  p.eye = {0.3f, 0.2f, 2.6f};
+  p.lights = &light;
+  p.light_count = 1;
+  p.background = {0.2f, 0.3f, 0.4f};
+  for (Isa isa : {Isa::scalar, Isa::avx2}) {
+    if (supported_isa() < isa) continue;
+    set_max_isa(isa);
+    for (int threads : {1, 2}) {
+      Rasterizer two(500, 300, threads), one(500, 300, threads);
+      for (int frame = 0; frame < 2; ++frame) {
+        two.clear();
+        one.clear();
+        for (const Mat4* mvp : {&near, &far}) {
+          if (frame == 0 && mvp == &far) continue;
+          DrawCall c;
+          c.positions = {m.vertices.data(), m.vertices.size()};
+          c.mvp = mvp;
+          c.triangles = {reinterpret_cast<const Triangle*>(m.triangles.data()), m.triangles.size()};
+          c.attributes = attributes.data();
+          c.attribute_count = c.attribute_stride = 6;
+          two.draw(c);
+          c.shade = &p;
+          one.draw(c);
+        }
+        if (frame == 1) {  // few pieces per tile over drawn tiles: drawn in place, not in a local copy
+          const Mat4 mvp = near * translate(-0.2, 0.1, 0.9) * scale(0.15, 0.15, 0.15);
+          DrawCall c;
+          c.positions = {small.vertices.data(), small.vertices.size()};
+          c.mvp = &mvp;
+          c.triangles = {reinterpret_cast<const Triangle*>(small.triangles.data()), small.triangles.size()};
+          c.attributes = small_attributes.data();
+          c.attribute_count = c.attribute_stride = 6;
+          two.draw(c);
+          c.shade = &p;
+          one.draw(c);
+        }
+        two.shade(p);
+        const std::size_t n = 500 * 300;
+        std::size_t covered = 0;
+        for (std::size_t i = 0; i < n; ++i) covered += two.draw_id()[i] >= 0;
+        EXPECT_GT(covered, n / 4);
+        EXPECT_EQ(std::memcmp(one.hdr(), two.hdr(), 3 * n * sizeof(float)), 0) << isa_name(isa) << threads << frame;
+        EXPECT_EQ(std::memcmp(one.color(), two.color(), 4 * n), 0) << isa_name(isa) << threads << frame;
+        EXPECT_EQ(one.attribute_channels(), 0u);
+      }
+    }
   }
   set_max_isa(Isa::avx2);
 }

@@ -166,3 +166,88 @@ def test_encoding_rounds_at_every_code_boundary(transfer, isa):
         got.append(r.color[0, 0, 0])
     want = np.searchsorted(thresholds, values, side="right")
     np.testing.assert_array_equal(np.array(got), want)
+
+
+def random_triangles(rng, n, z):
+    pos = rng.uniform(-1, 1, (3 * n, 4)).astype(np.float32)
+    pos[:, 2] = rng.uniform(-0.5, 0.5, 3 * n) + z
+    pos[:, 3] = 1
+    attr = rng.uniform(-1, 1, (3 * n, 8)).astype(np.float32)  # normal, position, uv
+    return pos, np.arange(3 * n, dtype=np.int32).reshape(n, 3), attr
+
+
+@pytest.mark.parametrize("textured", [False, True])
+def test_shaded_draw_equals_draw_then_shade(textured, isa):
+    # One pass (draw(shade=...)) against draw + shade(): the same hdr and color bit for bit,
+    # on a frame of partial tiles (333 x 257), with overlapping draws when untextured (a
+    # textured pixel's quad neighbour may be covered later, see gfxcore/raster.h).
+    rng = np.random.default_rng(3)
+    kw = dict(normal=0, position=3, eye=(0, 0, 3), lights=[{"type": "point", "position": (1, 2, 3), "color": (3, 3, 3)}],
+              roughness=0.4, background=(0.1, 0.2, 0.3), ambient=(0.05, 0.05, 0.05))
+    if textured:
+        kw.update(uv=6, base_color_texture=gc.Texture((rng.random((16, 16, 3)) * 255).astype(np.uint8)))
+    draws = [random_triangles(rng, 300, 0.0)] if textured else [random_triangles(rng, 200, 0.0),
+                                                                 random_triangles(rng, 150, 0.1)]
+    two, one = gc.Rasterizer(333, 257, 2), gc.Rasterizer(333, 257, 2)
+    params = gc.ShadeParams(**kw)
+    for pos, tri, attr in draws:
+        two.draw(pos, tri, attributes=attr, cull="none")
+        one.draw(pos, tri, attributes=attr, cull="none", shade=params)
+    two.shade(**kw)
+    np.testing.assert_array_equal(one.draw_id, two.draw_id)
+    assert 0.5 < (one.draw_id >= 0).mean() < 1
+    np.testing.assert_array_equal(one.hdr, two.hdr)
+    np.testing.assert_array_equal(one.color, two.color)
+    assert one.attributes.shape == (257, 333, 0)  # a shaded frame keeps no attribute buffer
+
+
+def test_shaded_draws_keep_their_own_materials(isa):
+    # Two shaded draws with different materials, side by side; tiles neither reaches get the
+    # background once. Each draw's pixels are what drawing it alone with its material gives.
+    v, f = icosphere(2)
+    attr = np.concatenate([v, v], 1)
+    mvp = gc.perspective(40, 1, 0.5, 10) @ gc.look_at([0, 0, 6], [0, 0, 0], [0, 1, 0])
+    left, right = gc.translate(-1.2, 0, 0), gc.translate(1.2, 0, 0)
+    light = [{"type": "point", "position": (2, 3, 4), "color": (3, 3, 3)}]
+    red = gc.ShadeParams(normal=0, position=3, eye=(0, 0, 6), lights=light, base_color=(0.9, 0.1, 0.1), background=(0, 0, 1))
+    gold = gc.ShadeParams(normal=0, position=3, eye=(0, 0, 6), lights=light, base_color=(1.0, 0.8, 0.3), metalness=1,
+                          roughness=0.3, background=(0, 0, 1))
+    r = gc.Rasterizer(300, 290)
+    r.draw(v, f, mvp=mvp @ left, attributes=attr, shade=red)
+    r.draw(v, f, mvp=mvp @ right, attributes=attr, shade=gold)
+    for draw, model, params in ((0, left, red), (1, right, gold)):
+        alone = gc.Rasterizer(300, 290)
+        alone.draw(v, f, mvp=mvp @ model, attributes=attr, shade=params)
+        mine = r.draw_id == draw
+        assert mine.sum() > 2000
+        np.testing.assert_array_equal(r.color[mine], alone.color[alone.draw_id >= 0])
+    empty = r.draw_id < 0
+    assert (r.color[empty] == [0, 0, 188, 0]).all()  # blue 1, Reinhard 0.5, sRGB-encoded
+    np.testing.assert_array_equal(r.hdr[empty], np.tile(np.float32([0, 0, 1]), (empty.sum(), 1)))
+
+
+def test_shaded_draw_bad_input():
+    r = gc.Rasterizer(8, 8)
+    pos = np.array([[0, 0, 0, 1], [1, 0, 0, 1], [0, 1, 0, 1]], np.float32)
+    tri = np.array([[0, 1, 2]], np.int32)
+    attr = np.zeros((3, 6), np.float32)
+    with pytest.raises(TypeError, match="ShadeParams"):
+        r.draw(pos, tri, attributes=attr, shade={"normal": 0})
+    with pytest.raises(ValueError, match="position_channel"):
+        r.draw(pos, tri, attributes=attr, shade=gc.ShadeParams(normal=0, position=4, eye=(0, 0, 1)))
+    with pytest.raises(ValueError, match="uv_channel"):
+        r.draw(pos, tri, attributes=attr, shade=gc.ShadeParams(
+            normal=0, position=3, eye=(0, 0, 1), base_color_texture=gc.Texture(np.zeros((2, 2, 3), np.uint8))))
+    with pytest.raises(TypeError, match="base_color_texture"):
+        gc.ShadeParams(normal=0, position=3, eye=(0, 0, 1), base_color_texture=np.zeros((2, 2, 3), np.uint8))
+    assert r.draw_count == 0 and r.color is None  # nothing was drawn
+    r.draw(pos, tri, attributes=attr, shade=gc.ShadeParams(normal=0, position=3, eye=(0, 0, 1)))
+    with pytest.raises(ValueError, match="cannot follow shaded draws"):
+        r.draw(pos, tri, attributes=attr)
+    with pytest.raises(ValueError, match="were shaded as they were drawn"):
+        r.shade(normal=0, position=3, eye=(0, 0, 1))
+    r.clear()
+    r.draw(pos, tri, attributes=attr)
+    with pytest.raises(ValueError, match="cannot follow draws without shading"):
+        r.draw(pos, tri, attributes=attr, shade=gc.ShadeParams(normal=0, position=3, eye=(0, 0, 1)))
+    r.shade(normal=0, position=3, eye=(0, 0, 1))

@@ -43,6 +43,7 @@
 namespace gfxcore {
 
 class Texture;
+struct ShadeParams;
 
 // Fixed-point precision of snapped screen positions: 1/256 pixel.
 inline constexpr int kSubpixelBits = 8;
@@ -80,6 +81,17 @@ struct DrawCall {
   std::size_t attribute_stride = 0;
   CullMode cull = CullMode::back;
   DepthTest depth_test = DepthTest::less;
+  // Optional: shade as the draw goes (read during the call only). Each tile is shaded
+  // right after it is rasterized, from this draw's attributes interpolated in cache: the
+  // pixels this draw won are lit as shade() lights them, the pixels no draw has covered
+  // get the background, and the others keep their hdr and color, so that after several
+  // shaded draws (each with its own material) every pixel holds its visible draw's
+  // shading. The attribute buffer is not written. Either every draw since clear() is
+  // shaded or none is (and shade() then is not called). hdr and color are bit for bit
+  // those of the same draws without shading followed by shade() with the same parameters,
+  // except for textured pixels whose quad neighbour a later draw covered (the texture
+  // derivatives see the neighbour as it was when the pixel was shaded).
+  const ShadeParams* shade = nullptr;
 };
 
 // What a draw did, for statistics and benchmarks.

@@ -26,6 +26,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -67,6 +68,19 @@ struct LocalTile {
   std::unique_ptr<float[]> depth, barycentrics;
   std::unique_ptr<std::int32_t[]> triangle_id, draw_id;
 
+  // A shaded draw's attributes of the tile's pixels (DrawCall::shade), kPixels rows of
+  // `channels`, resolved here and read by its shading of the tile.
+  std::unique_ptr<float[]> attributes;
+  std::size_t attribute_channels = 0;
+
+  float* attribute_rows(std::size_t channels) {
+    if (channels > attribute_channels) {
+      attributes.reset(new float[kPixels * channels]());
+      attribute_channels = channels;
+    }
+    return attributes.get();
+  }
+
   raster::VisibilityView view(int x0, int y0) {
     if (!depth) {
       depth.reset(new float[kPixels]);
@@ -104,14 +118,19 @@ struct Rasterizer::Impl {
   std::shared_ptr<float[]> spare_attributes;
   std::size_t spare_channels = 0;
   std::vector<std::uint8_t> attribute_stale;  // per tile
-  std::vector<float> hdr;            // (H, W, 3) after the first shade()
-  std::vector<std::uint8_t> color;   // (H, W, 4) after the first shade()
+  std::vector<float> hdr;            // (H, W, 3) after the first shade() or shaded draw
+  std::vector<std::uint8_t> color;   // (H, W, 4) after the first shade() or shaded draw
   int draws = 0;
   // The last clear's depth, and per tile what its pixels hold: the draws' output, the
   // clear values, or stale values that stand for the clear values (a deferred clear).
   enum class TileState : std::uint8_t { drawn, cleared, pending };
   float clear_depth = 1.0f;
   std::vector<TileState> tile_state;
+  // Whether the draws since clear() were shaded as they were drawn (DrawCall::shade; all
+  // of them or none), and per tile whether a shaded draw has written the background to
+  // its pixels that no draw covered.
+  bool frame_shaded = false;
+  std::vector<std::uint8_t> background_written;
   bool clear_pending = false;  // some tile is TileState::pending
   std::shared_ptr<const int> views = std::make_shared<const int>(0);
   std::vector<LocalTile> local_tiles;  // per pool thread
@@ -127,7 +146,8 @@ struct Rasterizer::Impl {
         arena(threads), depth(std::size_t(w) * h), triangle_id(depth.size()), draw_id(depth.size()),
         barycentrics(depth.size() * 2), blocks_x((w + raster::kBlockSize - 1) / raster::kBlockSize),
         blocks_y((h + raster::kBlockSize - 1) / raster::kBlockSize), block_min(std::size_t(blocks_x) * blocks_y),
-        block_max(block_min.size()), tile_state(std::size_t(tiles_x) * tiles_y), local_tiles(std::size_t(threads)) {}
+        block_max(block_min.size()), tile_state(std::size_t(tiles_x) * tiles_y),
+        background_written(tile_state.size()), local_tiles(std::size_t(threads)) {}
 
   void validate(const DrawCall& c);
   // The element-by-element checks, which throw on the first bad value.
@@ -136,8 +156,11 @@ struct Rasterizer::Impl {
   // Returns whether every position was finite.
   bool vertex_stage(const DrawCall& c);
   void setup(const DrawCall& c);
-  std::uint64_t tile_pass(const DrawCall& c, std::int32_t draw);
+  std::uint64_t tile_pass(const DrawCall& c, std::int32_t draw, const shading::detail::ShadeJob* shading);
   void resolve_tile(const DrawCall& c, const raster::TileJob& job);
+  // A shaded draw's pass over one tile after its rasterization (DrawCall::shade).
+  void shade_tile(const DrawCall& c, const raster::TileJob& job, int slot, const shading::detail::ShadeJob& base);
+  void shade_background(int tile, const shading::detail::ShadeJob& base);
   void zero_attributes(int tile);
   // Writes the clear values to the pending tiles (the mutex held).
   void complete_clear();
@@ -193,20 +216,29 @@ std::shared_ptr<const float[]> Rasterizer::attributes() const {
 const float* Rasterizer::hdr() const { return m_impl->hdr.empty() ? nullptr : m_impl->hdr.data(); }
 const std::uint8_t* Rasterizer::color() const { return m_impl->color.empty() ? nullptr : m_impl->color.data(); }
 
-void Rasterizer::shade(const ShadeParams& p) {
-  Impl& s = *m_impl;
-  std::lock_guard<std::mutex> lock(s.mutex);
-  const long k = long(s.attribute_channels);
+namespace {
+// Throws std::invalid_argument (message starting with `who`) unless p's channels lie
+// within `k` attribute channels (`had`: where they came from) and its lights exist.
+void check_shade_params(const ShadeParams& p, std::size_t k, const char* who, const std::string& had) {
   auto need = [&](int first, int count, const char* what) {
-    if (first < 0 || first + count > k)
-      throw std::invalid_argument(std::string("shade: ") + what + " needs attribute channels [" + std::to_string(first) +
-                                  ", " + std::to_string(first + count) + ") but the draws since clear() had " +
-                                  std::to_string(k));
+    if (first < 0 || long(first) + count > long(k))
+      throw std::invalid_argument(std::string(who) + what + " needs attribute channels [" + std::to_string(first) +
+                                  ", " + std::to_string(first + count) + ") but " + had + " " + std::to_string(k));
   };
   need(p.normal_channel, 3, "normal_channel");
   need(p.position_channel, 3, "position_channel");
   if (p.material.base_color_texture || p.material.metal_rough_texture) need(p.uv_channel, 2, "uv_channel (textures)");
-  if (p.light_count > 0 && p.lights == nullptr) throw std::invalid_argument("shade: light_count > 0 but no lights");
+  if (p.light_count > 0 && p.lights == nullptr) throw std::invalid_argument(std::string(who) + "light_count > 0 but no lights");
+}
+}  // namespace
+
+void Rasterizer::shade(const ShadeParams& p) {
+  Impl& s = *m_impl;
+  std::lock_guard<std::mutex> lock(s.mutex);
+  if (s.frame_shaded)
+    throw std::invalid_argument("shade: the draws since clear() were shaded as they were drawn (DrawCall::shade), "
+                                "and their attributes were not kept; clear() first");
+  check_shade_params(p, s.attribute_channels, "shade: ", "the draws since clear() had");
   const shading::detail::ShadeTextures textures(p.material);
   s.zero_stale_attributes();  // pixels of draws without attributes read 0
   s.complete_clear();
@@ -214,11 +246,14 @@ void Rasterizer::shade(const ShadeParams& p) {
   s.hdr.resize(3 * n);
   s.color.resize(4 * n);
   const shading::detail::Encoder encoder(p);
-  const shading::detail::ShadeJob job{s.width, s.height, s.draw_id.data(), s.attributes.get(), s.attribute_channels,
-                                      &p, s.hdr.data(), s.color.data(), &encoder, &textures};
+  const shading::detail::PixelPlane frame{std::size_t(s.width), 0, 0};
+  const shading::detail::ShadeJob job{s.width,  s.height,  s.draw_id.data(), frame,         s.attributes.get(),
+                                      frame,    s.attribute_channels, kTileSize, -1,  &p,
+                                      s.hdr.data(), s.color.data(), &encoder, &textures};
   s.arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<int>(0, s.height, 8),
-                      [&](const tbb::blocked_range<int>& r) { shading::detail::shade_rows(job, r.begin(), r.end()); });
+    tbb::parallel_for(tbb::blocked_range<int>(0, s.height, 8), [&](const tbb::blocked_range<int>& r) {
+      shading::detail::shade_rect(job, 0, r.begin(), s.width, r.end());
+    });
   });
 }
 
@@ -270,6 +305,8 @@ void Rasterizer::clear(float depth) {
   s.attribute_stale.clear();
   s.attribute_channels = 0;
   s.draws = 0;
+  s.frame_shaded = false;
+  std::fill(s.background_written.begin(), s.background_written.end(), std::uint8_t(0));
 }
 
 // The clear values into a tile of the framebuffer, streamed (a clear writes and reads
@@ -374,10 +411,14 @@ void Rasterizer::Impl::validate(const DrawCall& c) {
     }
     if (largest >= n) validate_indices(c, n);
   }
+  if (draws > 0 && (c.shade != nullptr) != frame_shaded)
+    invalid(c.shade ? "a shaded draw (DrawCall::shade) cannot follow draws without shading since clear()"
+                    : "a draw without shading cannot follow shaded draws (DrawCall::shade) since clear()");
+  if (c.shade) check_shade_params(*c.shade, c.attribute_count, "draw: shade.", "the draw has attribute_count");
   if (c.attribute_count > 0) {
     if (c.attributes == nullptr) invalid("attribute_count > 0 but no attribute data");
     if (c.attribute_stride < c.attribute_count) invalid("attribute_stride < attribute_count");
-    if (attribute_channels != 0 && c.attribute_count != attribute_channels)
+    if (!c.shade && attribute_channels != 0 && c.attribute_count != attribute_channels)
       invalid("this draw has " + std::to_string(c.attribute_count) + " attribute channels, earlier draws since clear() had " +
               std::to_string(attribute_channels));
     const std::size_t k = c.attribute_count, stride = c.attribute_stride;
@@ -503,40 +544,92 @@ void Rasterizer::Impl::zero_attributes(int tile) {
   attribute_stale[std::size_t(tile)] = 0;
 }
 
-// Attributes of the pixels this draw won, from the barycentrics the tile kernel wrote
-// (raster/resolve_kernel.h; draws too large for its int32 offsets take the loop below,
-// which rounds identically). In a stale tile the other pixels are zeroed.
-void Rasterizer::Impl::resolve_tile(const DrawCall& c, const raster::TileJob& job) {
+namespace {
+// Attributes of the pixels this draw won, from the barycentrics the tile kernel wrote,
+// into `out` (pixel (x, y) at (y - oy) * stride + (x - ox)): raster/resolve_kernel.h;
+// draws too large for its int32 offsets take the loop below, which rounds identically.
+// zero_others: zeros to the other pixels (the kernel only; the caller does it otherwise).
+void resolve_into(const DrawCall& c, const raster::TileJob& job, float* out, std::size_t stride, int ox, int oy,
+                  bool zero_others) {
   const std::size_t k = c.attribute_count;
-  if (k == 0) return;
-  const int tile = (job.y0 / kTileSize) * tiles_x + job.x0 / kTileSize;
-  const bool stale = attribute_stale[std::size_t(tile)] != 0;
-  float* attr = attributes.get();
   const std::size_t vertices = c.positions.empty() ? c.clip_positions.size() : c.positions.size();
   const std::size_t tri_stride = c.triangles.stride_bytes() / sizeof(std::int32_t);
   if (raster::resolve_fits(c.triangles.size(), tri_stride, vertices, c.attribute_stride)) {
-    const raster::ResolveJob r{job.pixels, attr, std::size_t(width), k,
+    const raster::ResolveJob r{job.pixels, out, stride, ox, oy, k,
                                reinterpret_cast<const std::int32_t*>(c.triangles.data()), tri_stride, c.attributes,
-                               c.attribute_stride, job.x0, job.y0, job.x1, job.y1, job.draw, stale};
-    attribute_stale[std::size_t(tile)] = 0;
+                               c.attribute_stride, job.x0, job.y0, job.x1, job.y1, job.draw, zero_others};
 #if GFXCORE_HAVE_AVX2
     if (active_isa() == Isa::avx2) return avx2::resolve_tile(r);
 #endif
     return scalar::resolve_tile(r);
   }
-  if (stale) zero_attributes(tile);
   const raster::VisibilityView& v = job.pixels;
   for (int y = job.y0; y < job.y1; ++y)
     for (int x = job.x0; x < job.x1; ++x) {
-      const std::size_t p = std::size_t(y) * width + x, i = v.index(x, y);
+      const std::size_t p = std::size_t(y - oy) * stride + std::size_t(x - ox), i = v.index(x, y);
       if (v.draw_id[i] != job.draw) continue;
       const Triangle& tri = c.triangles[std::size_t(v.triangle_id[i])];
       const float b1 = v.barycentrics[2 * i], b2 = v.barycentrics[2 * i + 1], b0 = 1.0f - b1 - b2;
       const float* a0 = c.attributes + std::size_t(tri.v[0]) * c.attribute_stride;
       const float* a1 = c.attributes + std::size_t(tri.v[1]) * c.attribute_stride;
       const float* a2 = c.attributes + std::size_t(tri.v[2]) * c.attribute_stride;
-      for (std::size_t ch = 0; ch < k; ++ch) attr[p * k + ch] = b0 * a0[ch] + b1 * a1[ch] + b2 * a2[ch];
+      for (std::size_t ch = 0; ch < k; ++ch) out[p * k + ch] = b0 * a0[ch] + b1 * a1[ch] + b2 * a2[ch];
     }
+}
+}  // namespace
+
+// The draw's attributes into the framebuffer's buffer. In a stale tile the other pixels
+// are zeroed.
+void Rasterizer::Impl::resolve_tile(const DrawCall& c, const raster::TileJob& job) {
+  if (c.attribute_count == 0) return;
+  const int tile = (job.y0 / kTileSize) * tiles_x + job.x0 / kTileSize;
+  const bool stale = attribute_stale[std::size_t(tile)] != 0;
+  const std::size_t vertices = c.positions.empty() ? c.clip_positions.size() : c.positions.size();
+  const bool kernel = raster::resolve_fits(c.triangles.size(), c.triangles.stride_bytes() / sizeof(std::int32_t),
+                                           vertices, c.attribute_stride);
+  if (stale && !kernel) zero_attributes(tile);
+  attribute_stale[std::size_t(tile)] = 0;
+  resolve_into(c, job, attributes.get(), std::size_t(width), 0, 0, stale && kernel);
+}
+
+// A shaded draw after rasterizing a tile: its pixels' attributes into the thread's tile
+// copy (in cache; the framebuffer's attribute buffer is not written), then the tile's
+// shading, which lights this draw's pixels and writes the background to those no draw
+// covered.
+void Rasterizer::Impl::shade_tile(const DrawCall& c, const raster::TileJob& job, int slot,
+                                  const shading::detail::ShadeJob& base) {
+  const std::size_t k = c.attribute_count;
+  std::unique_ptr<float[]> spare;
+  float* rows = nullptr;
+  if (slot >= 0 && std::size_t(slot) < local_tiles.size()) {
+    rows = local_tiles[std::size_t(slot)].attribute_rows(k);
+  } else {  // (not a pool thread: not expected, but correct)
+    spare.reset(new float[LocalTile::kPixels * k]());
+    rows = spare.get();
+  }
+  resolve_into(c, job, rows, std::size_t(kTileSize), job.x0, job.y0, false);
+  shading::detail::ShadeJob j = base;
+  j.draw_id = job.pixels.draw_id;
+  j.ids = {job.pixels.stride, job.pixels.ox, job.pixels.oy};
+  j.attributes = rows;
+  j.attrs = {std::size_t(kTileSize), job.x0, job.y0};
+  shading::detail::shade_rect(j, job.x0, job.y0, job.x1, job.y1);
+  background_written[std::size_t((job.y0 / kTileSize) * tiles_x + job.x0 / kTileSize)] = 1;
+}
+
+// A shaded draw's pass over a tile it did not reach: the background to the pixels no
+// draw covered, once per clear().
+void Rasterizer::Impl::shade_background(int tile, const shading::detail::ShadeJob& base) {
+  if (background_written[std::size_t(tile)]) return;
+  int x0, y0, x1, y1;
+  tile_rect(tile, x0, y0, x1, y1);
+  if (tile_state[std::size_t(tile)] == TileState::pending) clear_in_place(tile);
+  shading::detail::ShadeJob j = base;
+  j.draw_id = draw_id.data();
+  j.ids = {std::size_t(width), 0, 0};
+  j.attributes = nullptr;  // nothing is lit: no pixel is the draw's
+  shading::detail::shade_rect(j, x0, y0, x1, y1);
+  background_written[std::size_t(tile)] = 1;
 }
 
 // Copies between a tile of the framebuffer and its local copy (LocalTile): h rows of n
@@ -556,7 +649,8 @@ void stream_rows(T* frame, std::size_t stride, const T* local, std::size_t n_loc
 }
 }  // namespace
 
-std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw) {
+std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw,
+                                          const shading::detail::ShadeJob* shading) {
   std::atomic<std::uint64_t> fragments{0};
   const Isa isa = active_isa();
   const raster::VisibilityView frame{depth.data(), triangle_id.data(), draw_id.data(), barycentrics.data(),
@@ -565,7 +659,10 @@ std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw) 
     std::size_t pieces = 0;
     for (const Chunk& ch : chunks)
       if (!ch.bins.empty()) pieces += ch.bins[std::size_t(tile)].size();
-    if (pieces == 0) return;
+    if (pieces == 0) {
+      if (shading) shade_background(tile, *shading);
+      return;
+    }
     raster::TileJob job{frame, block_min.data(), block_max.data(), std::size_t(blocks_x),
                         0, 0, 0, 0, c.depth_test, draw};
     tile_rect(tile, job.x0, job.y0, job.x1, job.y1);
@@ -608,7 +705,8 @@ std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw) 
     }
     (void)isa;
     fragments += f;
-    resolve_tile(c, job);
+    if (shading) shade_tile(c, job, slot, *shading);
+    else resolve_tile(c, job);
     if (local) {
       const raster::VisibilityView& l = job.pixels;
       const std::size_t n = std::size_t(w), ln = l.stride, fs = std::size_t(width);
@@ -641,7 +739,14 @@ DrawStats Rasterizer::draw(const DrawCall& call) {
     for (const Chunk& ch : s.chunks)
       if (ch.counts.bad_index) s.validate_indices(call, s.verts.size());  // (verts: one per vertex)
   }
-  if (call.attribute_count > 0 && s.attribute_channels == 0) {
+  // A shaded draw's textures are checked (ShadeTextures throws) before anything changes.
+  std::optional<shading::detail::ShadeTextures> textures;
+  std::optional<shading::detail::Encoder> encoder;
+  if (call.shade) {
+    textures.emplace(call.shade->material);
+    encoder.emplace(*call.shade);
+  }
+  if (call.attribute_count > 0 && s.attribute_channels == 0 && !call.shade) {
     const std::size_t n = s.depth.size() * call.attribute_count, tiles = std::size_t(s.tiles_x) * s.tiles_y;
     const bool reuse = s.spare_attributes && s.spare_channels == call.attribute_count;
     s.attributes = reuse ? std::move(s.spare_attributes) : std::shared_ptr<float[]>(new float[n]());
@@ -652,8 +757,18 @@ DrawStats Rasterizer::draw(const DrawCall& call) {
   DrawStats stats;
   stats.triangles_in = call.triangles.size();
   const std::int32_t draw = s.draws++;
+  s.frame_shaded = call.shade != nullptr;
   if (call.triangles.empty()) return stats;
-  s.arena.execute([&] { stats.fragments = s.tile_pass(call, draw); });
+  std::optional<shading::detail::ShadeJob> shading;
+  if (call.shade) {
+    const std::size_t n = s.depth.size();
+    s.hdr.resize(3 * n);
+    s.color.resize(4 * n);
+    // The planes are the tile's, filled in per tile (Impl::shade_tile, shade_background).
+    shading = shading::detail::ShadeJob{s.width, s.height, nullptr, {}, nullptr, {}, call.attribute_count, kTileSize,
+                                        draw, call.shade, s.hdr.data(), s.color.data(), &*encoder, &*textures};
+  }
+  s.arena.execute([&] { stats.fragments = s.tile_pass(call, draw, shading ? &*shading : nullptr); });
   for (const Chunk& ch : s.chunks) {
     stats.triangles_culled += ch.counts.culled;
     stats.triangles_clipped += ch.counts.clipped;

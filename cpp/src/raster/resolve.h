@@ -12,8 +12,11 @@ namespace gfxcore::raster {
 
 struct ResolveJob {
   VisibilityView pixels;  // read only: the ids and barycentrics the tile kernel wrote
-  float* attributes;      // channels per pixel, for the whole framebuffer
-  std::size_t stride;     // pixels per framebuffer row
+  // Output: channels per pixel, pixel (x, y) at (y - out_y) * stride + (x - out_x): the
+  // framebuffer's buffer (out_x = out_y = 0) or a tile's copy.
+  float* attributes;
+  std::size_t stride;  // pixels per row
+  int out_x, out_y;
   std::size_t channels;
   // The draw's indices (3 per triangle, triangle_stride int32 apart) and per-vertex
   // attributes (vertex_stride floats apart). Both are addressed with int32 element

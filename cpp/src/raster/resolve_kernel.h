@@ -47,7 +47,7 @@ template <int W>
 inline void resolve_tile(const raster::ResolveJob& j) {
   using vi = simd::vint<W>;
   for (int y = j.y0; y < j.y1; ++y) {
-    const std::size_t row = std::size_t(y) * j.stride, in_row = j.pixels.index(j.x0, y);
+    const std::size_t row = std::size_t(y - j.out_y) * j.stride - std::size_t(j.out_x), in_row = j.pixels.index(j.x0, y);
     for (int x = j.x0; x < j.x1; x += W) {
       const auto valid = simd::lanes_below<W>(x, j.x1);
       const std::size_t in = in_row + std::size_t(x - j.x0);

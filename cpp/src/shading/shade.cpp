@@ -106,11 +106,11 @@ ShadeTextures::ShadeTextures(const Material& m) {
   }
 }
 
-void shade_rows(const ShadeJob& job, int y0, int y1) {
+void shade_rect(const ShadeJob& job, int x0, int y0, int x1, int y1) {
 #if GFXCORE_HAVE_AVX2
-  if (active_isa() == Isa::avx2) return avx2::shade_rows(job, y0, y1);
+  if (active_isa() == Isa::avx2) return avx2::shade_rect(job, x0, y0, x1, y1);
 #endif
-  scalar::shade_rows(job, y0, y1);
+  scalar::shade_rect(job, x0, y0, x1, y1);
 }
 
 }  // namespace gfxcore::shading::detail

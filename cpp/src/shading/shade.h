@@ -54,11 +54,30 @@ struct ShadeTextures {
   bool has_base_color = false, has_metal_rough = false;
 };
 
+// Where a pixel's input lies in one of the shading pass's input planes: element
+// (y - y0) * stride + (x - x0), per channel block.
+struct PixelPlane {
+  std::size_t stride;  // pixels per row
+  int x0, y0;          // the plane's first pixel
+  std::size_t index(int x, int y) const { return std::size_t(y - y0) * stride + std::size_t(x - x0); }
+};
+
+// A rectangle of pixels to shade: their draw ids and attributes (each in its own plane:
+// the framebuffer's, or a tile's copy), written to the framebuffer's hdr and color.
 struct ShadeJob {
-  int width, height;
+  int width, height;  // the framebuffer, which hdr and color cover
   const std::int32_t* draw_id;
+  PixelPlane ids;
   const float* attributes;
+  PixelPlane attrs;
   std::size_t channels;
+  // Quad partners (texture derivatives) are looked up inside the aligned square of
+  // `tile` x `tile` pixels that holds the pixel (a multiple of the lane width).
+  int tile;
+  // -1: every pixel is shaded (Rasterizer::shade). Otherwise one draw's own pass: the
+  // pixels of draw `only` are lit, those no draw covered get the background, and the
+  // others keep their hdr and color.
+  std::int32_t only;
   const ShadeParams* params;
   float* hdr;
   std::uint8_t* color;
@@ -66,16 +85,16 @@ struct ShadeJob {
   const ShadeTextures* textures;
 };
 
-// Shades rows [y0, y1) with the active ISA's kernel.
-void shade_rows(const ShadeJob& job, int y0, int y1);
+// Shades pixels [x0, x1) x [y0, y1) with the active ISA's kernel.
+void shade_rect(const ShadeJob& job, int x0, int y0, int x1, int y1);
 
 }  // namespace gfxcore::shading::detail
 
 namespace gfxcore {
 namespace scalar {
-void shade_rows(const shading::detail::ShadeJob& job, int y0, int y1);
+void shade_rect(const shading::detail::ShadeJob& job, int x0, int y0, int x1, int y1);
 }
 namespace avx2 {
-void shade_rows(const shading::detail::ShadeJob& job, int y0, int y1);
+void shade_rect(const shading::detail::ShadeJob& job, int x0, int y0, int x1, int y1);
 }
 }  // namespace gfxcore

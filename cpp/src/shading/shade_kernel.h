@@ -12,6 +12,7 @@
 #include "shading/shade.h"
 #include "simd/gather.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -169,10 +170,14 @@ struct ShadeSpan {
   // The uv derivatives of pixels [x, x + W) of row y from their 2 x 2 quads: the
   // difference to the horizontal (vertical) neighbour in the quad, or to the one on the
   // other side when that neighbour was not drawn by the same draw; 0 when neither was.
+  // Neighbours are looked up inside the pixel's tile (ShadeJob::tile) only, so that a
+  // draw's own pass over one tile finds what the pass over the frame finds.
   // d[0] is d/dx, d[1] d/dy, each (u, v).
   static void quad_derivatives(const shading::detail::ShadeJob& j, int x, int y, vi draw, const vf uv[2], vf d[2][2]) {
     const std::size_t uvc = std::size_t(j.params->uv_channel), k = j.channels;
-    const std::size_t row = std::size_t(y) * std::size_t(j.width);
+    const int tx0 = x - x % j.tile, ty0 = y - y % j.tile;
+    const int tx1 = std::min(tx0 + j.tile, j.width), ty1 = std::min(ty0 + j.tile, j.height);
+    const std::size_t id_row = j.ids.index(j.ids.x0, y), attr_row = j.attrs.index(j.attrs.x0, y);
     const vf zero = vf::broadcast(0.0f), one = vf::broadcast(1.0f);
     // Horizontal: the partner is x + 1 for even x, x - 1 for odd x; the other side second.
     const vi xs = vi::broadcast(x) + vi::lanes();
@@ -183,13 +188,13 @@ struct ShadeSpan {
     vm done = !vm::all();
     for (int side : {1, -1}) {
       const vi px = side > 0 ? xs + step : xs - step;
-      const vm inside = (px > vi::broadcast(-1)) & (vi::broadcast(j.width) > px);
+      const vm inside = (px > vi::broadcast(tx0 - 1)) & (vi::broadcast(tx1) > px);
       const vi pc = simd::select(inside, px, xs);
-      const vm same = inside & (simd::gather(j.draw_id + row, pc) == draw) & !done;
-      const vi o = pc * vi::broadcast(std::int32_t(k));
+      const vm same = inside & (simd::gather(j.draw_id + id_row, pc - vi::broadcast(j.ids.x0)) == draw) & !done;
+      const vi o = (pc - vi::broadcast(j.attrs.x0)) * vi::broadcast(std::int32_t(k));
       const vf s = side > 0 ? sign : zero - sign;
       for (int c = 0; c < 2; ++c) {
-        const vf n = simd::gather(j.attributes + row * k + uvc + std::size_t(c), o);
+        const vf n = simd::gather(j.attributes + attr_row * k + uvc + std::size_t(c), o);
         dx[c] = simd::select(same, (n - uv[c]) * s, dx[c]);
       }
       done = done | same;
@@ -200,12 +205,12 @@ struct ShadeSpan {
     done = !vm::all();
     for (int side : {1, -1}) {
       const int py = y + side * sy;
-      if (py < 0 || py >= j.height) continue;
-      const std::size_t prow = std::size_t(py) * std::size_t(j.width) + std::size_t(x);
-      const vm same = (vi::load(j.draw_id + prow) == draw) & !done;
+      if (py < ty0 || py >= ty1) continue;
+      const vm same = (vi::load(j.draw_id + j.ids.index(x, py)) == draw) & !done;
       const vf s = vf::broadcast(float(side * sy));
+      const float* a = j.attributes + j.attrs.index(x, py) * k + uvc;
       for (int c = 0; c < 2; ++c) {
-        const vf n = load_channel(j.attributes + prow * k + uvc + std::size_t(c), k);
+        const vf n = load_channel(a + std::size_t(c), k);
         dy[c] = simd::select(same, (n - uv[c]) * s, dy[c]);
       }
       done = done | same;
@@ -220,8 +225,7 @@ struct ShadeSpan {
   // metalness multiplied by their samples.
   static void textured(const shading::detail::ShadeJob& j, int x, int y, vi draw, vf base[3], vf& rough, vf& metal) {
     const shading::detail::ShadeTextures& tx = *j.textures;
-    const std::size_t i0 = std::size_t(y) * std::size_t(j.width) + std::size_t(x);
-    const float* a = j.attributes + i0 * j.channels + std::size_t(j.params->uv_channel);
+    const float* a = j.attributes + j.attrs.index(x, y) * j.channels + std::size_t(j.params->uv_channel);
     const vf uv[2] = {load_channel(a, j.channels), load_channel(a + 1, j.channels)};
     vf d[2][2];
     quad_derivatives(j, x, y, draw, uv, d);
@@ -257,11 +261,11 @@ struct ShadeSpan {
   }
 
   // The lit color of the covered lanes (others hold garbage).
-  static void lit(const shading::detail::ShadeJob& j, int x, int y, std::size_t i0, vi draw, vf rgb[3]) {
+  static void lit(const shading::detail::ShadeJob& j, int x, int y, vi draw, vf rgb[3]) {
     const ShadeParams& p = *j.params;
     const Material& m = p.material;
     const std::size_t stride = j.channels * sizeof(float);
-    const auto* a = reinterpret_cast<const std::byte*>(j.attributes + i0 * j.channels);
+    const auto* a = reinterpret_cast<const std::byte*>(j.attributes + j.attrs.index(x, y) * j.channels);
     vf n[3], pos[3];
     simd::load3(a + std::size_t(p.normal_channel) * sizeof(float), stride, n[0], n[1], n[2]);
     simd::load3(a + std::size_t(p.position_channel) * sizeof(float), stride, pos[0], pos[1], pos[2]);
@@ -312,31 +316,49 @@ struct ShadeSpan {
   // Pixels [x, x + W) of row y.
   static void run(const shading::detail::ShadeJob& j, int x, int y, float scale) {
     const ShadeParams& p = *j.params;
-    const std::size_t i0 = std::size_t(y) * j.width + std::size_t(x);
-    const vi draw = vi::load(j.draw_id + i0);
+    const std::size_t o = std::size_t(y) * std::size_t(j.width) + std::size_t(x);
+    const vi draw = vi::load(j.draw_id + j.ids.index(x, y));
     const vm covered = simd::nonnegative(draw);
+    vm lanes = covered;  // those lit
+    unsigned keep = 0;   // those left as they are (a draw's own pass: other draws' pixels)
+    if (j.only >= 0) {
+      lanes = draw == vi::broadcast(j.only);
+      keep = simd::bits(covered) & ~simd::bits(lanes);
+      if (keep == simd::bits(vm::all())) return;
+    }
     const vf bg[3] = {vf::broadcast(p.background.x), vf::broadcast(p.background.y), vf::broadcast(p.background.z)};
     vf rgb[3] = {bg[0], bg[1], bg[2]};
-    if (simd::any(covered)) {
-      lit(j, x, y, i0, draw, rgb);
-      for (int c = 0; c < 3; ++c) rgb[c] = simd::select(covered, rgb[c], bg[c]);
+    if (simd::any(lanes)) {
+      lit(j, x, y, draw, rgb);
+      for (int c = 0; c < 3; ++c) rgb[c] = simd::select(lanes, rgb[c], bg[c]);
     }
     const vf s = vf::broadcast(scale);
     for (vf& c : rgb) c = c * s;
-    simd::store3(reinterpret_cast<std::byte*>(j.hdr + 3 * i0), 3 * sizeof(float), rgb[0], rgb[1], rgb[2]);
+    float kept_hdr[3 * W];
+    std::uint8_t kept_color[4 * W];
+    if (keep) {
+      std::memcpy(kept_hdr, j.hdr + 3 * o, sizeof kept_hdr);
+      std::memcpy(kept_color, j.color + 4 * o, sizeof kept_color);
+    }
+    simd::store3(reinterpret_cast<std::byte*>(j.hdr + 3 * o), 3 * sizeof(float), rgb[0], rgb[1], rgb[2]);
     const shading::detail::Encoder& e = *j.encoder;
     const vi alpha = simd::select(covered, vi::broadcast(255), vi::broadcast(0));
-    simd::store_rgba8(j.color + 4 * i0, encode(e, rgb[0]), encode(e, rgb[1]), encode(e, rgb[2]), alpha);
+    simd::store_rgba8(j.color + 4 * o, encode(e, rgb[0]), encode(e, rgb[1]), encode(e, rgb[2]), alpha);
+    for (unsigned b = keep; b != 0; b &= b - 1) {
+      const std::size_t lane = std::size_t(__builtin_ctz(b));
+      std::memcpy(j.hdr + 3 * (o + lane), kept_hdr + 3 * lane, 3 * sizeof(float));
+      std::memcpy(j.color + 4 * (o + lane), kept_color + 4 * lane, 4);
+    }
   }
 };
 
 template <int W>
-inline void shade_rows(const shading::detail::ShadeJob& j, int y0, int y1) {
+inline void shade_rect(const shading::detail::ShadeJob& j, int x0, int y0, int x1, int y1) {
   const float scale = std::exp2(j.params->exposure);
   for (int y = y0; y < y1; ++y) {
-    int x = 0;
-    for (; x + W <= j.width; x += W) ShadeSpan<W>::run(j, x, y, scale);
-    for (; x < j.width; ++x) ShadeSpan<1>::run(j, x, y, scale);
+    int x = x0;
+    for (; x + W <= x1; x += W) ShadeSpan<W>::run(j, x, y, scale);
+    for (; x < x1; ++x) ShadeSpan<1>::run(j, x, y, scale);
   }
 }
 

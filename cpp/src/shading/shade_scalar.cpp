@@ -3,6 +3,8 @@
 
 namespace gfxcore::scalar {
 
-void shade_rows(const shading::detail::ShadeJob& job, int y0, int y1) { shade_rows<1>(job, y0, y1); }
+void shade_rect(const shading::detail::ShadeJob& job, int x0, int y0, int x1, int y1) {
+  shade_rect<1>(job, x0, y0, x1, y1);
+}
 
 }  // namespace gfxcore::scalar
