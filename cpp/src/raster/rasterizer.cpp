@@ -22,6 +22,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <memory>
@@ -98,6 +99,30 @@ struct LocalTile {
 // about 64 triangles on, the copy costs less (and larger triangles reach it sooner).
 constexpr std::size_t kLocalTilePieces = 64;
 
+// An output buffer of the shading pass: 64-byte aligned (its kernels stream whole
+// aligned spans), zeroed once when allocated.
+template <class T>
+class AlignedBuffer {
+ public:
+  bool empty() const { return m_size == 0; }
+  T* data() const { return m_data.get(); }
+  void resize(std::size_t n) {
+    if (n == m_size) return;
+    const std::size_t bytes = (n * sizeof(T) + 63) / 64 * 64;
+    m_data.reset(static_cast<T*>(std::aligned_alloc(64, bytes)));
+    if (!m_data) throw std::bad_alloc();
+    std::memset(m_data.get(), 0, bytes);
+    m_size = n;
+  }
+
+ private:
+  struct Free {
+    void operator()(T* p) const { std::free(p); }
+  };
+  std::unique_ptr<T, Free> m_data;
+  std::size_t m_size = 0;
+};
+
 }  // namespace
 
 struct Rasterizer::Impl {
@@ -118,8 +143,8 @@ struct Rasterizer::Impl {
   std::shared_ptr<float[]> spare_attributes;
   std::size_t spare_channels = 0;
   std::vector<std::uint8_t> attribute_stale;  // per tile
-  std::vector<float> hdr;            // (H, W, 3) after the first shade() or shaded draw
-  std::vector<std::uint8_t> color;   // (H, W, 4) after the first shade() or shaded draw
+  AlignedBuffer<float> hdr;           // (H, W, 3) after the first shade() or shaded draw
+  AlignedBuffer<std::uint8_t> color;  // (H, W, 4) after the first shade() or shaded draw
   int draws = 0;
   // The last clear's depth, and per tile what its pixels hold: the draws' output, the
   // clear values, or stale values that stand for the clear values (a deferred clear).

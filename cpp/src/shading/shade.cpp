@@ -7,6 +7,8 @@
 
 #include "build_config.h"
 
+#include <xmmintrin.h>
+
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -108,7 +110,11 @@ ShadeTextures::ShadeTextures(const Material& m) {
 
 void shade_rect(const ShadeJob& job, int x0, int y0, int x1, int y1) {
 #if GFXCORE_HAVE_AVX2
-  if (active_isa() == Isa::avx2) return avx2::shade_rect(job, x0, y0, x1, y1);
+  if (active_isa() == Isa::avx2) {
+    avx2::shade_rect(job, x0, y0, x1, y1);
+    _mm_sfence();  // the kernel's streaming stores are visible before the caller's join
+    return;
+  }
 #endif
   scalar::shade_rect(job, x0, y0, x1, y1);
 }

@@ -340,10 +340,19 @@ struct ShadeSpan {
       std::memcpy(kept_hdr, j.hdr + 3 * o, sizeof kept_hdr);
       std::memcpy(kept_color, j.color + 4 * o, sizeof kept_color);
     }
-    simd::store3(reinterpret_cast<std::byte*>(j.hdr + 3 * o), 3 * sizeof(float), rgb[0], rgb[1], rgb[2]);
     const shading::detail::Encoder& e = *j.encoder;
     const vi alpha = simd::select(covered, vi::broadcast(255), vi::broadcast(0));
-    simd::store_rgba8(j.color + 4 * o, encode(e, rgb[0]), encode(e, rgb[1]), encode(e, rgb[2]), alpha);
+    const vi r8 = encode(e, rgb[0]), g8 = encode(e, rgb[1]), b8 = encode(e, rgb[2]);
+    // Whole aligned spans bypass the cache: hdr and color are written, never read here
+    // (shade_rect fences).
+    const auto address = [](const void* q) { return reinterpret_cast<std::uintptr_t>(q); };
+    if (keep == 0 && ((address(j.hdr + 3 * o) | address(j.color + 4 * o)) & 31) == 0) {
+      simd::stream3(j.hdr + 3 * o, rgb[0], rgb[1], rgb[2]);
+      simd::stream_rgba8(j.color + 4 * o, r8, g8, b8, alpha);
+      return;
+    }
+    simd::store3(reinterpret_cast<std::byte*>(j.hdr + 3 * o), 3 * sizeof(float), rgb[0], rgb[1], rgb[2]);
+    simd::store_rgba8(j.color + 4 * o, r8, g8, b8, alpha);
     for (unsigned b = keep; b != 0; b &= b - 1) {
       const std::size_t lane = std::size_t(__builtin_ctz(b));
       std::memcpy(j.hdr + 3 * (o + lane), kept_hdr + 3 * lane, 3 * sizeof(float));

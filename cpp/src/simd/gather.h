@@ -26,6 +26,8 @@ inline void store_rgba8(std::uint8_t* p, vint<1> r, vint<1> g, vint<1> b, vint<1
   const std::uint8_t px[4] = {std::uint8_t(r.v), std::uint8_t(g.v), std::uint8_t(b.v), std::uint8_t(a.v)};
   std::memcpy(p, px, sizeof px);
 }
+// store_rgba8 with a non-temporal store where the width has one (p 32-byte aligned).
+inline void stream_rgba8(std::uint8_t* p, vint<1> r, vint<1> g, vint<1> b, vint<1> a) { store_rgba8(p, r, g, b, a); }
 // ---- width 8 (AVX2) --------------------------------------------------------------
 
 #if defined(__AVX2__)
@@ -41,6 +43,11 @@ inline void store_rgba8(std::uint8_t* p, vint<8> r, vint<8> g, vint<8> b, vint<8
   const __m256i px = _mm256_or_si256(_mm256_or_si256(r.v, _mm256_slli_epi32(g.v, 8)),
                                      _mm256_or_si256(_mm256_slli_epi32(b.v, 16), _mm256_slli_epi32(a.v, 24)));
   _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), px);
+}
+inline void stream_rgba8(std::uint8_t* p, vint<8> r, vint<8> g, vint<8> b, vint<8> a) {
+  const __m256i px = _mm256_or_si256(_mm256_or_si256(r.v, _mm256_slli_epi32(g.v, 8)),
+                                     _mm256_or_si256(_mm256_slli_epi32(b.v, 16), _mm256_slli_epi32(a.v, 24)));
+  _mm256_stream_si256(reinterpret_cast<__m256i*>(p), px);
 }
 #endif  // __AVX2__
 

@@ -205,6 +205,11 @@ inline void store3(std::byte* p, std::size_t /*stride*/, vfloat<1> x, vfloat<1> 
   const float f[3] = {x.v, y.v, z.v};
   std::memcpy(p, f, sizeof f);
 }
+// store3 of packed triples with non-temporal stores where the width has them (p 32-byte
+// aligned); the caller fences (_mm_sfence) before other threads read them.
+inline void stream3(float* p, vfloat<1> x, vfloat<1> y, vfloat<1> z) {
+  store3(reinterpret_cast<std::byte*>(p), 3 * sizeof(float), x, y, z);
+}
 
 // One float per element, `stride` bytes apart (stride 0 repeats the first).
 template <int W>
@@ -478,6 +483,18 @@ inline void load3(const std::byte* p, std::size_t stride, vfloat<8>& x, vfloat<8
   x.v = _mm256_i32gather_ps(f + 0, offsets, 1);
   y.v = _mm256_i32gather_ps(f + 1, offsets, 1);
   z.v = _mm256_i32gather_ps(f + 2, offsets, 1);
+}
+
+inline void stream3(float* p, vfloat<8> x, vfloat<8> y, vfloat<8> z) {
+  const __m256 rxy = _mm256_shuffle_ps(x.v, y.v, _MM_SHUFFLE(2, 0, 2, 0));  // as store3
+  const __m256 ryz = _mm256_shuffle_ps(y.v, z.v, _MM_SHUFFLE(3, 1, 3, 1));
+  const __m256 rzx = _mm256_shuffle_ps(z.v, x.v, _MM_SHUFFLE(3, 1, 2, 0));
+  const __m256 r03 = _mm256_shuffle_ps(rxy, rzx, _MM_SHUFFLE(2, 0, 2, 0));  // x0 y0 z0 x1 | x4 y4 z4 x5
+  const __m256 r14 = _mm256_shuffle_ps(ryz, rxy, _MM_SHUFFLE(3, 1, 2, 0));  // y1 z1 x2 y2 | y5 z5 x6 y6
+  const __m256 r25 = _mm256_shuffle_ps(rzx, ryz, _MM_SHUFFLE(3, 1, 3, 1));  // z2 x3 y3 z3 | z6 x7 y7 z7
+  _mm256_stream_ps(p + 0, _mm256_permute2f128_ps(r03, r14, 0x20));
+  _mm256_stream_ps(p + 8, _mm256_permute2f128_ps(r25, r03, 0x30));
+  _mm256_stream_ps(p + 16, _mm256_permute2f128_ps(r14, r25, 0x31));
 }
 
 // Inverse of load3.
