@@ -6,12 +6,15 @@
   python benchmarks/peers/raster_llvmpipe.py bench [--bench-binary PATH] [--threads 1 2]
                                                      times W1-W4, W2_lambert, W2_ggx
                                                      (benchmarks/raster_workloads.h, dumped by
-                                                     bench_raster) on both and prints the ratios
+                                                     bench_raster) on both and prints the ratios;
+                                                     W2_*_one_pass: gfxcore's shaded draw against
+                                                     the same llvmpipe runs
 
 Timing: best of 5 after 2 warm-ups, each a clear plus the whole draw. llvmpipe writes a
 constant color into RGBA8 with a D32F depth buffer and ends with glFinish; for W2_lambert
 and W2_ggx its fragment shader does the shading, while gfxcore draws and then runs
-Rasterizer.shade. llvmpipe runs in a subprocess per thread count, with LP_NUM_THREADS in
+Rasterizer.shade (W2_lambert, W2_ggx) or draws with shade=gc.ShadeParams(...), shading each
+tile as it is drawn (W2_lambert_one_pass, W2_ggx_one_pass). llvmpipe runs in a subprocess per thread count, with LP_NUM_THREADS in
 its environment from the start (Mesa reads it once, when the first context creates its
 screen); gfxcore runs with threads=N in this process.
 """
@@ -34,6 +37,7 @@ import llvmpipe  # noqa: E402
 
 WORKLOADS = ["W1_small", "W2_sphere", "W3_large", "W4_near"]
 SHADED = ["W2_lambert", "W2_ggx"]  # W2 plus a shading pass (same light and material on both)
+ONE_PASS = {f"{name}_one_pass": name for name in SHADED}  # gfxcore's shaded draw: the same llvmpipe run
 LAMBERT = {"direction": (-0.4, -0.5, -0.77), "base": (0.8, 0.6, 0.4)}
 GGX = {"eye": (0.0, 0.0, 1.44), "light": (2.0, 3.0, 3.0), "color": (3.0, 3.0, 3.0), "albedo": (0.8, 0.6, 0.4),
        "metalness": 0.0, "roughness": 0.5}
@@ -213,7 +217,14 @@ def time_gfxcore(work: dict, threads: int) -> dict:
             r.draw(pos, idx, mvp=mvp, attributes=attributes, cull=cull)
             r.shade(normal=0, position=3, eye=GGX["eye"], transfer="gamma2.2", **kw)
 
+        params = gc.ShadeParams(normal=0, position=3, eye=GGX["eye"], transfer="gamma2.2", **kw)
+
+        def run_one_pass():
+            r.clear()
+            r.draw(pos, idx, mvp=mvp, attributes=attributes, cull=cull, shade=params)
+
         times[name] = best_of(run_shaded)
+        times[f"{name}_one_pass"] = best_of(run_one_pass)
     return times
 
 
@@ -248,16 +259,16 @@ def main() -> int:
     for t in args.threads:
         ours = time_gfxcore(work, t)
         theirs = time_llvmpipe(args.bench_binary, t)
-        for name in WORKLOADS + SHADED:
-            rows.append({"workload": name, "threads": t, "gfxcore_ms": 1e3 * ours[name],
-                         "llvmpipe_ms": 1e3 * theirs["times"][name],
-                         "speedup": theirs["times"][name] / ours[name], "renderer": theirs["renderer"]})
+        for name in WORKLOADS + SHADED + list(ONE_PASS):
+            peer_time = theirs["times"][ONE_PASS.get(name, name)]
+            rows.append({"workload": name, "threads": t, "gfxcore_ms": 1e3 * ours[name], "llvmpipe_ms": 1e3 * peer_time,
+                         "speedup": peer_time / ours[name], "renderer": theirs["renderer"]})
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
-    print(f"{'workload':<10} {'threads':>7} {'gfxcore ms':>11} {'llvmpipe ms':>12} {'llvmpipe/gfxcore':>17}")
+    print(f"{'workload':<19} {'threads':>7} {'gfxcore ms':>11} {'llvmpipe ms':>12} {'llvmpipe/gfxcore':>17}")
     for r in rows:
-        print(f"{r['workload']:<10} {r['threads']:>7} {r['gfxcore_ms']:>11.1f} {r['llvmpipe_ms']:>12.1f} {r['speedup']:>16.2f}x")
+        print(f"{r['workload']:<19} {r['threads']:>7} {r['gfxcore_ms']:>11.1f} {r['llvmpipe_ms']:>12.1f} {r['speedup']:>16.2f}x")
     print(f"# {rows[0]['renderer']}; gfxcore ISA {__import__('gfxcore').active_isa()}")
     return 0
 
