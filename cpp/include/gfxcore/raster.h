@@ -165,7 +165,9 @@ class GFXCORE_API Rasterizer {
   void clear(float depth = 1.0f);
   // Rasterizes one draw; draws accumulate until clear(). Throws std::invalid_argument
   // (bad sizes, non-finite positions, a channel count that differs from earlier draws
-  // since clear) or std::out_of_range (an index >= the vertex count); nothing is drawn then.
+  // since clear, shade parameters that do not fit the draw's attributes, a shaded and an
+  // unshaded draw since clear) or std::out_of_range (an index >= the vertex count);
+  // nothing is drawn then.
   DrawStats draw(const DrawCall& call);
 
   int width() const;
@@ -186,11 +188,13 @@ class GFXCORE_API Rasterizer {
   // Shades every pixel once from the visibility buffer (per covered pixel: the seed's
   // metal-rough shader, (diffuse + specular) * radiance * n.l summed over the lights, plus
   // ambient * base color; or Lambert), into hdr (linear, after exposure) and color
-  // (tone-mapped, encoded, alpha 255 where covered). Throws std::invalid_argument when a
-  // channel is missing or out of range.
+  // (tone-mapped, encoded, alpha 255 where covered). Quad neighbours for texture
+  // derivatives are looked up inside the pixel's 128 x 128 tile. Throws
+  // std::invalid_argument when a channel is missing or out of range, or when the draws
+  // since clear() were shaded draws (DrawCall::shade).
   void shade(const ShadeParams& params);
-  const float* hdr() const;            // (H, W, 3), null before the first shade()
-  const std::uint8_t* color() const;   // (H, W, 4), null before the first shade()
+  const float* hdr() const;            // (H, W, 3), null before the first shade() or shaded draw
+  const std::uint8_t* color() const;   // (H, W, 4), null before the first shade() or shaded draw
 
   struct Impl;
 
