@@ -52,7 +52,7 @@ nb::ndarray<nb::ro, nb::device::cpu> indices_array(nb::handle obj) {
   return as_input(obj, spec);
 }
 
-struct Shading;
+struct PyShadeParams;
 const ShadeParams* shading_params(nb::handle shade);
 
 nb::dict draw_py(Rasterizer& r, nb::handle positions, nb::handle indices, nb::handle mvp, nb::handle attributes,
@@ -133,7 +133,7 @@ std::vector<Light> parse_lights(nb::handle lights) {
 
 // gfxcore.ShadeParams: shade()'s parameters, for Rasterizer.shade and for draw(shade=...).
 // It holds its lights and keeps its textures alive.
-struct Shading {
+struct PyShadeParams {
   ShadeParams p;
   std::vector<Light> lights;
   nb::object textures[2];
@@ -146,11 +146,11 @@ struct Shading {
   }
 };
 
-void init_shading(Shading* out, int normal, int position, nb::handle eye, nb::handle lights, std::optional<int> uv,
+void init_shading(PyShadeParams* out, int normal, int position, nb::handle eye, nb::handle lights, std::optional<int> uv,
                   nb::handle base_color, float metalness, float roughness, nb::handle base_tex, nb::handle mr_tex,
                   const std::string& model, nb::handle ambient, nb::handle background, float exposure,
                   const std::string& tone_map, const std::string& transfer) {
-  Shading* sh = new (out) Shading();
+  PyShadeParams* sh = new (out) PyShadeParams();
   ShadeParams& p = sh->p;
   p.normal_channel = normal;
   p.position_channel = position;
@@ -188,9 +188,9 @@ void init_shading(Shading* out, int normal, int position, nb::handle eye, nb::ha
 // Rasterizer.shade(**kwargs): gfxcore.ShadeParams(**kwargs), so that both take the same
 // arguments with the same defaults.
 void shade_py(Rasterizer& r, nb::kwargs kwargs) {
-  nb::object obj = nb::steal(PyObject_Call(reinterpret_cast<PyObject*>(nb::type<Shading>().ptr()), nb::tuple().ptr(), kwargs.ptr()));
+  nb::object obj = nb::steal(PyObject_Call(reinterpret_cast<PyObject*>(nb::type<PyShadeParams>().ptr()), nb::tuple().ptr(), kwargs.ptr()));
   if (!obj.is_valid()) throw nb::python_error();
-  Shading& sh = nb::cast<Shading&>(obj);
+  PyShadeParams& sh = nb::cast<PyShadeParams&>(obj);
   const ShadeParams& p = sh.params();
   nb::gil_scoped_release release;
   r.shade(p);
@@ -199,9 +199,9 @@ void shade_py(Rasterizer& r, nb::kwargs kwargs) {
 // draw(shade=...): None or a gfxcore.ShadeParams.
 const ShadeParams* shading_params(nb::handle shade) {
   if (shade.is_none()) return nullptr;
-  if (!nb::isinstance<Shading>(shade))
+  if (!nb::isinstance<PyShadeParams>(shade))
     throw nb::type_error(("draw(): shade must be a gfxcore.ShadeParams or None (got " + describe(shade) + ")").c_str());
-  return &nb::cast<Shading&>(shade).params();
+  return &nb::cast<PyShadeParams&>(shade).params();
 }
 
 template <class T>
@@ -230,7 +230,7 @@ nb::ndarray<nb::numpy, const T> buffer_view(const Rasterizer& r, const T* data, 
 }  // namespace
 
 void bind_raster(nb::module_& m) {
-  nb::class_<Shading>(m, "ShadeParams",
+  nb::class_<PyShadeParams>(m, "ShadeParams",
                       "The shading pass's parameters, as Rasterizer.shade() takes them, for draw(shade=...): "
                       "a draw given one shades its pixels as its tiles are drawn.")
       .def("__init__", &init_shading, nb::kw_only(), nb::arg("normal"), nb::arg("position"), nb::arg("eye"),

@@ -251,3 +251,17 @@ def test_shaded_draw_bad_input():
     with pytest.raises(ValueError, match="cannot follow draws without shading"):
         r.draw(pos, tri, attributes=attr, shade=gc.ShadeParams(normal=0, position=3, eye=(0, 0, 1)))
     r.shade(normal=0, position=3, eye=(0, 0, 1))
+
+
+def test_shaded_draw_without_triangles_writes_the_background():
+    # After a shaded frame, a frame whose only shaded draw has no triangles shows the
+    # background, not the previous frame.
+    r = gc.Rasterizer(200, 150)
+    v, f = icosphere(2)
+    params = gc.ShadeParams(normal=0, position=3, eye=(0, 0, 5), background=(0.5, 0.25, 0.0), tone_map="none")
+    r.draw(v * 0.5, f, mvp=np.eye(4), attributes=np.concatenate([v, v], 1), shade=params)
+    assert (r.color[..., 3] == 255).any()
+    r.clear()
+    r.draw(v * 0.5, np.zeros((0, 3), np.int32), mvp=np.eye(4), attributes=np.concatenate([v, v], 1), shade=params)
+    np.testing.assert_array_equal(r.hdr, np.broadcast_to(np.float32([0.5, 0.25, 0.0]), (150, 200, 3)))
+    assert (r.color[..., 3] == 0).all()

@@ -783,7 +783,6 @@ DrawStats Rasterizer::draw(const DrawCall& call) {
   stats.triangles_in = call.triangles.size();
   const std::int32_t draw = s.draws++;
   s.frame_shaded = call.shade != nullptr;
-  if (call.triangles.empty()) return stats;
   std::optional<shading::detail::ShadeJob> shading;
   if (call.shade) {
     const std::size_t n = s.depth.size();
@@ -792,6 +791,13 @@ DrawStats Rasterizer::draw(const DrawCall& call) {
     // The planes are the tile's, filled in per tile (Impl::shade_tile, shade_background).
     shading = shading::detail::ShadeJob{s.width, s.height, nullptr, {}, nullptr, {}, call.attribute_count, kTileSize,
                                         draw, call.shade, s.hdr.data(), s.color.data(), &*encoder, &*textures};
+  }
+  if (call.triangles.empty()) {  // (setup did not run: its bins are an earlier draw's)
+    if (shading)
+      s.arena.execute([&] {
+        tbb::parallel_for(0, s.tiles_x * s.tiles_y, [&](int tile) { s.shade_background(tile, *shading); });
+      });
+    return stats;
   }
   s.arena.execute([&] { stats.fragments = s.tile_pass(call, draw, shading ? &*shading : nullptr); });
   for (const Chunk& ch : s.chunks) {
