@@ -260,8 +260,10 @@ struct ShadeSpan {
     return simd::select(saturated, vi::broadcast(255), simd::select(up, code + vi::broadcast(1), code));
   }
 
-  // The lit color of the covered lanes (others hold garbage).
-  static void lit(const shading::detail::ShadeJob& j, int x, int y, vi draw, vf rgb[3]) {
+  // The lit color of the covered lanes (others hold garbage), compiled per material model
+  // and for textured or constant materials (lit() picks one).
+  template <Material::Model kModel, bool kTextured>
+  static void lit_as(const shading::detail::ShadeJob& j, int x, int y, vi draw, vf rgb[3]) {
     const ShadeParams& p = *j.params;
     const Material& m = p.material;
     const std::size_t stride = j.channels * sizeof(float);
@@ -274,7 +276,7 @@ struct ShadeSpan {
     normalize(v);
     vf base[3] = {vf::broadcast(m.base_color.x), vf::broadcast(m.base_color.y), vf::broadcast(m.base_color.z)};
     vf rough = vf::broadcast(m.roughness), metal = vf::broadcast(m.metalness);
-    if (j.textures->has_base_color || j.textures->has_metal_rough) textured(j, x, y, draw, base, rough, metal);
+    if constexpr (kTextured) textured(j, x, y, draw, base, rough, metal);
     const float ambient[3] = {p.ambient.x, p.ambient.y, p.ambient.z};
     for (int c = 0; c < 3; ++c) rgb[c] = vf::broadcast(ambient[c]) * base[c];
     const vf zero = vf::broadcast(0.0f), one = vf::broadcast(1.0f), pi = vf::broadcast(shading::kPi);
@@ -294,7 +296,7 @@ struct ShadeSpan {
       normalize(l);
       const vf ndl = simd::max(dot(n, l), zero);
       const vf radiance[3] = {vf::broadcast(L.color.x), vf::broadcast(L.color.y), vf::broadcast(L.color.z)};
-      if (m.model == Material::Model::lambert) {
+      if constexpr (kModel == Material::Model::lambert) {
         for (int c = 0; c < 3; ++c) rgb[c] = rgb[c] + base[c] / pi * radiance[c] * ndl;
         continue;
       }
@@ -311,6 +313,14 @@ struct ShadeSpan {
         rgb[c] = rgb[c] + (diffuse + spec) * radiance[c] * ndl;
       }
     }
+  }
+
+  static void lit(const shading::detail::ShadeJob& j, int x, int y, vi draw, vf rgb[3]) {
+    constexpr auto lambert = Material::Model::lambert, metal_rough = Material::Model::metal_rough;
+    const bool textured_material = j.textures->has_base_color || j.textures->has_metal_rough;
+    if (j.params->material.model == lambert)
+      return textured_material ? lit_as<lambert, true>(j, x, y, draw, rgb) : lit_as<lambert, false>(j, x, y, draw, rgb);
+    return textured_material ? lit_as<metal_rough, true>(j, x, y, draw, rgb) : lit_as<metal_rough, false>(j, x, y, draw, rgb);
   }
 
   // Pixels [x, x + W) of row y.
