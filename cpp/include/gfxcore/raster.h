@@ -87,7 +87,9 @@ struct DrawCall {
   // get the background, and the others keep their hdr and color, so that after several
   // shaded draws (each with its own material) every pixel holds its visible draw's
   // shading. The attribute buffer is not written. Either every draw since clear() is
-  // shaded or none is (and shade() then is not called). hdr and color are bit for bit
+  // shaded or none is (and shade() then is not called); the background, exposure,
+  // tone_map and transfer, which reach every uncovered pixel, are the frame's: those of
+  // its first shaded draw, which the others must repeat. hdr and color are bit for bit
   // those of the same draws without shading followed by shade() with the same parameters,
   // except for textured pixels whose quad neighbour a later draw covered (the texture
   // derivatives see the neighbour as it was when the pixel was shaded).
@@ -111,7 +113,7 @@ struct Light {
   Vector3f color{1, 1, 1};    // linear RGB radiance
 };
 
-// One material for a shade() call. Textures are sampled trilinearly at the interpolated
+// One material for a shade() call or a shaded draw. Textures are sampled trilinearly at the interpolated
 // uv with derivatives from 2 x 2 pixel quads; their values multiply the constants.
 struct Material {
   enum class Model { lambert, metal_rough };
@@ -164,10 +166,11 @@ class GFXCORE_API Rasterizer {
   // clear() writes every buffer at once instead (the Python binding's arrays hold one).
   void clear(float depth = 1.0f);
   // Rasterizes one draw; draws accumulate until clear(). Throws std::invalid_argument
-  // (bad sizes, non-finite positions, a channel count that differs from earlier draws
-  // since clear, shade parameters that do not fit the draw's attributes, a shaded and an
-  // unshaded draw since clear) or std::out_of_range (an index >= the vertex count);
-  // nothing is drawn then.
+  // (bad sizes, non-finite positions, a channel count that differs from earlier unshaded
+  // draws since clear, shade parameters that do not fit the draw's attributes, a shaded
+  // and an unshaded draw since clear, a shaded draw whose background, exposure, tone map
+  // or transfer differ from the first shaded draw's since clear) or std::out_of_range (an
+  // index >= the vertex count); nothing is drawn then.
   DrawStats draw(const DrawCall& call);
 
   int width() const;

@@ -4,6 +4,7 @@
 #include <gfxcore/raster.h>
 
 #include "build_config.h"
+#include "core/aligned_buffer.h"
 #include "core/thread_pool.h"
 #include "math/screen_transform.h"
 #include "raster/resolve.h"
@@ -99,30 +100,6 @@ struct LocalTile {
 // about 64 triangles on, the copy costs less (and larger triangles reach it sooner).
 constexpr std::size_t kLocalTilePieces = 64;
 
-// An output buffer of the shading pass: 64-byte aligned (its kernels stream whole
-// aligned spans), zeroed once when allocated.
-template <class T>
-class AlignedBuffer {
- public:
-  bool empty() const { return m_size == 0; }
-  T* data() const { return m_data.get(); }
-  void resize(std::size_t n) {
-    if (n == m_size) return;
-    const std::size_t bytes = (n * sizeof(T) + 63) / 64 * 64;
-    m_data.reset(static_cast<T*>(std::aligned_alloc(64, bytes)));
-    if (!m_data) throw std::bad_alloc();
-    std::memset(m_data.get(), 0, bytes);
-    m_size = n;
-  }
-
- private:
-  struct Free {
-    void operator()(T* p) const { std::free(p); }
-  };
-  std::unique_ptr<T, Free> m_data;
-  std::size_t m_size = 0;
-};
-
 }  // namespace
 
 struct Rasterizer::Impl {
@@ -143,8 +120,8 @@ struct Rasterizer::Impl {
   std::shared_ptr<float[]> spare_attributes;
   std::size_t spare_channels = 0;
   std::vector<std::uint8_t> attribute_stale;  // per tile
-  AlignedBuffer<float> hdr;           // (H, W, 3) after the first shade() or shaded draw
-  AlignedBuffer<std::uint8_t> color;  // (H, W, 4) after the first shade() or shaded draw
+  detail::AlignedBuffer<float> hdr;           // (H, W, 3) after the first shade() or shaded draw
+  detail::AlignedBuffer<std::uint8_t> color;  // (H, W, 4) after the first shade() or shaded draw
   int draws = 0;
   // The last clear's depth, and per tile what its pixels hold: the draws' output, the
   // clear values, or stale values that stand for the clear values (a deferred clear).
@@ -156,6 +133,9 @@ struct Rasterizer::Impl {
   // its pixels that no draw covered.
   bool frame_shaded = false;
   std::vector<std::uint8_t> background_written;
+  // The output settings of the frame's first shaded draw, which the others must repeat:
+  // they apply to every pixel, the uncovered ones too.
+  ShadeParams frame_output;
   bool clear_pending = false;  // some tile is TileState::pending
   std::shared_ptr<const int> views = std::make_shared<const int>(0);
   std::vector<LocalTile> local_tiles;  // per pool thread
@@ -439,7 +419,16 @@ void Rasterizer::Impl::validate(const DrawCall& c) {
   if (draws > 0 && (c.shade != nullptr) != frame_shaded)
     invalid(c.shade ? "a shaded draw (DrawCall::shade) cannot follow draws without shading since clear()"
                     : "a draw without shading cannot follow shaded draws (DrawCall::shade) since clear()");
-  if (c.shade) check_shade_params(*c.shade, c.attribute_count, "draw: shade.", "the draw has attribute_count");
+  if (c.shade) {
+    check_shade_params(*c.shade, c.attribute_count, "draw: shade.", "the draw has attribute_count");
+    const ShadeParams& a = *c.shade;
+    const ShadeParams& f = frame_output;
+    if (draws > 0 && (a.background.x != f.background.x || a.background.y != f.background.y ||
+                      a.background.z != f.background.z || a.exposure != f.exposure || a.tone_map != f.tone_map ||
+                      a.transfer != f.transfer))
+      invalid("a shaded draw's background, exposure, tone_map and transfer apply to the whole frame: they must be "
+              "those of the first shaded draw since clear()");
+  }
   if (c.attribute_count > 0) {
     if (c.attributes == nullptr) invalid("attribute_count > 0 but no attribute data");
     if (c.attribute_stride < c.attribute_count) invalid("attribute_stride < attribute_count");
@@ -643,15 +632,21 @@ void Rasterizer::Impl::shade_tile(const DrawCall& c, const raster::TileJob& job,
 }
 
 // A shaded draw's pass over a tile it did not reach: the background to the pixels no
-// draw covered, once per clear().
+// draw covered, once per clear(). A tile whose clear is pending or done has no covered
+// pixel: its draw ids are read as a row of -1 (and a pending clear stays deferred).
 void Rasterizer::Impl::shade_background(int tile, const shading::detail::ShadeJob& base) {
   if (background_written[std::size_t(tile)]) return;
+  static const std::vector<std::int32_t> nothing(std::size_t(kTileSize), -1);
   int x0, y0, x1, y1;
   tile_rect(tile, x0, y0, x1, y1);
-  if (tile_state[std::size_t(tile)] == TileState::pending) clear_in_place(tile);
   shading::detail::ShadeJob j = base;
-  j.draw_id = draw_id.data();
-  j.ids = {std::size_t(width), 0, 0};
+  if (tile_state[std::size_t(tile)] == TileState::drawn) {
+    j.draw_id = draw_id.data();
+    j.ids = {std::size_t(width), 0, 0};
+  } else {
+    j.draw_id = nothing.data();
+    j.ids = {0, x0, y0};  // every row is the same row
+  }
   j.attributes = nullptr;  // nothing is lit: no pixel is the draw's
   shading::detail::shade_rect(j, x0, y0, x1, y1);
   background_written[std::size_t(tile)] = 1;
@@ -779,19 +774,22 @@ DrawStats Rasterizer::draw(const DrawCall& call) {
     s.spare_attributes.reset();
     s.attribute_channels = call.attribute_count;
   }
-  DrawStats stats;
-  stats.triangles_in = call.triangles.size();
-  const std::int32_t draw = s.draws++;
-  s.frame_shaded = call.shade != nullptr;
-  std::optional<shading::detail::ShadeJob> shading;
-  if (call.shade) {
+  if (call.shade) {  // what the shaded draw writes into, before any state changes
     const std::size_t n = s.depth.size();
     s.hdr.resize(3 * n);
     s.color.resize(4 * n);
-    // The planes are the tile's, filled in per tile (Impl::shade_tile, shade_background).
+    if (!call.triangles.empty())
+      for (LocalTile& t : s.local_tiles) t.attribute_rows(call.attribute_count);
+  }
+  DrawStats stats;
+  stats.triangles_in = call.triangles.size();
+  const std::int32_t draw = s.draws++;
+  if (call.shade && !s.frame_shaded) s.frame_output = *call.shade;
+  s.frame_shaded = call.shade != nullptr;
+  std::optional<shading::detail::ShadeJob> shading;
+  if (call.shade)  // (the planes are the tile's, filled in per tile: Impl::shade_tile, shade_background)
     shading = shading::detail::ShadeJob{s.width, s.height, nullptr, {}, nullptr, {}, call.attribute_count, kTileSize,
                                         draw, call.shade, s.hdr.data(), s.color.data(), &*encoder, &*textures};
-  }
   if (call.triangles.empty()) {  // (setup did not run: its bins are an earlier draw's)
     if (shading)
       s.arena.execute([&] {
