@@ -100,7 +100,7 @@ nb::dict draw_py(Rasterizer& r, nb::handle positions, nb::handle indices, nb::ha
 }
 
 Vector3f vec3(nb::handle obj, const char* name) {
-  const auto v = as_doubles<3>(obj, "shade", name);
+  const auto v = as_doubles<3>(obj, "ShadeParams", name);
   return {float(v[0]), float(v[1]), float(v[2])};
 }
 
@@ -109,21 +109,21 @@ std::vector<Light> parse_lights(nb::handle lights) {
   if (lights.is_none()) return out;
   for (nb::handle item : lights) {
     if (!nb::isinstance<nb::dict>(item))
-      throw std::invalid_argument("shade(): each light is a dict: {'type': 'point', 'position': ..., 'color': ...} or "
+      throw std::invalid_argument("ShadeParams(): each light is a dict: {'type': 'point', 'position': ..., 'color': ...} or "
                                   "{'type': 'directional', 'direction': ..., 'color': ...}");
     nb::dict d = nb::borrow<nb::dict>(item);
     Light L;
     const std::string type = d.contains("type") ? nb::cast<std::string>(d["type"]) : "";
     if (type == "point") {
       L.type = Light::Type::point;
-      if (!d.contains("position")) throw std::invalid_argument("shade(): a point light needs 'position'");
+      if (!d.contains("position")) throw std::invalid_argument("ShadeParams(): a point light needs 'position'");
       L.vector = vec3(d["position"], "light position");
     } else if (type == "directional") {
       L.type = Light::Type::directional;
-      if (!d.contains("direction")) throw std::invalid_argument("shade(): a directional light needs 'direction'");
+      if (!d.contains("direction")) throw std::invalid_argument("ShadeParams(): a directional light needs 'direction'");
       L.vector = vec3(d["direction"], "light direction");
     } else {
-      throw std::invalid_argument("shade(): light type must be 'point' or 'directional', got '" + type + "'");
+      throw std::invalid_argument("ShadeParams(): light type must be 'point' or 'directional', got '" + type + "'");
     }
     L.color = d.contains("color") ? vec3(d["color"], "light color") : Vector3f{1, 1, 1};
     out.push_back(L);
@@ -132,68 +132,71 @@ std::vector<Light> parse_lights(nb::handle lights) {
 }
 
 // gfxcore.ShadeParams: shade()'s parameters, for Rasterizer.shade and for draw(shade=...).
-// It holds its lights and keeps its textures alive.
+// It holds its lights and keeps its textures alive; immutable once built (draws read it
+// with the GIL released).
 struct PyShadeParams {
   ShadeParams p;
   std::vector<Light> lights;
   nb::object textures[2];
-
-  // The parameters, their light pointer set to this object's lights.
-  const ShadeParams& params() {
-    p.lights = lights.data();
-    p.light_count = lights.size();
-    return p;
-  }
 };
 
+[[noreturn]] void bad_setting(const std::string& what) { throw std::invalid_argument("ShadeParams(): " + what); }
+
+// Everything is parsed into a local first: the object is constructed in place only once
+// nothing can throw any more (nanobind does not destroy an object whose __init__ threw).
 void init_shading(PyShadeParams* out, int normal, int position, nb::handle eye, nb::handle lights, std::optional<int> uv,
                   nb::handle base_color, float metalness, float roughness, nb::handle base_tex, nb::handle mr_tex,
                   const std::string& model, nb::handle ambient, nb::handle background, float exposure,
                   const std::string& tone_map, const std::string& transfer) {
-  PyShadeParams* sh = new (out) PyShadeParams();
-  ShadeParams& p = sh->p;
+  PyShadeParams sh;
+  ShadeParams& p = sh.p;
   p.normal_channel = normal;
   p.position_channel = position;
   p.uv_channel = uv.value_or(-1);
   const Vector3f e = vec3(eye, "eye");
   p.eye = {e.x, e.y, e.z};
-  sh->lights = parse_lights(lights);
+  sh.lights = parse_lights(lights);
   p.material.base_color = vec3(base_color, "base_color");
   p.material.metalness = metalness;
   p.material.roughness = roughness;
   const nb::handle tex[2] = {base_tex, mr_tex};
   const char* tex_names[2] = {"base_color_texture", "metal_rough_texture"};
-  for (int i = 0; i < 2; ++i) {
-    if (tex[i].is_none()) continue;
-    if (!nb::isinstance<Texture>(tex[i]))
-      throw nb::type_error(("shade(): " + std::string(tex_names[i]) + " must be a gfxcore.Texture or None").c_str());
-    sh->textures[i] = nb::borrow(tex[i]);
-  }
+  for (int i = 0; i < 2; ++i)
+    if (!tex[i].is_none() && !nb::isinstance<Texture>(tex[i]))
+      throw nb::type_error(("ShadeParams(): " + std::string(tex_names[i]) + " must be a gfxcore.Texture or None").c_str());
   p.material.base_color_texture = base_tex.is_none() ? nullptr : nb::cast<const Texture*>(base_tex);
   p.material.metal_rough_texture = mr_tex.is_none() ? nullptr : nb::cast<const Texture*>(mr_tex);
   if (model == "metal_rough") p.material.model = Material::Model::metal_rough;
   else if (model == "lambert") p.material.model = Material::Model::lambert;
-  else throw std::invalid_argument("shade(): model must be 'metal_rough' or 'lambert', got '" + model + "'");
+  else bad_setting("model must be 'metal_rough' or 'lambert', got '" + model + "'");
   p.ambient = vec3(ambient, "ambient");
   p.background = vec3(background, "background");
   p.exposure = exposure;
   if (tone_map == "reinhard") p.tone_map = ToneMap::reinhard;
   else if (tone_map == "none") p.tone_map = ToneMap::none;
-  else throw std::invalid_argument("shade(): tone_map must be 'reinhard' or 'none', got '" + tone_map + "'");
+  else bad_setting("tone_map must be 'reinhard' or 'none', got '" + tone_map + "'");
   if (transfer == "srgb") p.transfer = Transfer::srgb;
   else if (transfer == "gamma2.2") p.transfer = Transfer::gamma22;
-  else throw std::invalid_argument("shade(): transfer must be 'srgb' or 'gamma2.2', got '" + transfer + "'");
+  else bad_setting("transfer must be 'srgb' or 'gamma2.2', got '" + transfer + "'");
+  for (int i = 0; i < 2; ++i)
+    if (!tex[i].is_none()) sh.textures[i] = nb::borrow(tex[i]);
+  PyShadeParams* built = new (out) PyShadeParams(std::move(sh));
+  built->p.lights = built->lights.data();
+  built->p.light_count = built->lights.size();
 }
 
-// Rasterizer.shade(**kwargs): gfxcore.ShadeParams(**kwargs), so that both take the same
+void shade_params_py(Rasterizer& r, const PyShadeParams& params) {
+  nb::gil_scoped_release release;
+  r.shade(params.p);
+}
+
+// Rasterizer.shade(**kwargs): through gfxcore.ShadeParams, so that both take the same
 // arguments with the same defaults.
 void shade_py(Rasterizer& r, nb::kwargs kwargs) {
-  nb::object obj = nb::steal(PyObject_Call(reinterpret_cast<PyObject*>(nb::type<PyShadeParams>().ptr()), nb::tuple().ptr(), kwargs.ptr()));
+  nb::object obj = nb::steal(
+      PyObject_Call(reinterpret_cast<PyObject*>(nb::type<PyShadeParams>().ptr()), nb::tuple().ptr(), kwargs.ptr()));
   if (!obj.is_valid()) throw nb::python_error();
-  PyShadeParams& sh = nb::cast<PyShadeParams&>(obj);
-  const ShadeParams& p = sh.params();
-  nb::gil_scoped_release release;
-  r.shade(p);
+  shade_params_py(r, nb::cast<const PyShadeParams&>(obj));
 }
 
 // draw(shade=...): None or a gfxcore.ShadeParams.
@@ -201,7 +204,7 @@ const ShadeParams* shading_params(nb::handle shade) {
   if (shade.is_none()) return nullptr;
   if (!nb::isinstance<PyShadeParams>(shade))
     throw nb::type_error(("draw(): shade must be a gfxcore.ShadeParams or None (got " + describe(shade) + ")").c_str());
-  return &nb::cast<PyShadeParams&>(shade).params();
+  return &nb::cast<const PyShadeParams&>(shade).p;
 }
 
 template <class T>
@@ -267,9 +270,12 @@ void bind_raster(nb::module_& m) {
            "cull: 'back' (counter-clockwise in NDC is front), 'front' or 'none'. depth_test: 'less', "
            "'greater' (reversed-Z) or 'off'. shade: a gfxcore.ShadeParams to shade as the tiles are drawn "
            "(one pass: the pixels this draw wins are lit into `hdr` and `color`, those no draw covered get "
-           "the background, the attribute buffer is not written; all draws since clear() shaded or none; "
-           "the result is shade()'s, see gfxcore/raster.h). All arrays are read in place; the GIL is "
+           "the background, the attribute buffer is not written; all draws since clear() shaded or none, "
+           "each with its own material but the frame's background, exposure, tone_map and transfer; the "
+           "result is shade()'s, see gfxcore/raster.h). All arrays are read in place; the GIL is "
            "released. Returns counts: triangles, culled, clipped, fragments.")
+      .def("shade", &shade_params_py, nb::arg("params"),
+           "Shades every pixel once from the visibility buffer with a gfxcore.ShadeParams (see the keyword form).")
       .def("shade", &shade_py,
            nb::sig("def shade(self, *, normal: int, position: int, eye: numpy.typing.ArrayLike, lights: list[dict[str, typing.Any]] | None = None, uv: int | None = None, base_color: numpy.typing.ArrayLike = (0.8, 0.8, 0.8), metalness: float = 0.0, roughness: float = 0.5, base_color_texture: Texture | None = None, metal_rough_texture: Texture | None = None, model: str = 'metal_rough', ambient: numpy.typing.ArrayLike = (0.0, 0.0, 0.0), background: numpy.typing.ArrayLike = (0.0, 0.0, 0.0), exposure: float = 0.0, tone_map: str = 'reinhard', transfer: str = 'srgb') -> None"),
            "Shades every pixel once from the visibility buffer into `hdr` (linear, (H, W, 3) float32) and "
@@ -281,7 +287,8 @@ void bind_raster(nb::module_& m) {
            "(linear RGB) times base_color_texture, metalness and roughness times metal_rough_texture's B and "
            "G channels (glTF); model 'metal_rough' (Cook-Torrance GGX with the energy-conserving diffuse) or "
            "'lambert'. ambient: radiance times the base color. tone_map 'reinhard' or 'none'; transfer "
-           "'srgb' or 'gamma2.2' (the seed's shader).")
+           "'srgb' or 'gamma2.2' (the seed's shader). Texture derivatives come from the pixel's 2 x 2 "
+           "quad within its 128 x 128 tile. Raises ValueError after shaded draws (draw(shade=...)).")
       .def_prop_ro(
           "hdr",
           [](const Rasterizer& r) -> std::optional<nb::ndarray<nb::numpy, const float>> {
