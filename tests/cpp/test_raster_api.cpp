@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -176,11 +177,13 @@ TEST(RasterApi, OutOfRangeIndicesAreFoundInEveryLane) {
 // calling shade(), bit for bit: a 20,480-triangle sphere (tiles drawn in their local
 // copies), then in the second frame a farther one behind it and an 80-triangle one in
 // front (few pieces per tile: drawn in place), at 1 and 2 threads, for both ISAs, with a
-// deferred clear before each frame.
+// deferred clear before each frame. (Issue 5.)
 TEST(RasterApi, ShadedDrawEqualsDrawThenShade) {
   const gfxcore::testing::IndexedMesh m = gfxcore::testing::make_icosphere(5);
+  // Rows of 8 floats, 6 channels: the two after them are NaN, which nothing may read.
+  const float nan = std::numeric_limits<float>::quiet_NaN();
   std::vector<float> attributes;
-  for (const Point3f& p : m.vertices) attributes.insert(attributes.end(), {p.x, p.y, p.z, p.x, p.y, p.z});
+  for (const Point3f& p : m.vertices) attributes.insert(attributes.end(), {p.x, p.y, p.z, p.x, p.y, p.z, nan, nan});
   const gfxcore::testing::IndexedMesh small = gfxcore::testing::make_icosphere(1);
   std::vector<float> small_attributes;
   for (const Point3f& q : small.vertices) small_attributes.insert(small_attributes.end(), {q.x, q.y, q.z, q.x, q.y, q.z});
@@ -209,7 +212,8 @@ TEST(RasterApi, ShadedDrawEqualsDrawThenShade) {
           c.mvp = mvp;
           c.triangles = {reinterpret_cast<const Triangle*>(m.triangles.data()), m.triangles.size()};
           c.attributes = attributes.data();
-          c.attribute_count = c.attribute_stride = 6;
+          c.attribute_count = 6;
+          c.attribute_stride = 8;
           two.draw(c);
           c.shade = &p;
           one.draw(c);

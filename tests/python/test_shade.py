@@ -168,37 +168,40 @@ def test_encoding_rounds_at_every_code_boundary(transfer, isa):
     np.testing.assert_array_equal(np.array(got), want)
 
 
-def random_triangles(rng, n, z):
+def random_triangles(rng, n, z, channels=8):
     pos = rng.uniform(-1, 1, (3 * n, 4)).astype(np.float32)
     pos[:, 2] = rng.uniform(-0.5, 0.5, 3 * n) + z
     pos[:, 3] = 1
-    attr = rng.uniform(-1, 1, (3 * n, 8)).astype(np.float32)  # normal, position, uv
+    attr = rng.uniform(-1, 1, (3 * n, channels)).astype(np.float32)  # normal, position, uv, more
     return pos, np.arange(3 * n, dtype=np.int32).reshape(n, 3), attr
 
 
 @pytest.mark.parametrize("textured", [False, True])
-def test_shaded_draw_equals_draw_then_shade(textured, isa):
+@pytest.mark.parametrize("channels", [8, 12])  # the resolve's one-vector path, and the general one
+@pytest.mark.parametrize("size", [(333, 257), (1, 1), (200, 1), (1, 130), (129, 130)])
+def test_shaded_draw_equals_draw_then_shade(textured, channels, size, isa):
     # One pass (draw(shade=...)) against draw + shade(): the same hdr and color bit for bit,
-    # on a frame of partial tiles (333 x 257), with overlapping draws when untextured (a
-    # textured pixel's quad neighbour may be covered later, see gfxcore/raster.h).
+    # on frames of partial tiles, with overlapping draws when untextured (a textured
+    # pixel's quad neighbour may be covered later, see gfxcore/raster.h). Issue 5.
     rng = np.random.default_rng(3)
     kw = dict(normal=0, position=3, eye=(0, 0, 3), lights=[{"type": "point", "position": (1, 2, 3), "color": (3, 3, 3)}],
               roughness=0.4, background=(0.1, 0.2, 0.3), ambient=(0.05, 0.05, 0.05))
     if textured:
         kw.update(uv=6, base_color_texture=gc.Texture((rng.random((16, 16, 3)) * 255).astype(np.uint8)))
-    draws = [random_triangles(rng, 300, 0.0)] if textured else [random_triangles(rng, 200, 0.0),
-                                                                 random_triangles(rng, 150, 0.1)]
-    two, one = gc.Rasterizer(333, 257, 2), gc.Rasterizer(333, 257, 2)
+    draws = [random_triangles(rng, 300, 0.0, channels)] if textured else [random_triangles(rng, 200, 0.0, channels),
+                                                                           random_triangles(rng, 150, 0.1, channels)]
+    two, one = gc.Rasterizer(*size, 2), gc.Rasterizer(*size, 2)
     params = gc.ShadeParams(**kw)
     for pos, tri, attr in draws:
         two.draw(pos, tri, attributes=attr, cull="none")
         one.draw(pos, tri, attributes=attr, cull="none", shade=params)
     two.shade(**kw)
     np.testing.assert_array_equal(one.draw_id, two.draw_id)
-    assert 0.5 < (one.draw_id >= 0).mean() < 1
+    if size == (333, 257):
+        assert 0.5 < (one.draw_id >= 0).mean() < 1
     np.testing.assert_array_equal(one.hdr, two.hdr)
     np.testing.assert_array_equal(one.color, two.color)
-    assert one.attributes.shape == (257, 333, 0)  # a shaded frame keeps no attribute buffer
+    assert one.attributes.shape == (size[1], size[0], 0)  # a shaded frame keeps no attribute buffer
 
 
 def test_shaded_draws_keep_their_own_materials(isa):
@@ -255,7 +258,7 @@ def test_shaded_draw_bad_input():
 
 def test_shaded_draw_without_triangles_writes_the_background():
     # After a shaded frame, a frame whose only shaded draw has no triangles shows the
-    # background, not the previous frame.
+    # background, not the previous frame. Issue 5.
     r = gc.Rasterizer(200, 150)
     v, f = icosphere(2)
     params = gc.ShadeParams(normal=0, position=3, eye=(0, 0, 5), background=(0.5, 0.25, 0.0), tone_map="none")
@@ -265,3 +268,51 @@ def test_shaded_draw_without_triangles_writes_the_background():
     r.draw(v * 0.5, np.zeros((0, 3), np.int32), mvp=np.eye(4), attributes=np.concatenate([v, v], 1), shade=params)
     np.testing.assert_array_equal(r.hdr, np.broadcast_to(np.float32([0.5, 0.25, 0.0]), (150, 200, 3)))
     assert (r.color[..., 3] == 0).all()
+
+
+def test_shaded_draws_share_the_frame_output_settings():
+    # Background, exposure, tone mapping and transfer reach the uncovered pixels of every
+    # tile a draw touches: they are the frame's, and a shaded draw that differs is refused.
+    # Materials and attribute counts may differ from draw to draw. Issue 5.
+    rng = np.random.default_rng(5)
+    r = gc.Rasterizer(300, 200)
+    pos, tri, attr = random_triangles(rng, 50, 0.0)
+    blue = dict(normal=0, position=3, eye=(0, 0, 3), background=(0, 0, 1))
+    r.draw(pos, tri, attributes=attr, shade=gc.ShadeParams(**blue))
+    for change in (dict(background=(1, 0, 0)), dict(exposure=1.0), dict(tone_map="none"), dict(transfer="gamma2.2")):
+        with pytest.raises(ValueError, match="whole frame"):
+            r.draw(pos, tri, attributes=attr, shade=gc.ShadeParams(**{**blue, **change}))
+    assert r.draw_count == 1
+    pos2, tri2, attr2 = random_triangles(rng, 50, 0.1, channels=10)
+    r.draw(pos2, tri2, attributes=attr2, shade=gc.ShadeParams(**blue, base_color=(1, 0, 0), roughness=0.2))
+    assert r.draw_count == 2
+
+
+def test_shade_takes_shade_params():
+    rng = np.random.default_rng(6)
+    pos, tri, attr = random_triangles(rng, 100, 0.0)
+    kw = dict(normal=0, position=3, eye=(0, 0, 3), lights=[{"type": "directional", "direction": (0, 0, -1)}])
+    a, b = gc.Rasterizer(64, 48), gc.Rasterizer(64, 48)
+    for r in (a, b):
+        r.draw(pos, tri, attributes=attr, cull="none")
+    a.shade(**kw)
+    b.shade(gc.ShadeParams(**kw))
+    np.testing.assert_array_equal(a.color, b.color)
+    with pytest.raises(TypeError):
+        a.shade(normal=0, position=3, eye=(0, 0, 3), roughnes=0.5)  # a misspelled keyword
+
+
+def test_shade_params_keep_no_reference_when_refused():
+    # A refused ShadeParams (bad model, tone_map, ...) does not keep its texture alive.
+    tex = gc.Texture(np.zeros((2, 2, 3), np.uint8))
+    before = sys.getrefcount(tex)
+    for _ in range(20):
+        with pytest.raises(ValueError):
+            gc.ShadeParams(normal=0, position=3, eye=(0, 0, 1), base_color_texture=tex, model="phong")
+        with pytest.raises(ValueError):
+            gc.ShadeParams(normal=0, position=3, eye=(0, 0, 1), base_color_texture=tex, transfer="linear")
+    assert sys.getrefcount(tex) == before
+    params = gc.ShadeParams(normal=0, position=3, eye=(0, 0, 1), base_color_texture=tex)
+    assert sys.getrefcount(tex) == before + 1
+    del params
+    assert sys.getrefcount(tex) == before
