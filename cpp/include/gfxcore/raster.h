@@ -113,8 +113,9 @@ struct Light {
   Vector3f color{1, 1, 1};    // linear RGB radiance
 };
 
-// One material for a shade() call or a shaded draw. Textures are sampled trilinearly at the interpolated
-// uv with derivatives from 2 x 2 pixel quads; their values multiply the constants.
+// One material for a shade() call or a shaded draw. Textures are sampled trilinearly at
+// the interpolated uv with derivatives from 2 x 2 pixel quads; their values multiply the
+// constants.
 struct Material {
   enum class Model { lambert, metal_rough };
   Model model = Model::metal_rough;
