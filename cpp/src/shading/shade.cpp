@@ -110,8 +110,9 @@ ShadeTextures::ShadeTextures(const Material& m) {
 }
 
 void shade_rect(const ShadeJob& job, int x0, int y0, int x1, int y1) {
-  // Every W-lane span lies in one tile (its lane 0's): rectangles start on a tile column.
-  assert(job.tile % 8 == 0 && x0 % job.tile == 0);
+  // Every W-lane span (W up to 16) lies in one tile (its lane 0's): rectangles start on a
+  // tile column.
+  assert(job.tile % 16 == 0 && x0 % job.tile == 0);
 #if GFXCORE_HAVE_AVX2
   if (active_isa() == Isa::avx2) {
     avx2::shade_rect(job, x0, y0, x1, y1);

@@ -1,4 +1,4 @@
-// The shading pass over W pixels of a row at a time (W = 1 or 8), written once, every
+// The shading pass over W pixels of a row at a time (W = 1, 8 or 16), written once, every
 // stage in lanes: the attributes, the uv derivatives of the 2 x 2 quads, trilinear texture
 // fetches (per-lane levels, wrap and texel offsets, gathered taps), the seed's shader (n.v
 // clamped to 1e-4, the specular denominator to 1e-4) or Lambert summed over the lights
@@ -8,6 +8,11 @@
 // shade_<isa>.cpp.
 #pragma once
 
+// The 16-lane types first: the kernels' qualified simd:: calls see only the overloads
+// declared before them (brdf_kernel.h's included).
+#if defined(__AVX2__)
+#include "simd/pair.h"
+#endif
 #include "shading/brdf_kernel.h"
 #include "shading/shade.h"
 #include "simd/gather.h"
@@ -16,6 +21,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 namespace gfxcore::GFXCORE_ISA {
 
@@ -371,13 +377,19 @@ struct ShadeSpan {
   }
 };
 
-template <int W>
+// Each row in spans of the widths kWidths, widest first, as many of each as fit, then
+// width 1 for the tail.
+template <int... kWidths>
 inline void shade_rect(const shading::detail::ShadeJob& j, int x0, int y0, int x1, int y1) {
   const float scale = std::exp2(j.params->exposure);
   for (int y = y0; y < y1; ++y) {
     int x = x0;
-    for (; x + W <= x1; x += W) ShadeSpan<W>::run(j, x, y, scale);
-    for (; x < x1; ++x) ShadeSpan<1>::run(j, x, y, scale);
+    const auto spans = [&](auto width) {
+      constexpr int w = decltype(width)::value;
+      for (; x + w <= x1; x += w) ShadeSpan<w>::run(j, x, y, scale);
+    };
+    (spans(std::integral_constant<int, kWidths>{}), ...);
+    spans(std::integral_constant<int, 1>{});
   }
 }
 
