@@ -44,60 +44,57 @@ struct Resolve {
   }
 };
 
+// The walk both resolves share: per W-lane span of the tile's rows, `mine(p, v)` for each
+// pixel the draw won (p: its element in the output, v: in the visibility view) and, when
+// the job asks for it, `other(p)` for the rest.
+template <int W, class Mine, class Other>
+inline void for_each_pixel(const raster::ResolveJob& j, Mine mine, Other other) {
+  using vi = simd::vint<W>;
+  for (int y = j.y0; y < j.y1; ++y) {
+    const std::size_t row = std::size_t(y - j.out_y) * j.stride - std::size_t(j.out_x), in_row = j.pixels.index(j.x0, y);
+    for (int x = j.x0; x < j.x1; x += W) {
+      const auto valid = simd::lanes_below<W>(x, j.x1);
+      const std::size_t in = in_row + std::size_t(x - j.x0), out = row + std::size_t(x);
+      const unsigned bits = simd::bits(valid & (simd::load(j.pixels.draw_id + in, valid) == vi::broadcast(j.draw)));
+      for (unsigned b = bits; b != 0; b &= b - 1) {
+        const std::size_t lane = std::size_t(__builtin_ctz(b));
+        mine(out + lane, in + lane);
+      }
+      if (j.zero_others)
+        for (unsigned b = simd::bits(valid) & ~bits; b != 0; b &= b - 1) other(out + std::size_t(__builtin_ctz(b)));
+    }
+  }
+}
+
 // A draw of at most W channels (the common case): one masked vector per vertex row, the
 // job's fields in registers (a copy: the stores through its pointers cannot change it).
 template <int W>
 inline void resolve_narrow(const raster::ResolveJob& job) {
   using vf = simd::vfloat<W>;
-  using vi = simd::vint<W>;
   const raster::ResolveJob j = job;
   const auto m = simd::lanes_below<W>(0, int(j.channels));
   const std::size_t k = j.channels;
   const std::int32_t* const ids = j.pixels.triangle_id;
   const float* const bary = j.pixels.barycentrics;
-  for (int y = j.y0; y < j.y1; ++y) {
-    const std::size_t row = std::size_t(y - j.out_y) * j.stride - std::size_t(j.out_x), in_row = j.pixels.index(j.x0, y);
-    for (int x = j.x0; x < j.x1; x += W) {
-      const auto valid = simd::lanes_below<W>(x, j.x1);
-      const std::size_t in = in_row + std::size_t(x - j.x0);
-      const auto mine = valid & (simd::load(j.pixels.draw_id + in, valid) == vi::broadcast(j.draw));
-      const unsigned bits = simd::bits(mine);
-      for (unsigned b = bits; b != 0; b &= b - 1) {
-        const std::size_t lane = std::size_t(__builtin_ctz(b)), v = in + lane;
+  for_each_pixel<W>(
+      j,
+      [&](std::size_t p, std::size_t v) {
         const std::int32_t* tri = j.triangles + std::size_t(ids[v]) * j.triangle_stride;
         const float b1s = bary[2 * v], b2s = bary[2 * v + 1];
         const vf b1 = vf::broadcast(b1s), b2 = vf::broadcast(b2s), b0 = vf::broadcast(1.0f - b1s - b2s);
         const vf r = b0 * simd::load(j.vertex_attributes + std::size_t(tri[0]) * j.vertex_stride, m) +
                      b1 * simd::load(j.vertex_attributes + std::size_t(tri[1]) * j.vertex_stride, m) +
                      b2 * simd::load(j.vertex_attributes + std::size_t(tri[2]) * j.vertex_stride, m);
-        simd::store(j.attributes + (row + std::size_t(x) + lane) * k, r, m);
-      }
-      if (j.zero_others)
-        for (unsigned b = simd::bits(valid) & ~bits; b != 0; b &= b - 1)
-          simd::store(j.attributes + (row + std::size_t(x) + std::size_t(__builtin_ctz(b))) * k, vf::broadcast(0.0f), m);
-    }
-  }
+        simd::store(j.attributes + p * k, r, m);
+      },
+      [&](std::size_t p) { simd::store(j.attributes + p * k, vf::broadcast(0.0f), m); });
 }
 
 template <int W>
 inline void resolve_tile(const raster::ResolveJob& j) {
-  using vi = simd::vint<W>;
   if (j.channels <= std::size_t(W)) return resolve_narrow<W>(j);
-  for (int y = j.y0; y < j.y1; ++y) {
-    const std::size_t row = std::size_t(y - j.out_y) * j.stride - std::size_t(j.out_x), in_row = j.pixels.index(j.x0, y);
-    for (int x = j.x0; x < j.x1; x += W) {
-      const auto valid = simd::lanes_below<W>(x, j.x1);
-      const std::size_t in = in_row + std::size_t(x - j.x0);
-      const auto mine = valid & (simd::load(j.pixels.draw_id + in, valid) == vi::broadcast(j.draw));
-      for (unsigned b = simd::bits(mine); b != 0; b &= b - 1) {
-        const std::size_t lane = std::size_t(__builtin_ctz(b));
-        Resolve<W>::pixel(j, row + std::size_t(x) + lane, in + lane);
-      }
-      if (j.zero_others)
-        for (unsigned b = simd::bits(valid) & ~simd::bits(mine); b != 0; b &= b - 1)
-          Resolve<W>::zero(j, row + std::size_t(x) + std::size_t(__builtin_ctz(b)));
-    }
-  }
+  for_each_pixel<W>(
+      j, [&](std::size_t p, std::size_t v) { Resolve<W>::pixel(j, p, v); }, [&](std::size_t p) { Resolve<W>::zero(j, p); });
 }
 
 }  // namespace gfxcore::GFXCORE_ISA
