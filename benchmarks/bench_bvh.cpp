@@ -115,7 +115,7 @@ void label(benchmark::State& state, Backend b) {
 class IsaCap {
  public:
   explicit IsaCap(Isa isa) { set_max_isa(isa); }
-  ~IsaCap() { set_max_isa(Isa::avx2); }
+  ~IsaCap() { set_max_isa(Isa::avx512); }
   IsaCap(const IsaCap&) = delete;
   IsaCap& operator=(const IsaCap&) = delete;
 };

@@ -101,7 +101,8 @@ void register_all() {
       benchmark::RegisterBenchmark(id.c_str(), BM_raster, std::string(name), isa)
           ->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);
     }
-  for (Isa isa : {Isa::scalar, Isa::avx2})
+  // The shading pass also has an AVX-512 variant (the rasterizer runs its AVX2 one there).
+  for (Isa isa : {Isa::scalar, Isa::avx2, Isa::avx512})
     for (bool one_pass : {false, true})
       for (auto model : {Material::Model::lambert, Material::Model::metal_rough}) {
         const std::string id = std::string("BM_raster/") + (model == Material::Model::lambert ? "W2_lambert" : "W2_ggx") +

@@ -13,13 +13,14 @@ namespace gfxcore::py {
 
 void bind_core(nb::module_& m) {
   m.def("supported_isa", [] { return std::string(isa_name(supported_isa())); },
-        "The best instruction set this CPU, OS and build can run: 'avx2' or 'scalar'.");
+        "The best instruction set this CPU, OS and build can run: 'avx512', 'avx2' or 'scalar'.");
   m.def("active_isa", [] { return std::string(isa_name(active_isa())); },
         "The instruction set the kernels use now: min(supported_isa(), the cap).");
   m.def(
       "set_max_isa", [](const std::string& name) { set_max_isa(parse_isa(name.c_str())); },
       nb::arg("isa"),
-      "Caps the instruction set ('scalar' or 'avx2'); every ISA gives bit-identical "
+      "Caps the instruction set ('scalar', 'avx2' or 'avx512'; only the shading pass has an "
+      "AVX-512 variant, every other kernel runs its AVX2 one there); every ISA gives bit-identical "
       "results. The environment variable GFXCORE_ISA sets the initial cap. Raises "
       "ValueError for an unknown name.");
   m.def(
@@ -31,6 +32,7 @@ void bind_core(nb::module_& m) {
         d["compiler"] = b.compiler;
         d["build_type"] = b.build_type;
         d["avx2_kernels"] = b.avx2_kernels;
+        d["avx512_kernels"] = b.avx512_kernels;
         d["embree"] = b.embree;
         d["tbb"] = b.tbb;
         d["glm"] = b.glm;

@@ -35,7 +35,8 @@ def cmd_info(_: argparse.Namespace) -> int:
     info = _core.build_info()
     print(f"gfxcore {info['version']}")
     print(f"  ISA: active {_core.active_isa()}, supported {_core.supported_isa()}"
-          f" (AVX2 kernels {'built' if info['avx2_kernels'] else 'not built'})")
+          f" (AVX2 kernels {'built' if info['avx2_kernels'] else 'not built'},"
+          f" AVX-512 kernels {'built' if info['avx512_kernels'] else 'not built'})")
     print(f"  build: {info['compiler']}, {info['build_type']}")
     embree = info["embree"]
     if embree:

@@ -342,7 +342,7 @@ class NativeIsa : public ::testing::TestWithParam<Isa> {
     if (supported_isa() < GetParam()) GTEST_SKIP() << "CPU without " << isa_name(GetParam());
     set_max_isa(GetParam());
   }
-  void TearDown() override { set_max_isa(Isa::avx2); }
+  void TearDown() override { set_max_isa(Isa::avx512); }
 };
 
 // Closest hits (exact t and prim_id) and any-hit answers against a brute-force loop over
@@ -515,7 +515,7 @@ TEST(NativeIsaVariants, ScalarAndAvx2GiveIdenticalHits) {
     s.intersect(rows(o, d, tn, tf), h[k]);
     s.occluded(rows(o, d, tn, tf_short), {occ[k].get(), o.size()});
   }
-  set_max_isa(Isa::avx2);
+  set_max_isa(Isa::avx512);
   std::size_t hits = 0;
   for (std::size_t i = 0; i < o.size(); ++i) hits += h[0].prim_id[i] >= 0;
   EXPECT_GT(hits, o.size() / 10);

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 
@@ -11,8 +12,10 @@ using namespace gfxcore;
 TEST(Cpu, ParseAndName) {
   EXPECT_EQ(parse_isa("scalar"), Isa::scalar);
   EXPECT_EQ(parse_isa("avx2"), Isa::avx2);
+  EXPECT_EQ(parse_isa("avx512"), Isa::avx512);
   EXPECT_STREQ(isa_name(Isa::avx2), "avx2");
-  EXPECT_THROW(parse_isa("avx512"), std::invalid_argument);
+  EXPECT_STREQ(isa_name(Isa::avx512), "avx512");
+  EXPECT_THROW(parse_isa("avx512f"), std::invalid_argument);
   EXPECT_THROW(parse_isa(nullptr), std::invalid_argument);
 }
 
@@ -20,14 +23,22 @@ TEST(Cpu, CapNeverExceedsSupport) {
   set_max_isa(Isa::scalar);
   EXPECT_EQ(active_isa(), Isa::scalar);
   set_max_isa(Isa::avx2);
+  EXPECT_EQ(active_isa(), std::min(Isa::avx2, supported_isa()));
+  set_max_isa(Isa::avx512);
   EXPECT_EQ(active_isa(), supported_isa());
 }
 
 TEST(Cpu, AvxSupportMatchesCompiler) {
   // Independent check of the CPUID/XGETBV detection: GCC's own runtime test.
 #if defined(__x86_64__)
-  const bool gcc_says = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  EXPECT_EQ(supported_isa() == Isa::avx2, gcc_says && build_info().avx2_kernels);
+  const bool gcc_avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  const bool gcc_avx512 = gcc_avx2 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
+                          __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512bw");
+  const BuildInfo& b = build_info();
+  const Isa expected = gcc_avx512 && b.avx512_kernels ? Isa::avx512
+                       : gcc_avx2 && b.avx2_kernels  ? Isa::avx2
+                                                     : Isa::scalar;
+  EXPECT_EQ(supported_isa(), expected);
 #else
   EXPECT_EQ(supported_isa(), Isa::scalar);
 #endif

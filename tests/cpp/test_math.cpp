@@ -47,7 +47,7 @@ bool same_bits(float a, float b) {
 
 class IsaCap : public ::testing::Test {
  protected:
-  void TearDown() override { set_max_isa(Isa::avx2); }
+  void TearDown() override { set_max_isa(Isa::avx512); }
 };
 
 }  // namespace
@@ -88,7 +88,7 @@ TEST(Transforms, SeedProblem1) {
     EXPECT_EQ(static_cast<int>(s.x), 1126);
     EXPECT_EQ(static_cast<int>(s.y), 446);  // pixel row 446 (center 446.5); the seed rounds to 447
   }
-  set_max_isa(Isa::avx2);
+  set_max_isa(Isa::avx512);
 }
 
 // Problem 4: stored depths for n = 1, f = 50 and the near/far precision ratio.

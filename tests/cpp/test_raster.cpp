@@ -109,7 +109,7 @@ class Raster : public ::testing::TestWithParam<std::tuple<Isa, int>> {
     if (supported_isa() < std::get<0>(GetParam())) GTEST_SKIP() << "ISA not supported";
     set_max_isa(std::get<0>(GetParam()));
   }
-  void TearDown() override { set_max_isa(Isa::avx2); }
+  void TearDown() override { set_max_isa(Isa::avx512); }
   int threads() const { return std::get<1>(GetParam()); }
 };
 

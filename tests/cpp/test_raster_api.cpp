@@ -117,7 +117,7 @@ TEST(RasterApi, NonFinitePositionsAreFoundInEveryLane) {
           EXPECT_EQ(r.draw_count(), 1);
         }
   }
-  set_max_isa(Isa::avx2);
+  set_max_isa(Isa::avx512);
 }
 
 // Setup's cull pass checks the indices (in 8-lane groups and a scalar tail): an index
@@ -170,7 +170,7 @@ TEST(RasterApi, OutOfRangeIndicesAreFoundInEveryLane) {
     EXPECT_EQ(st.triangles_clipped, 2u);
     EXPECT_GT(st.fragments, 0u);
   }
-  set_max_isa(Isa::avx2);
+  set_max_isa(Isa::avx512);
 }
 
 // A shaded draw (DrawCall::shade) gives the hdr and color of drawing without shading and
@@ -197,7 +197,10 @@ TEST(RasterApi, ShadedDrawEqualsDrawThenShade) {
   p.lights = &light;
   p.light_count = 1;
   p.background = {0.2f, 0.3f, 0.4f};
-  for (Isa isa : {Isa::scalar, Isa::avx2}) {
+  // Every ISA's last frame, which must be the scalar one's bit for bit.
+  std::vector<float> hdr_of[3];
+  std::vector<std::uint8_t> color_of[3];
+  for (Isa isa : {Isa::scalar, Isa::avx2, Isa::avx512}) {
     if (supported_isa() < isa) continue;
     set_max_isa(isa);
     for (int threads : {1, 2}) {
@@ -238,8 +241,17 @@ TEST(RasterApi, ShadedDrawEqualsDrawThenShade) {
         EXPECT_EQ(std::memcmp(one.hdr(), two.hdr(), 3 * n * sizeof(float)), 0) << isa_name(isa) << threads << frame;
         EXPECT_EQ(std::memcmp(one.color(), two.color(), 4 * n), 0) << isa_name(isa) << threads << frame;
         EXPECT_EQ(one.attribute_channels(), 0u);
+        if (threads == 2 && frame == 1) {
+          hdr_of[int(isa)].assign(one.hdr(), one.hdr() + 3 * n);
+          color_of[int(isa)].assign(one.color(), one.color() + 4 * n);
+        }
       }
     }
   }
-  set_max_isa(Isa::avx2);
+  set_max_isa(Isa::avx512);
+  for (int k = 1; k < 3; ++k) {
+    if (hdr_of[k].empty()) continue;
+    EXPECT_EQ(std::memcmp(hdr_of[k].data(), hdr_of[0].data(), hdr_of[0].size() * sizeof(float)), 0) << k;
+    EXPECT_EQ(color_of[k], color_of[0]) << k;
+  }
 }

@@ -130,7 +130,7 @@ class Packets : public ::testing::Test {
   void SetUp() override {
     if (supported_isa() < Isa::avx2) GTEST_SKIP() << "CPU without AVX2: no packet path";
   }
-  void TearDown() override { set_max_isa(Isa::avx2); }
+  void TearDown() override { set_max_isa(Isa::avx512); }
 };
 
 const gfxcore::testing::IndexedMesh& sphere_mesh() {

@@ -22,7 +22,7 @@ TEST(Shading, SeedProblem6) {
     EXPECT_NEAR(c.G, 0.8022, 5e-5);
     EXPECT_NEAR(c.f_r, 0.08594, 5e-6);
   }
-  set_max_isa(Isa::avx2);
+  set_max_isa(Isa::avx512);
   EXPECT_NEAR(shading::f0_from_ior(1.5f), 0.04f, 1e-7);
 }
 
@@ -53,7 +53,7 @@ TEST(Shading, BatchedEqualsScalarAndIsaVariantsAgree) {
     shading::cook_torrance(n, {&normal, 1}, {l.data(), n}, {v.data(), n}, {r.data(), n}, {&f0, 1}, nullptr, nullptr,
                            nullptr, out[k].data());
   }
-  set_max_isa(Isa::avx2);
+  set_max_isa(Isa::avx512);
   for (std::size_t i = 0; i < n; ++i) {
     EXPECT_EQ(out[0][i], shading::cook_torrance(normal, l[i], v[i], r[i], f0).f_r) << i;
     if (!out[1].empty()) EXPECT_EQ(std::memcmp(&out[0][i], &out[1][i], 4), 0) << i;

@@ -1,7 +1,7 @@
 import gfxcore as gc
 import pytest
 
-ISAS = ["scalar", "avx2"]
+ISAS = ["scalar", "avx2", "avx512"]
 
 
 @pytest.fixture(params=ISAS)
@@ -13,4 +13,4 @@ def isa(request):
     gc.set_max_isa(name)
     assert gc.active_isa() == name
     yield name
-    gc.set_max_isa("avx2")
+    gc.set_max_isa("avx512")

@@ -464,7 +464,7 @@ def test_progress_bar_appears_only_after_a_moment():
     assert "hybrid 64x64 [" in out and "100.0%" in out and out.endswith("\n")
 
 
-@pytest.mark.skipif("avx2" not in gc.supported_isa(), reason="the CPU has no AVX2")
+@pytest.mark.skipif(gc.supported_isa() == "scalar", reason="the CPU has no AVX2")
 def test_images_do_not_depend_on_the_isa(default):
     scene, camera, _ = default
     frames = {}
@@ -474,6 +474,6 @@ def test_images_do_not_depend_on_the_isa(default):
             renderer = gc.Renderer(scene)  # built under that ISA too
             frames[isa] = [renderer.render(camera, width=W, height=H, mode=m) for m in ("raytrace", "hybrid")]
     finally:
-        gc.set_max_isa("avx2")
+        gc.set_max_isa("avx512")
     for a, b in zip(frames["scalar"], frames["avx2"]):
         assert np.array_equal(a.hdr, b.hdr) and np.array_equal(a.instance, b.instance)

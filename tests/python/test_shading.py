@@ -124,7 +124,7 @@ def test_tone_mapping_values():
 
 
 def test_isa_variants_bit_identical():
-    if gc.supported_isa() != "avx2":
+    if gc.supported_isa() == "scalar":
         pytest.skip("CPU without AVX2")
     rng = np.random.default_rng(8)
     l, v = random_hemisphere(rng, 1001), random_hemisphere(rng, 1001)
@@ -135,7 +135,7 @@ def test_isa_variants_bit_identical():
         gc.set_max_isa("avx2")
         b = sh.cook_torrance([0, 0, 1], l, v, rough, 0.04) + (sh.metal_rough([0, 0, 1], l, v, [0.8, 0.5, 0.1], 0.3, rough),)
     finally:
-        gc.set_max_isa("avx2")
+        gc.set_max_isa("avx512")
     for x, y in zip(a, b):
         np.testing.assert_array_equal(x.view(np.uint32), y.view(np.uint32))
 

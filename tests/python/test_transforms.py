@@ -159,7 +159,7 @@ def test_project_matches_numpy_oracle(isa):
 
 def test_isa_variants_bit_identical():
     """The AVX2 and scalar kernels round identically (the same operations in the same order)."""
-    if gc.supported_isa() != "avx2":
+    if gc.supported_isa() == "scalar":
         pytest.skip("CPU without AVX2")
     rng = np.random.default_rng(9)
     pts = rng.uniform(-3, 3, size=(4099, 3)).astype(np.float32)
@@ -173,7 +173,7 @@ def test_isa_variants_bit_identical():
         gc.set_max_isa("avx2")
         b = gc.project(pts, mvp, 800, 600)
     finally:
-        gc.set_max_isa("avx2")
+        gc.set_max_isa("avx512")
     # Identical floats; NaN wherever either is NaN (NaN sign and payload are not compared:
     # they depend on which instruction produced the NaN).
     nan = np.isnan(a)

@@ -36,18 +36,33 @@ bool cpu_has_avx2_fma() {
   if (!__get_cpuid_count(7, 0, &eax, &ebx, &ecx, &edx)) return false;
   return (ebx & bit_AVX2) != 0;
 }
+
+// On top of AVX2: AVX-512 F, DQ, BW and VL, and the OS saving the opmask and all 32
+// zmm registers (XCR0 bits 5 to 7).
+bool cpu_has_avx512() {
+  unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+  if (!__get_cpuid_count(7, 0, &eax, &ebx, &ecx, &edx)) return false;
+  const unsigned need = bit_AVX512F | bit_AVX512DQ | bit_AVX512BW | bit_AVX512VL;
+  if ((ebx & need) != need) return false;
+  return (read_xcr0() & 0xe6) == 0xe6;
+}
 #endif
 
 Isa detect() noexcept {
 #if GFXCORE_HAVE_AVX2
-  if (cpu_has_avx2_fma()) return Isa::avx2;
+  if (cpu_has_avx2_fma()) {
+#if GFXCORE_HAVE_AVX512
+    if (cpu_has_avx512()) return Isa::avx512;
+#endif
+    return Isa::avx2;
+  }
 #endif
   return Isa::scalar;
 }
 
 Isa initial_cap() noexcept {
   const char* env = std::getenv("GFXCORE_ISA");
-  if (env == nullptr || *env == '\0') return Isa::avx2;
+  if (env == nullptr || *env == '\0') return Isa::avx512;
   try {
     return parse_isa(env);
   } catch (const std::invalid_argument&) {
@@ -82,6 +97,7 @@ const char* isa_name(Isa isa) noexcept {
   switch (isa) {
     case Isa::scalar: return "scalar";
     case Isa::avx2: return "avx2";
+    case Isa::avx512: return "avx512";
   }
   return "unknown";
 }
@@ -90,9 +106,10 @@ Isa parse_isa(const char* name) {
   if (name != nullptr) {
     if (std::strcmp(name, "scalar") == 0) return Isa::scalar;
     if (std::strcmp(name, "avx2") == 0) return Isa::avx2;
+    if (std::strcmp(name, "avx512") == 0) return Isa::avx512;
   }
   throw std::invalid_argument(std::string("unknown ISA '") + (name ? name : "(null)") +
-                              "': expected 'scalar' or 'avx2'");
+                              "': expected 'scalar', 'avx2' or 'avx512'");
 }
 
 }  // namespace gfxcore

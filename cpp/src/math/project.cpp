@@ -21,7 +21,7 @@ void project(StridedView<const Point3f> points, const Mat4& mvp, int width, int 
   if (points.empty()) return;
   const detail::ScreenTransform st = detail::make_screen_transform(mvp, width, height);
 #if GFXCORE_HAVE_AVX2
-  if (active_isa() == Isa::avx2) return avx2::project_points(st, points, out);
+  if (active_isa() >= Isa::avx2) return avx2::project_points(st, points, out);
 #endif
   scalar::project_points(st, points, out);
 }

@@ -493,7 +493,7 @@ bool Rasterizer::Impl::vertex_stage(const DrawCall& c) {
     const void* from = static_cast<const std::byte*>(src) + r.begin() * stride;
     bool ok;
 #if GFXCORE_HAVE_AVX2
-    if (isa == Isa::avx2)
+    if (isa >= Isa::avx2)
       ok = avx2::transform_vertices(st, from, stride, r.size(), homogeneous, verts.data() + r.begin(),
                                     snaps.data() + r.begin());
     else
@@ -573,7 +573,7 @@ void resolve_into(const DrawCall& c, const raster::TileJob& job, float* out, std
                                reinterpret_cast<const std::int32_t*>(c.triangles.data()), tri_stride, c.attributes,
                                c.attribute_stride, job.x0, job.y0, job.x1, job.y1, job.draw, zero_others};
 #if GFXCORE_HAVE_AVX2
-    if (active_isa() == Isa::avx2) return avx2::resolve_tile(r);
+    if (active_isa() >= Isa::avx2) return avx2::resolve_tile(r);
 #endif
     return scalar::resolve_tile(r);
   }
@@ -716,7 +716,7 @@ std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw,
       if (ch.bins.empty() || ch.bins[std::size_t(tile)].empty()) continue;
       const raster::TileBin& bin = ch.bins[std::size_t(tile)];
 #if GFXCORE_HAVE_AVX2
-      if (isa == Isa::avx2) {
+      if (isa >= Isa::avx2) {
         f += avx2::raster_tile(job, bin.data(), bin.size());
         continue;
       }

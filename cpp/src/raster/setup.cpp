@@ -209,7 +209,7 @@ std::size_t cull_pieces(const VertexSnap* snaps, std::size_t vertex_count, const
                         std::size_t n, const SetupParams& p, std::int32_t id_base, CullBatch& out, PieceBatch& pieces,
                         std::size_t& group_end) {
 #if GFXCORE_HAVE_AVX2
-  if (p.isa == Isa::avx2)
+  if (p.isa >= Isa::avx2)
     return avx2::cull_pieces(snaps, vertex_count, tris, begin, n, p, id_base, out, pieces, group_end);
 #endif
   return scalar::cull_pieces(snaps, vertex_count, tris, begin, n, p, id_base, out, pieces, group_end);
@@ -220,7 +220,7 @@ std::size_t cull_pieces(const VertexSnap* snaps, std::size_t vertex_count, const
 void flush(const Xydw* verts, PieceBatch& b, const SetupParams& p, Bins& out, std::int32_t& last_drawn,
            std::size_t& drawn) {
 #if GFXCORE_HAVE_AVX2
-  if (p.isa == Isa::avx2) avx2::plane_batch(verts, b);
+  if (p.isa >= Isa::avx2) avx2::plane_batch(verts, b);
   else scalar::plane_batch(verts, b);
 #else
   scalar::plane_batch(verts, b);

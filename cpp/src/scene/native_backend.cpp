@@ -89,13 +89,13 @@ class NativeBackend final : public SceneBackend {
 
   void intersect(const Ray* rays, Hit* hits, std::size_t n) const override {
 #if GFXCORE_HAVE_AVX2
-    if (active_isa() == Isa::avx2) return avx2::trace_intersect(m_scene, rays, hits, n);
+    if (active_isa() >= Isa::avx2) return avx2::trace_intersect(m_scene, rays, hits, n);
 #endif
     scalar::trace_intersect(m_scene, rays, hits, n);
   }
   void occluded(const Ray* rays, bool* out, std::size_t n) const override {
 #if GFXCORE_HAVE_AVX2
-    if (active_isa() == Isa::avx2) return avx2::trace_occluded(m_scene, rays, out, n);
+    if (active_isa() >= Isa::avx2) return avx2::trace_occluded(m_scene, rays, out, n);
 #endif
     scalar::trace_occluded(m_scene, rays, out, n);
   }

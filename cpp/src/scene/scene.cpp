@@ -178,7 +178,7 @@ bool coherent_packet(const Ray* rays, std::size_t n) {
 
 bool coherent_groups(const Ray* rays, std::size_t n) {
 #if GFXCORE_HAVE_AVX2
-  if (active_isa() == Isa::avx2) return avx2::coherent_groups(rays, n);
+  if (active_isa() >= Isa::avx2) return avx2::coherent_groups(rays, n);
 #endif
   for (std::size_t i = 0; i < n; i += 8)
     if (!coherent_packet(rays + i, std::min<std::size_t>(8, n - i))) return false;

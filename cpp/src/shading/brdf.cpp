@@ -67,7 +67,7 @@ void cook_torrance(std::size_t count, StridedView<const Vector3f> n, StridedView
   in.gather_ok = gather_ok(in);
   const detail::TermsOut out{D, F, G, f_r};
 #if GFXCORE_HAVE_AVX2
-  if (active_isa() == Isa::avx2) return avx2::cook_torrance(in, out);
+  if (active_isa() >= Isa::avx2) return avx2::cook_torrance(in, out);
 #endif
   scalar::cook_torrance(in, out);
 }
@@ -90,7 +90,7 @@ void metal_rough(std::size_t count, StridedView<const Vector3f> n, StridedView<c
   in.metalness_stride = stride_of(metalness);
   in.gather_ok = gather_ok(in);
 #if GFXCORE_HAVE_AVX2
-  if (active_isa() == Isa::avx2) return avx2::metal_rough(in, out);
+  if (active_isa() >= Isa::avx2) return avx2::metal_rough(in, out);
 #endif
   scalar::metal_rough(in, out);
 }

@@ -110,12 +110,16 @@ ShadeTextures::ShadeTextures(const Material& m) {
 }
 
 void shade_rect(const ShadeJob& job, int x0, int y0, int x1, int y1) {
-  // Every W-lane span (W up to 16) lies in one tile (its lane 0's): rectangles start on a
+  // Every W-lane span (W up to 32) lies in one tile (its lane 0's): rectangles start on a
   // tile column.
-  assert(job.tile % 16 == 0 && x0 % job.tile == 0);
+  assert(job.tile % 32 == 0 && x0 % job.tile == 0);
 #if GFXCORE_HAVE_AVX2
-  if (active_isa() == Isa::avx2) {
-    avx2::shade_rect(job, x0, y0, x1, y1);
+  if (active_isa() >= Isa::avx2) {
+#if GFXCORE_HAVE_AVX512
+    if (active_isa() >= Isa::avx512) avx512::shade_rect(job, x0, y0, x1, y1);
+    else
+#endif
+      avx2::shade_rect(job, x0, y0, x1, y1);
     _mm_sfence();  // the kernel's streaming stores are visible before the caller's join
     return;
   }

@@ -97,4 +97,7 @@ void shade_rect(const shading::detail::ShadeJob& job, int x0, int y0, int x1, in
 namespace avx2 {
 void shade_rect(const shading::detail::ShadeJob& job, int x0, int y0, int x1, int y1);
 }
+namespace avx512 {
+void shade_rect(const shading::detail::ShadeJob& job, int x0, int y0, int x1, int y1);
+}
 }  // namespace gfxcore

@@ -1,15 +1,16 @@
-// The shading pass over W pixels of a row at a time (W = 1, 8 or 16), written once, every
-// stage in lanes: the attributes, the uv derivatives of the 2 x 2 quads, trilinear texture
-// fetches (per-lane levels, wrap and texel offsets, gathered taps), the seed's shader (n.v
-// clamped to 1e-4, the specular denominator to 1e-4) or Lambert summed over the lights
-// plus ambient times the base color, and the 8-bit encoding (table gathers). Texture
-// filtering does what Texture::sample does (texture.cpp), operation for operation, except
-// the level of detail's log2, which is the polynomial below. Included only by
-// shade_<isa>.cpp.
+// The shading pass over W pixels of a row at a time (W = 1, 8, 16 or 32), written once,
+// every stage in lanes: the attributes, the uv derivatives of the 2 x 2 quads, trilinear
+// texture fetches (per-lane levels, wrap and texel offsets, gathered taps), the seed's
+// shader (n.v clamped to 1e-4, the specular denominator to 1e-4) or Lambert summed over
+// the lights plus ambient times the base color, and the 8-bit encoding (table gathers).
+// Texture filtering does what Texture::sample does (texture.cpp), operation for
+// operation, except the level of detail's log2, which is the polynomial below. Included
+// only by shade_<isa>.cpp.
 #pragma once
 
-// The 16-lane types first: the kernels' qualified simd:: calls see only the overloads
-// declared before them (brdf_kernel.h's included).
+// The wide lane types first (16 lanes in AVX2 code, 16 and 32 in AVX-512 code): the
+// kernels' qualified simd:: calls see only the overloads declared before them
+// (brdf_kernel.h's included).
 #if defined(__AVX2__)
 #include "simd/pair.h"
 #endif

@@ -1,128 +1,140 @@
-// Width 16 in AVX2 code: each lane type holds two independent 8-lane halves, lo (lanes
-// 0-7) and hi (lanes 8-15), and every operation is the 8-lane one applied to lo, then
-// to hi. Nothing crosses between the halves, so a 16-lane kernel is two 8-lane chains
-// interleaved operation by operation (the out-of-order core overlaps them), and every
-// lane rounds exactly as in width 8 (the contract of vfloat.h). Memory operations do
-// lanes 0-7 at p and lanes 8-15 eight elements further. Only the operations the shading
-// pass (shade_kernel.h) uses. Included only by files compiled with -mavx2 -mfma.
+// Width 2 H from two independent H-lane halves: H = 8 (ymm) in AVX2 code, so width 16;
+// H = 16 (zmm, simd/wide16.h) in AVX-512 code, so width 32. Each lane type holds lo
+// (lanes 0 to H - 1) and hi (lanes H to 2 H - 1), and every operation is the H-lane one
+// applied to lo, then to hi. Nothing crosses between the halves, so a 2 H-lane kernel is
+// two H-lane chains interleaved operation by operation (the out-of-order core overlaps
+// them), and every lane rounds exactly as in width 8 (the contract of vfloat.h). Memory
+// operations do lanes 0 to H - 1 at p and the rest H elements further. Only the
+// operations the shading pass (shade_kernel.h) uses. Included only by files compiled
+// with -mavx2 -mfma (and, for H = 16, the AVX-512 flags).
 #pragma once
 
+#if defined(__AVX512F__)
+#include "simd/wide16.h"
+#endif
 #include "simd/gather.h"
 
 #if defined(__AVX2__)
 
 namespace gfxcore::GFXCORE_ISA::simd {
 
+#if defined(__AVX512F__)
+inline constexpr int kHalf = 16;  // zmm registers (wide16.h)
+#else
+inline constexpr int kHalf = 8;  // ymm registers
+#endif
+inline constexpr int kPair = 2 * kHalf;
+
 template <>
-struct vmask<16> {
-  vmask<8> lo, hi;
+struct vmask<kPair> {
+  vmask<kHalf> lo, hi;
   friend vmask operator&(vmask a, vmask b) { return {a.lo & b.lo, a.hi & b.hi}; }
   friend vmask operator|(vmask a, vmask b) { return {a.lo | b.lo, a.hi | b.hi}; }
   friend vmask operator!(vmask a) { return {!a.lo, !a.hi}; }
-  static vmask all() { return {vmask<8>::all(), vmask<8>::all()}; }
+  static vmask all() { return {vmask<kHalf>::all(), vmask<kHalf>::all()}; }
 };
-inline bool any(vmask<16> m) { return any(m.lo | m.hi); }
-inline int count(vmask<16> m) { return count(m.lo) + count(m.hi); }
-inline unsigned bits(vmask<16> m) { return bits(m.lo) | bits(m.hi) << 8; }
+inline bool any(vmask<kPair> m) { return any(m.lo | m.hi); }
+inline int count(vmask<kPair> m) { return count(m.lo) + count(m.hi); }
+inline unsigned bits(vmask<kPair> m) { return bits(m.lo) | bits(m.hi) << kHalf; }
 
 template <>
-struct vint<16> {
-  vint<8> lo, hi;
-  static vint broadcast(std::int32_t x) { return {vint<8>::broadcast(x), vint<8>::broadcast(x)}; }
-  static vint load(const std::int32_t* p) { return {vint<8>::load(p), vint<8>::load(p + 8)}; }
-  static vint lanes() { return {vint<8>::lanes(), vint<8>::lanes() + vint<8>::broadcast(8)}; }
+struct vint<kPair> {
+  vint<kHalf> lo, hi;
+  static vint broadcast(std::int32_t x) { return {vint<kHalf>::broadcast(x), vint<kHalf>::broadcast(x)}; }
+  static vint load(const std::int32_t* p) { return {vint<kHalf>::load(p), vint<kHalf>::load(p + kHalf)}; }
+  static vint lanes() { return {vint<kHalf>::lanes(), vint<kHalf>::lanes() + vint<kHalf>::broadcast(kHalf)}; }
   friend vint operator+(vint a, vint b) { return {a.lo + b.lo, a.hi + b.hi}; }
   friend vint operator*(vint a, vint b) { return {a.lo * b.lo, a.hi * b.hi}; }
   friend vint operator|(vint a, vint b) { return {a.lo | b.lo, a.hi | b.hi}; }
   friend vint operator-(vint a, vint b) { return {a.lo - b.lo, a.hi - b.hi}; }
   friend vint operator&(vint a, vint b) { return {a.lo & b.lo, a.hi & b.hi}; }
-  friend vmask<16> operator>(vint a, vint b) { return {a.lo > b.lo, a.hi > b.hi}; }
-  friend vmask<16> operator==(vint a, vint b) { return {a.lo == b.lo, a.hi == b.hi}; }
-  friend vmask<16> operator<(vint a, vint b) { return {a.lo < b.lo, a.hi < b.hi}; }
+  friend vmask<kPair> operator>(vint a, vint b) { return {a.lo > b.lo, a.hi > b.hi}; }
+  friend vmask<kPair> operator==(vint a, vint b) { return {a.lo == b.lo, a.hi == b.hi}; }
+  friend vmask<kPair> operator<(vint a, vint b) { return {a.lo < b.lo, a.hi < b.hi}; }
 };
-inline vint<16> min(vint<16> a, vint<16> b) { return {min(a.lo, b.lo), min(a.hi, b.hi)}; }
-inline vint<16> max(vint<16> a, vint<16> b) { return {max(a.lo, b.lo), max(a.hi, b.hi)}; }
+inline vint<kPair> min(vint<kPair> a, vint<kPair> b) { return {min(a.lo, b.lo), min(a.hi, b.hi)}; }
+inline vint<kPair> max(vint<kPair> a, vint<kPair> b) { return {max(a.lo, b.lo), max(a.hi, b.hi)}; }
 template <int k>
-inline vint<16> shift_right(vint<16> a) { return {shift_right<k>(a.lo), shift_right<k>(a.hi)}; }
+inline vint<kPair> shift_right(vint<kPair> a) { return {shift_right<k>(a.lo), shift_right<k>(a.hi)}; }
 template <int k>
-inline vint<16> shift_left(vint<16> a) { return {shift_left<k>(a.lo), shift_left<k>(a.hi)}; }
-inline vmask<16> is_zero(vint<16> a) { return {is_zero(a.lo), is_zero(a.hi)}; }
-inline vmask<16> nonnegative(vint<16> a) { return {nonnegative(a.lo), nonnegative(a.hi)}; }
+inline vint<kPair> shift_left(vint<kPair> a) { return {shift_left<k>(a.lo), shift_left<k>(a.hi)}; }
+inline vmask<kPair> is_zero(vint<kPair> a) { return {is_zero(a.lo), is_zero(a.hi)}; }
+inline vmask<kPair> nonnegative(vint<kPair> a) { return {nonnegative(a.lo), nonnegative(a.hi)}; }
 template <>
-inline vmask<16> lanes_below<16>(std::int32_t first, std::int32_t limit) {
-  return {lanes_below<8>(first, limit), lanes_below<8>(first + 8, limit)};
+inline vmask<kPair> lanes_below<kPair>(std::int32_t first, std::int32_t limit) {
+  return {lanes_below<kHalf>(first, limit), lanes_below<kHalf>(first + kHalf, limit)};
 }
-inline vint<16> select(vmask<16> m, vint<16> a, vint<16> b) {
+inline vint<kPair> select(vmask<kPair> m, vint<kPair> a, vint<kPair> b) {
   return {select(m.lo, a.lo, b.lo), select(m.hi, a.hi, b.hi)};
 }
 
 template <>
-struct vfloat<16> {
-  static constexpr int width = 16;
-  vfloat<8> lo, hi;
+struct vfloat<kPair> {
+  static constexpr int width = kPair;
+  vfloat<kHalf> lo, hi;
 
-  static vfloat broadcast(float x) { return {vfloat<8>::broadcast(x), vfloat<8>::broadcast(x)}; }
-  static vfloat load(const float* p) { return {vfloat<8>::load(p), vfloat<8>::load(p + 8)}; }
+  static vfloat broadcast(float x) { return {vfloat<kHalf>::broadcast(x), vfloat<kHalf>::broadcast(x)}; }
+  static vfloat load(const float* p) { return {vfloat<kHalf>::load(p), vfloat<kHalf>::load(p + kHalf)}; }
   friend vfloat operator+(vfloat a, vfloat b) { return {a.lo + b.lo, a.hi + b.hi}; }
   friend vfloat operator-(vfloat a, vfloat b) { return {a.lo - b.lo, a.hi - b.hi}; }
   friend vfloat operator*(vfloat a, vfloat b) { return {a.lo * b.lo, a.hi * b.hi}; }
   friend vfloat operator/(vfloat a, vfloat b) { return {a.lo / b.lo, a.hi / b.hi}; }
-  friend vmask<16> operator>(vfloat a, vfloat b) { return {a.lo > b.lo, a.hi > b.hi}; }
-  friend vmask<16> operator<(vfloat a, vfloat b) { return {a.lo < b.lo, a.hi < b.hi}; }
-  friend vmask<16> operator>=(vfloat a, vfloat b) { return {a.lo >= b.lo, a.hi >= b.hi}; }
-  friend vmask<16> operator<=(vfloat a, vfloat b) { return {a.lo <= b.lo, a.hi <= b.hi}; }
-  friend vmask<16> operator==(vfloat a, vfloat b) { return {a.lo == b.lo, a.hi == b.hi}; }
-  friend vmask<16> operator!=(vfloat a, vfloat b) { return {a.lo != b.lo, a.hi != b.hi}; }
+  friend vmask<kPair> operator>(vfloat a, vfloat b) { return {a.lo > b.lo, a.hi > b.hi}; }
+  friend vmask<kPair> operator<(vfloat a, vfloat b) { return {a.lo < b.lo, a.hi < b.hi}; }
+  friend vmask<kPair> operator>=(vfloat a, vfloat b) { return {a.lo >= b.lo, a.hi >= b.hi}; }
+  friend vmask<kPair> operator<=(vfloat a, vfloat b) { return {a.lo <= b.lo, a.hi <= b.hi}; }
+  friend vmask<kPair> operator==(vfloat a, vfloat b) { return {a.lo == b.lo, a.hi == b.hi}; }
+  friend vmask<kPair> operator!=(vfloat a, vfloat b) { return {a.lo != b.lo, a.hi != b.hi}; }
 };
 
-inline vfloat<16> min(vfloat<16> a, vfloat<16> b) { return {min(a.lo, b.lo), min(a.hi, b.hi)}; }
-inline vfloat<16> max(vfloat<16> a, vfloat<16> b) { return {max(a.lo, b.lo), max(a.hi, b.hi)}; }
-inline vfloat<16> sqrt(vfloat<16> a) { return {sqrt(a.lo), sqrt(a.hi)}; }
-inline vfloat<16> madd(vfloat<16> a, vfloat<16> b, vfloat<16> c) {
+inline vfloat<kPair> min(vfloat<kPair> a, vfloat<kPair> b) { return {min(a.lo, b.lo), min(a.hi, b.hi)}; }
+inline vfloat<kPair> max(vfloat<kPair> a, vfloat<kPair> b) { return {max(a.lo, b.lo), max(a.hi, b.hi)}; }
+inline vfloat<kPair> sqrt(vfloat<kPair> a) { return {sqrt(a.lo), sqrt(a.hi)}; }
+inline vfloat<kPair> madd(vfloat<kPair> a, vfloat<kPair> b, vfloat<kPair> c) {
   return {madd(a.lo, b.lo, c.lo), madd(a.hi, b.hi, c.hi)};
 }
-inline vfloat<16> select(vmask<16> m, vfloat<16> a, vfloat<16> b) {
+inline vfloat<kPair> select(vmask<kPair> m, vfloat<kPair> a, vfloat<kPair> b) {
   return {select(m.lo, a.lo, b.lo), select(m.hi, a.hi, b.hi)};
 }
-inline vfloat<16> as_float(vint<16> a) { return {as_float(a.lo), as_float(a.hi)}; }
-inline vint<16> as_int(vfloat<16> a) { return {as_int(a.lo), as_int(a.hi)}; }
-inline vfloat<16> to_float(vint<16> a) { return {to_float(a.lo), to_float(a.hi)}; }
-inline vint<16> truncate(vfloat<16> a) { return {truncate(a.lo), truncate(a.hi)}; }
-inline vfloat<16> gather(const float* base, vint<16> i) { return {gather(base, i.lo), gather(base, i.hi)}; }
-inline vint<16> gather(const std::int32_t* base, vint<16> i) { return {gather(base, i.lo), gather(base, i.hi)}; }
+inline vfloat<kPair> as_float(vint<kPair> a) { return {as_float(a.lo), as_float(a.hi)}; }
+inline vint<kPair> as_int(vfloat<kPair> a) { return {as_int(a.lo), as_int(a.hi)}; }
+inline vfloat<kPair> to_float(vint<kPair> a) { return {to_float(a.lo), to_float(a.hi)}; }
+inline vint<kPair> truncate(vfloat<kPair> a) { return {truncate(a.lo), truncate(a.hi)}; }
+inline vfloat<kPair> gather(const float* base, vint<kPair> i) { return {gather(base, i.lo), gather(base, i.hi)}; }
+inline vint<kPair> gather(const std::int32_t* base, vint<kPair> i) { return {gather(base, i.lo), gather(base, i.hi)}; }
 
-inline void store(float* p, vfloat<16> a) {
+inline void store(float* p, vfloat<kPair> a) {
   store(p, a.lo);
-  store(p + 8, a.hi);
+  store(p + kHalf, a.hi);
 }
-inline void store(std::int32_t* p, vint<16> a) {
+inline void store(std::int32_t* p, vint<kPair> a) {
   store(p, a.lo);
-  store(p + 8, a.hi);
+  store(p + kHalf, a.hi);
 }
 template <>
-inline vfloat<16> load1<16>(const std::byte* p, std::size_t stride) {
-  return {load1<8>(p, stride), load1<8>(p + 8 * stride, stride)};
+inline vfloat<kPair> load1<kPair>(const std::byte* p, std::size_t stride) {
+  return {load1<kHalf>(p, stride), load1<kHalf>(p + kHalf * stride, stride)};
 }
-inline void load3(const std::byte* p, std::size_t stride, vfloat<16>& x, vfloat<16>& y, vfloat<16>& z) {
+inline void load3(const std::byte* p, std::size_t stride, vfloat<kPair>& x, vfloat<kPair>& y, vfloat<kPair>& z) {
   load3(p, stride, x.lo, y.lo, z.lo);
-  load3(p + 8 * stride, stride, x.hi, y.hi, z.hi);
+  load3(p + kHalf * stride, stride, x.hi, y.hi, z.hi);
 }
-inline void store3(std::byte* p, std::size_t stride, vfloat<16> x, vfloat<16> y, vfloat<16> z) {
+inline void store3(std::byte* p, std::size_t stride, vfloat<kPair> x, vfloat<kPair> y, vfloat<kPair> z) {
   store3(p, stride, x.lo, y.lo, z.lo);
-  store3(p + 8 * stride, stride, x.hi, y.hi, z.hi);
+  store3(p + kHalf * stride, stride, x.hi, y.hi, z.hi);
 }
-// p 32-byte aligned: the hi half starts 96 bytes further, aligned too.
-inline void stream3(float* p, vfloat<16> x, vfloat<16> y, vfloat<16> z) {
+// p 32-byte aligned: the hi half starts 12 kHalf bytes further, aligned too.
+inline void stream3(float* p, vfloat<kPair> x, vfloat<kPair> y, vfloat<kPair> z) {
   stream3(p, x.lo, y.lo, z.lo);
-  stream3(p + 24, x.hi, y.hi, z.hi);
+  stream3(p + 3 * kHalf, x.hi, y.hi, z.hi);
 }
-inline void store_rgba8(std::uint8_t* p, vint<16> r, vint<16> g, vint<16> b, vint<16> a) {
+inline void store_rgba8(std::uint8_t* p, vint<kPair> r, vint<kPair> g, vint<kPair> b, vint<kPair> a) {
   store_rgba8(p, r.lo, g.lo, b.lo, a.lo);
-  store_rgba8(p + 32, r.hi, g.hi, b.hi, a.hi);
+  store_rgba8(p + 4 * kHalf, r.hi, g.hi, b.hi, a.hi);
 }
-inline void stream_rgba8(std::uint8_t* p, vint<16> r, vint<16> g, vint<16> b, vint<16> a) {
+inline void stream_rgba8(std::uint8_t* p, vint<kPair> r, vint<kPair> g, vint<kPair> b, vint<kPair> a) {
   stream_rgba8(p, r.lo, g.lo, b.lo, a.lo);
-  stream_rgba8(p + 32, r.hi, g.hi, b.hi, a.hi);
+  stream_rgba8(p + 4 * kHalf, r.hi, g.hi, b.hi, a.hi);
 }
 
 }  // namespace gfxcore::GFXCORE_ISA::simd
