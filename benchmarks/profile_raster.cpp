@@ -6,7 +6,7 @@
 // rasterizer is optimized.
 // With a repetition count it also times that many further draws (each after a clear)
 // and prints the best, for A/B runs of two builds in one session (LD_LIBRARY_PATH).
-//   profile_raster NAME [threads=1] [scalar|avx2] [repetitions=0]
+//   profile_raster NAME [threads=1] [scalar|avx2|avx512] [repetitions=0]
 #include <gfxcore/cpu.h>
 #include <gfxcore/raster.h>
 
@@ -23,6 +23,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <stdexcept>
 #include <string>
 
 namespace {
@@ -39,12 +40,17 @@ std::uint64_t fnv1a(std::uint64_t h, const void* p, std::size_t n) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: profile_raster W1_small|W2_sphere|W3_large|W4_near [threads] [scalar|avx2] [reps]\n");
+    std::fprintf(stderr, "usage: profile_raster W1_small|W2_sphere|W3_large|W4_near [threads] [scalar|avx2|avx512] [reps]\n");
     return 2;
   }
   const std::string name = argv[1];
   const int threads = argc > 2 ? std::atoi(argv[2]) : 1;
-  if (argc > 3) set_max_isa(std::strcmp(argv[3], "scalar") == 0 ? Isa::scalar : Isa::avx2);
+  try {
+    if (argc > 3) set_max_isa(parse_isa(argv[3]));
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "profile_raster: %s\n", e.what());
+    return 2;
+  }
   const workloads::Workload w = name == "W1_small"    ? workloads::w1_small()
                                 : name == "W2_sphere" ? workloads::w2_sphere()
                                 : name == "W3_large"  ? workloads::w3_large()

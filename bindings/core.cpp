@@ -41,8 +41,8 @@ void bind_core(nb::module_& m) {
         return d;
       },
       nb::sig("def build_info() -> dict[str, str | bool]"),
-      "What libgfxcore was built with: version, compiler, build type, whether AVX2 "
-      "kernels are compiled in, and the versions of its dependencies.");
+      "What libgfxcore was built with: version, compiler, build type, whether the AVX2 "
+      "and AVX-512 kernels are compiled in, and the versions of its dependencies.");
   m.def("embree_runtime_version", [] { return std::string(embree_runtime_version()); },
         "The version the loaded Embree library reports ('' when built without Embree). "
         "Creates and releases an Embree device.");

@@ -50,7 +50,7 @@ function(gfxcore_add_isa_kernels target)
     if(GFXCORE_HAVE_AVX512 AND EXISTS ${avx512_src})
       target_sources(${target} PRIVATE ${avx512_src})
       set_source_files_properties(${avx512_src} PROPERTIES
-        COMPILE_DEFINITIONS "GFXCORE_ISA=avx512"
+        COMPILE_DEFINITIONS "GFXCORE_ISA=avx512;GFXCORE_ISA_AVX512=1"
         COMPILE_OPTIONS "${GFXCORE_AVX512_FLAGS}")
     endif()
   endforeach()

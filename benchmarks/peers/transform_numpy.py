@@ -52,15 +52,15 @@ def main() -> None:
         got = gc.project(pts, mvp, 1920, 1080, out=out)
         assert np.allclose(got, ref, rtol=1e-4, atol=1e-3), "implementations disagree"
         inner = max(1, (1 << 22) // n)
-        for isa in ("scalar", "avx2"):
-            if isa == "avx2" and gc.supported_isa() != "avx2":
+        for isa in ("scalar", "avx2"):  # (the vertex stage has no AVX-512 variant)
+            if isa == "avx2" and gc.supported_isa() == "scalar":
                 continue
             gc.set_max_isa(isa)
             t_gc = best_time(lambda: gc.project(pts, mvp, 1920, 1080, out=out), 7, inner)
             t_np = best_time(lambda: numpy_project(pts, mvp, 1920, 1080), 7, inner)
             rows.append({"n": n, "isa": isa, "gfxcore_vertices_per_s": n / t_gc,
                          "numpy_vertices_per_s": n / t_np, "speedup": t_np / t_gc})
-        gc.set_max_isa("avx2")
+        gc.set_max_isa("avx512")
     if args.json:
         print(json.dumps({"machine": platform.processor() or platform.machine(), "rows": rows}, indent=2))
         return

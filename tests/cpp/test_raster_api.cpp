@@ -176,8 +176,9 @@ TEST(RasterApi, OutOfRangeIndicesAreFoundInEveryLane) {
 // A shaded draw (DrawCall::shade) gives the hdr and color of drawing without shading and
 // calling shade(), bit for bit: a 20,480-triangle sphere (tiles drawn in their local
 // copies), then in the second frame a farther one behind it and an 80-triangle one in
-// front (few pieces per tile: drawn in place), at 1 and 2 threads, for both ISAs, with a
-// deferred clear before each frame. (Issue 5.)
+// front (few pieces per tile: drawn in place), at 1 and 2 threads, for every ISA (whose
+// frames must also be the scalar one's), with a deferred clear before each frame.
+// (Issue 5.)
 TEST(RasterApi, ShadedDrawEqualsDrawThenShade) {
   const gfxcore::testing::IndexedMesh m = gfxcore::testing::make_icosphere(5);
   // Rows of 8 floats, 6 channels: the two after them are NaN, which nothing may read.

@@ -31,13 +31,19 @@ def test_environment_variable_forces_scalar():
     assert out.stdout.strip() == "scalar"
 
 
-def _functions_using_avx(lib: Path, registers: str = "[xyz]mm") -> set[str]:
-    """Names of functions in `lib` with VEX/EVEX-encoded (AVX and later) instructions on
-    `registers` (zmm: AVX-512's; ymm and xmm may be AVX-512 too, with EVEX encodings)."""
+# A VEX or EVEX instruction (AVX and later) on vector registers.
+AVX = r"v[a-z0-9]+\s.*%[xyz]mm"
+# What only AVX-512 has: zmm registers, opmask registers and their instructions, and the
+# registers xmm16-31 / ymm16-31 (EVEX-encoded 128- and 256-bit instructions).
+AVX512 = r"(k[a-z]+\s|v[a-z0-9]+\s.*(%zmm|%k[0-7]|%[xy]mm(1[6-9]|2[0-9]|3[01])\b))"
+
+
+def _functions_using_avx(lib: Path, pattern: str = AVX) -> set[str]:
+    """Names of functions in `lib` with an instruction matching `pattern`."""
     dis = subprocess.run(["objdump", "-d", "-C", "--no-show-raw-insn", str(lib)],
                          capture_output=True, text=True, check=True).stdout
     header = re.compile(r"^[0-9a-f]+ <(.+)>:$")
-    avx = re.compile(r"^\s*[0-9a-f]+:\s+v[a-z0-9]+\s.*%" + registers)
+    avx = re.compile(r"^\s*[0-9a-f]+:\s+" + pattern)
     found, current = set(), None
     for line in dis.splitlines():
         m = header.match(line)
@@ -49,10 +55,12 @@ def _functions_using_avx(lib: Path, registers: str = "[xyz]mm") -> set[str]:
 
 
 @pytest.mark.skipif(shutil.which("objdump") is None, reason="objdump (binutils) not installed")
-def test_avx_instructions_only_in_avx2_namespace():
+def test_avx_instructions_only_in_isa_namespaces():
     """On a CPU without AVX2, import gfxcore and the scalar kernels must run: so no
-    function outside gfxcore::avx2 may contain an AVX instruction (an inline function
-    compiled in an AVX2 file and merged by the linker would be such a leak)."""
+    function outside gfxcore::avx2 and gfxcore::avx512 may contain an AVX instruction (an
+    inline function compiled in an AVX2 file and merged by the linker would be such a
+    leak), and on one without AVX-512 the AVX2 kernels must: so no AVX-512 instruction
+    outside gfxcore::avx512."""
     pkg = Path(gc.__file__).parent
     libs = [p for p in pkg.iterdir() if p.suffix == ".so"]
     assert any(p.name.startswith("libgfxcore") for p in libs), libs
@@ -60,10 +68,10 @@ def test_avx_instructions_only_in_avx2_namespace():
     for lib in libs:
         leaks = {f for f in _functions_using_avx(lib) if "gfxcore::avx2::" not in f and "gfxcore::avx512::" not in f}
         assert not leaks, f"{lib.name}: AVX code outside gfxcore::avx2 and gfxcore::avx512: {sorted(leaks)[:10]}"
-        wide = {f for f in _functions_using_avx(lib, "zmm") if "gfxcore::avx512::" not in f}
+        wide = {f for f in _functions_using_avx(lib, AVX512) if "gfxcore::avx512::" not in f}
         assert not wide, f"{lib.name}: AVX-512 code outside gfxcore::avx512: {sorted(wide)[:10]}"
-    core = next(p for p in libs if p.name.startswith("libgfxcore"))
+    core = next(p for p in libs if p.name.split(".")[0] == "libgfxcore")
     if gc.build_info()["avx2_kernels"]:
         assert any("gfxcore::avx2::" in f for f in _functions_using_avx(core))
     if gc.build_info()["avx512_kernels"]:
-        assert any("gfxcore::avx512::" in f for f in _functions_using_avx(core, "zmm"))
+        assert any("gfxcore::avx512::" in f for f in _functions_using_avx(core, AVX512))

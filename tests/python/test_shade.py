@@ -319,28 +319,31 @@ def test_shade_params_keep_no_reference_when_refused():
 
 
 @pytest.mark.parametrize("model", ["lambert", "metal_rough"])
-@pytest.mark.parametrize("textured", [False, True])
-def test_isa_variants_shade_bit_for_bit(model, textured):
+@pytest.mark.parametrize("inputs", ["textured", "plain", "three_channels"])
+def test_isa_variants_shade_bit_for_bit(model, inputs):
     # Every ISA's shading pass (spans of 32, 16, 8 and 1 lanes on AVX-512, 16, 8 and 1 on
-    # AVX2, 1 in scalar) gives the scalar pass's hdr and color, bit for bit, on frames
-    # whose rows end in every span width.
+    # AVX2, 1 in scalar) gives the scalar pass's hdr and color, bit for bit. shade() takes
+    # whole rows: 333 = 10 x 32 + 8 + 5, 125 = 3 x 32 + 16 + 8 + 5 and 253 = 7 x 32 + 16 +
+    # 8 + 5 pixels, so every span width runs, textured too; three_channels reads normal
+    # and position from the same three floats a pixel (the packed-triple loads).
     order = ["scalar", "avx2", "avx512"]
     isas = order[: order.index(gc.supported_isa()) + 1]
     if len(isas) == 1:
         pytest.skip("scalar is the only ISA here")
     rng = np.random.default_rng(11)
-    kw = dict(normal=0, position=3, eye=(0, 0, 3), model=model, roughness=0.35, metalness=0.2,
+    kw = dict(normal=0, position=0 if inputs == "three_channels" else 3, eye=(0, 0, 3), model=model,
+              roughness=0.35, metalness=0.2,
               lights=[{"type": "point", "position": (1, 2, 3), "color": (3, 3, 3)},
                       {"type": "directional", "direction": (0.3, -0.5, -1), "color": (0.5, 0.4, 0.3)}],
               background=(0.1, 0.2, 0.3), ambient=(0.05, 0.05, 0.05), tone_map="reinhard", exposure=0.5)
-    if textured:
+    if inputs == "textured":
         kw.update(uv=6, base_color_texture=gc.Texture((rng.random((16, 16, 3)) * 255).astype(np.uint8)))
-    pos, tri, attr = random_triangles(rng, 400, 0.0)
+    pos, tri, attr = random_triangles(rng, 400, 0.0, 3 if inputs == "three_channels" else 8)
     frames = {}
     try:
         for isa in isas:
             gc.set_max_isa(isa)
-            for size in [(333, 257), (97 + 128, 61)]:  # rows end in 77 = 2 x 32 + 8 + 5 and 97 = 3 x 32 + 1
+            for size in [(333, 257), (125, 61), (253, 40)]:
                 r = gc.Rasterizer(*size, 2)
                 r.draw(pos, tri, attributes=attr, cull="none")
                 r.shade(**kw)

@@ -10,12 +10,12 @@ struct BuildInfo {
   const char* compiler;     // compiler id and version
   const char* build_type;   // CMake build type
   bool avx2_kernels;        // whether the AVX2 variants were compiled in
-  bool avx512_kernels;      // whether the AVX-512 variants were compiled in
   const char* embree;       // Embree version built against, "" when built without it
   const char* tbb;          // oneTBB version
   const char* glm;          // GLM version
   const char* openimageio;  // OpenImageIO version
   const char* tinygltf;     // tinygltf version
+  bool avx512_kernels;      // whether the AVX-512 variants were compiled in (last: added later)
 };
 
 // Static strings, valid for the life of the process.

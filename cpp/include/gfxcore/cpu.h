@@ -5,11 +5,11 @@
 // and runs the best variant that is neither above that nor above a cap the user may
 // set (set_max_isa, or the environment variable GFXCORE_ISA=scalar|avx2|avx512 read at
 // the first query). A kernel without a variant for the active ISA runs the best one it
-// has below it (only the shading pass has an AVX-512 variant). Every variant produces bit-identical results (NaN for NaN: only a
-// NaN's sign and payload may differ); the cap exists for
-// testing and for measuring. Thread safety: the queries are safe from any thread;
-// set_max_isa should not race with running kernels (a kernel reads the ISA once, at
-// its start).
+// has below it (only the shading pass has an AVX-512 variant). Every variant produces
+// bit-identical results (NaN for NaN: only a NaN's sign and payload may differ); the cap
+// exists for testing and for measuring. Thread safety: the queries are safe from any
+// thread; set_max_isa should not race with running kernels (a kernel reads the ISA
+// once, at its start).
 #pragma once
 
 #include <gfxcore/export.h>

@@ -36,6 +36,9 @@
 namespace gfxcore {
 
 using raster::kTileSize;
+// The shading pass's widest span (32 lanes) lies in one tile: quad partners are looked up
+// in the span's tile (ShadeJob::tile).
+static_assert(kTileSize % 32 == 0);
 using raster::RasterTriangle;
 using raster::Xydw;
 

@@ -5,5 +5,5 @@
 #pragma once
 
 #ifndef GFXCORE_ISA
-#error "this header belongs to an ISA variant file (*_scalar.cpp, *_avx2.cpp)"
+#error "this header belongs to an ISA variant file (*_scalar.cpp, *_avx2.cpp, *_avx512.cpp)"
 #endif

@@ -6,10 +6,12 @@
 // them), and every lane rounds exactly as in width 8 (the contract of vfloat.h). Memory
 // operations do lanes 0 to H - 1 at p and the rest H elements further. Only the
 // operations the shading pass (shade_kernel.h) uses. Included only by files compiled
-// with -mavx2 -mfma (and, for H = 16, the AVX-512 flags).
+// with -mavx2 -mfma (and, for H = 16, the AVX-512 variant files: GFXCORE_ISA_AVX512, set
+// by cmake/GfxcoreIsa.cmake, not the compiler's __AVX512F__, so that a build for a CPU
+// with AVX-512 still gets an AVX2 variant that runs on CPUs without it).
 #pragma once
 
-#if defined(__AVX512F__)
+#if defined(GFXCORE_ISA_AVX512)
 #include "simd/wide16.h"
 #endif
 #include "simd/gather.h"
@@ -18,7 +20,7 @@
 
 namespace gfxcore::GFXCORE_ISA::simd {
 
-#if defined(__AVX512F__)
+#if defined(GFXCORE_ISA_AVX512)
 inline constexpr int kHalf = 16;  // zmm registers (wide16.h)
 #else
 inline constexpr int kHalf = 8;  // ymm registers

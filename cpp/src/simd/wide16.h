@@ -2,13 +2,16 @@
 // operation, with width 8's predicates, operand orders and rounding (vfloat.h), so every
 // lane is bit-identical to width 8's. Triples of floats load and store through two
 // 8-lane halves. Only the operations the shading pass (shade_kernel.h) uses, directly
-// and through simd/pair.h. Included only by files compiled with the AVX-512 flags
-// (GFXCORE_AVX512_FLAGS in cmake/GfxcoreIsa.cmake).
+// and through simd/pair.h. Included only by the AVX-512 variant files (GFXCORE_ISA_AVX512
+// and GFXCORE_AVX512_FLAGS, cmake/GfxcoreIsa.cmake).
 #pragma once
 
 #include "simd/gather.h"
 
-#if defined(__AVX512F__)
+#if defined(GFXCORE_ISA_AVX512)
+#if !defined(__AVX512F__) || !defined(__AVX512VL__) || !defined(__AVX512DQ__) || !defined(__AVX512BW__)
+#error "simd/wide16.h needs the AVX-512 flags (GFXCORE_AVX512_FLAGS)"
+#endif
 
 namespace gfxcore::GFXCORE_ISA::simd {
 
@@ -136,4 +139,4 @@ inline void stream_rgba8(std::uint8_t* p, vint<16> r, vint<16> g, vint<16> b, vi
 }
 }  // namespace gfxcore::GFXCORE_ISA::simd
 
-#endif  // __AVX512F__
+#endif  // GFXCORE_ISA_AVX512
