@@ -24,11 +24,16 @@ def test_cap_and_names():
         gc.set_max_isa("sse9")
 
 
-def test_environment_variable_forces_scalar():
-    env = dict(os.environ, GFXCORE_ISA="scalar")
+@pytest.mark.parametrize("value", ["scalar", "avx2", "avx512", None])
+def test_environment_variable_caps_the_isa(value):
+    order = ["scalar", "avx2", "avx512"]
+    env = {k: v for k, v in os.environ.items() if k != "GFXCORE_ISA"}
+    if value is not None:
+        env["GFXCORE_ISA"] = value
     out = subprocess.run([sys.executable, "-c", "import gfxcore; print(gfxcore.active_isa())"],
                          env=env, capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "scalar"
+    cap = order.index(value) if value else len(order) - 1  # unset: the best supported
+    assert out.stdout.strip() == order[min(cap, order.index(gc.supported_isa()))]
 
 
 # A VEX or EVEX instruction (AVX and later) on vector registers.
