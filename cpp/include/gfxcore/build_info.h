@@ -15,7 +15,8 @@ struct BuildInfo {
   const char* glm;          // GLM version
   const char* openimageio;  // OpenImageIO version
   const char* tinygltf;     // tinygltf version
-  bool avx512_kernels;      // whether the AVX-512 variants were compiled in (last: added later)
+  bool avx512_kernels;      // whether the AVX-512 variants were compiled in (last, so that
+                            // the fields before it keep their offsets)
 };
 
 // Static strings, valid for the life of the process.
