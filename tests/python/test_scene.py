@@ -45,7 +45,14 @@ def test_seed_example_through_a_scene(backend):
     s.add_mesh(np.array([[0, 0, -3], [2, 0, -4], [0, 2, -4]], np.float32), np.array([[0, 1, 2]], np.int32))
     s.commit()
     h = s.intersect(np.array([[0.5, 0.5, 0]], np.float32), np.array([[0, 0, -1]], np.float32))
-    assert (h.t[0], h.u[0], h.v[0], h.prim_id[0], h.geom_id[0], h.inst_id[0]) == (3.5, 0.25, 0.25, 0, 0, -1)
+    assert (h.prim_id[0], h.geom_id[0], h.inst_id[0]) == (0, 0, -1)
+    if backend == "native":
+        # Our Moller-Trumbore reproduces the seed's digits exactly.
+        assert (h.t[0], h.u[0], h.v[0]) == (3.5, 0.25, 0.25)
+    else:
+        # Embree's kernels differ by ISA (its AVX2 path gives 3.4999998 and 0.24999999 on a
+        # Zen 3, its AVX-512 path the exact values): a few ulp, not bit-exactness.
+        np.testing.assert_allclose([h.t[0], h.u[0], h.v[0]], [3.5, 0.25, 0.25], rtol=4e-7)
     n = np.cross([2, 0, -1], [0, 2, -1]) / np.linalg.norm(np.cross([2, 0, -1], [0, 2, -1]))
     np.testing.assert_allclose(h.normal[0], n, atol=1e-6)
 
