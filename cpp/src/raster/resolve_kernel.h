@@ -2,14 +2,17 @@
 // pixel's channels: per pixel the draw won, its triangle's three vertex rows are loaded
 // W channels at a time and a = b0 a0 + b1 a1 + b2 a2 with b0 = 1 - b1 - b2, in that
 // order (the reference's rounding), is stored straight into the pixel's row (contiguous
-// loads, not gathers). The draw ids of W pixels are tested at once. Draws of at most W
-// channels take resolve_narrow: one masked vector per vertex row and the job's fields in
-// registers (W2's six channels: 126 M -> 69 M instructions a frame, 69 -> 38 a pixel).
+// loads, not gathers; plain stores of the pixel's channels, simd::store_first). The draw
+// ids of W pixels are tested at once. Draws of at most W channels take resolve_narrow: one
+// masked load per vertex row and the job's fields in registers (W2's six channels:
+// 126 M -> 69 M instructions a frame, 69 -> 38 a pixel).
 // Included only by resolve_<isa>.cpp.
 #pragma once
 
 #include "raster/resolve.h"
 #include "simd/gather.h"
+
+#include <algorithm>
 
 namespace gfxcore::GFXCORE_ISA {
 
@@ -23,7 +26,7 @@ struct Resolve {
   static void zero(const raster::ResolveJob& j, std::size_t p) {
     float* out = j.attributes + p * j.channels;
     const int k = int(j.channels);
-    for (int c = 0; c < k; c += W) simd::store(out + c, vf::broadcast(0.0f), simd::lanes_below<W>(c, k));
+    for (int c = 0; c < k; c += W) simd::store_first(out + c, vf::broadcast(0.0f), std::min(W, k - c));
   }
 
   // Framebuffer pixel p, which the draw won; v is its element in the visibility view.
@@ -39,7 +42,7 @@ struct Resolve {
     for (int c = 0; c < k; c += W) {
       const vm m = simd::lanes_below<W>(c, k);
       const vf r = b0 * simd::load(a0 + c, m) + b1 * simd::load(a1 + c, m) + b2 * simd::load(a2 + c, m);
-      simd::store(out + c, r, m);
+      simd::store_first(out + c, r, std::min(W, k - c));
     }
   }
 };
@@ -85,9 +88,9 @@ inline void resolve_narrow(const raster::ResolveJob& job) {
         const vf r = b0 * simd::load(j.vertex_attributes + std::size_t(tri[0]) * j.vertex_stride, m) +
                      b1 * simd::load(j.vertex_attributes + std::size_t(tri[1]) * j.vertex_stride, m) +
                      b2 * simd::load(j.vertex_attributes + std::size_t(tri[2]) * j.vertex_stride, m);
-        simd::store(j.attributes + p * k, r, m);
+        simd::store_first(j.attributes + p * k, r, int(k));
       },
-      [&](std::size_t p) { simd::store(j.attributes + p * k, vf::broadcast(0.0f), m); });
+      [&](std::size_t p) { simd::store_first(j.attributes + p * k, vf::broadcast(0.0f), int(k)); });
 }
 
 template <int W>

@@ -190,6 +190,10 @@ inline void store_pairs(float* p, vfloat<1> a, vfloat<1> b, vmask<1> m, bool /*f
 
 // All lanes (vfloat<W>::load and vint<W>::load read W contiguous values).
 inline void store(float* p, vfloat<1> a) { *p = a.v; }
+// The first k lanes (k in 0..W) with plain stores: see the 8-lane version.
+inline void store_first(float* p, vfloat<1> a, int k) {
+  if (k > 0) *p = a.v;
+}
 inline void store(std::int32_t* p, vint<1> a) { *p = a.v; }
 
 // Three consecutive floats at `p`, for `count` = 1 element.
@@ -456,6 +460,26 @@ inline void store(std::int32_t* p, vint<8> a, vmask<8> valid) {
   _mm256_maskstore_epi32(p, _mm256_castps_si256(valid.v), a.v);
 }
 inline void store(float* p, vfloat<8> a) { _mm256_storeu_ps(p, a.v); }
+// The first k lanes (k in 0..8) as one 4-, 2- and 1-float store each as k's bits ask: the
+// same memory effect as a masked store of lanes_below(0, k), without vmaskmovps, whose
+// store form is microcoded on AMD Zen (a resolve of 6-channel pixels spent a third of
+// its time on it on a Zen 3). For a k that is the same from call to call (a draw's
+// channel count), the branches predict.
+inline void store_first(float* p, vfloat<8> a, int k) {
+  if (k == 8) return _mm256_storeu_ps(p, a.v);
+  __m128 part = _mm256_castps256_ps128(a.v);
+  if (k & 4) {
+    _mm_storeu_ps(p, part);
+    p += 4;
+    part = _mm256_extractf128_ps(a.v, 1);
+  }
+  if (k & 2) {
+    _mm_storel_pi(reinterpret_cast<__m64*>(p), part);
+    p += 2;
+    part = _mm_movehl_ps(part, part);
+  }
+  if (k & 1) _mm_store_ss(p, part);
+}
 inline void store(std::int32_t* p, vint<8> a) { _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), a.v); }
 
 // Eight 3-float elements `stride` bytes apart, transposed to x, y, z lanes.
