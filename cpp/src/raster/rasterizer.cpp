@@ -79,7 +79,7 @@ struct LocalTile {
 
   float* attribute_rows(std::size_t channels) {
     if (channels > attribute_channels) {
-      attributes.reset(new float[kPixels * channels]());
+      attributes.reset(new float[kPixels * channels + shading::detail::kAttributePad]());
       attribute_channels = channels;
     }
     return attributes.get();
@@ -620,7 +620,7 @@ void Rasterizer::Impl::shade_tile(const DrawCall& c, const raster::TileJob& job,
   if (slot >= 0 && std::size_t(slot) < local_tiles.size()) {
     rows = local_tiles[std::size_t(slot)].attribute_rows(k);
   } else {  // (not a pool thread: not expected, but correct)
-    spare.reset(new float[LocalTile::kPixels * k]());
+    spare.reset(new float[LocalTile::kPixels * k + shading::detail::kAttributePad]());
     rows = spare.get();
   }
   resolve_into(c, job, rows, std::size_t(kTileSize), job.x0, job.y0, false);
@@ -771,7 +771,7 @@ DrawStats Rasterizer::draw(const DrawCall& call) {
   if (call.attribute_count > 0 && s.attribute_channels == 0 && !call.shade) {
     const std::size_t n = s.depth.size() * call.attribute_count, tiles = std::size_t(s.tiles_x) * s.tiles_y;
     const bool reuse = s.spare_attributes && s.spare_channels == call.attribute_count;
-    s.attributes = reuse ? std::move(s.spare_attributes) : std::shared_ptr<float[]>(new float[n]());
+    s.attributes = reuse ? std::move(s.spare_attributes) : std::shared_ptr<float[]>(new float[n + shading::detail::kAttributePad]());
     s.attribute_stale.assign(tiles, reuse ? 1 : 0);
     s.spare_attributes.reset();
     s.attribute_channels = call.attribute_count;

@@ -62,8 +62,13 @@ struct PixelPlane {
   std::size_t index(int x, int y) const { return std::size_t(y - y0) * stride + std::size_t(x - x0); }
 };
 
+// Readable floats after the last pixel of every attribute plane a ShadeJob names: the
+// kernels load a pixel's normal and position as 4 floats each (simd::load3_padded).
+inline constexpr std::size_t kAttributePad = 1;
+
 // A rectangle of pixels to shade: their draw ids and attributes (each in its own plane:
-// the framebuffer's, or a tile's copy), written to the framebuffer's hdr and color.
+// the framebuffer's, or a tile's copy, followed by kAttributePad floats), written to the
+// framebuffer's hdr and color.
 struct ShadeJob {
   int width, height;  // the framebuffer, which hdr and color cover
   const std::int32_t* draw_id;

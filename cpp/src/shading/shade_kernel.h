@@ -276,8 +276,8 @@ struct ShadeSpan {
     const std::size_t stride = j.channels * sizeof(float);
     const auto* a = reinterpret_cast<const std::byte*>(j.attributes + j.attrs.index(x, y) * j.channels);
     vf n[3], pos[3];
-    simd::load3(a + std::size_t(p.normal_channel) * sizeof(float), stride, n[0], n[1], n[2]);
-    simd::load3(a + std::size_t(p.position_channel) * sizeof(float), stride, pos[0], pos[1], pos[2]);
+    simd::load3_padded(a + std::size_t(p.normal_channel) * sizeof(float), stride, n[0], n[1], n[2]);
+    simd::load3_padded(a + std::size_t(p.position_channel) * sizeof(float), stride, pos[0], pos[1], pos[2]);
     normalize(n);
     vf v[3] = {vf::broadcast(p.eye.x) - pos[0], vf::broadcast(p.eye.y) - pos[1], vf::broadcast(p.eye.z) - pos[2]};
     normalize(v);

@@ -121,6 +121,10 @@ inline void load3(const std::byte* p, std::size_t stride, vfloat<kPair>& x, vflo
   load3(p, stride, x.lo, y.lo, z.lo);
   load3(p + kHalf * stride, stride, x.hi, y.hi, z.hi);
 }
+inline void load3_padded(const std::byte* p, std::size_t stride, vfloat<kPair>& x, vfloat<kPair>& y, vfloat<kPair>& z) {
+  load3_padded(p, stride, x.lo, y.lo, z.lo);
+  load3_padded(p + kHalf * stride, stride, x.hi, y.hi, z.hi);
+}
 inline void store3(std::byte* p, std::size_t stride, vfloat<kPair> x, vfloat<kPair> y, vfloat<kPair> z) {
   store3(p, stride, x.lo, y.lo, z.lo);
   store3(p + kHalf * stride, stride, x.hi, y.hi, z.hi);

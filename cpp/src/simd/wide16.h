@@ -115,6 +115,11 @@ inline void load3(const std::byte* p, std::size_t stride, vfloat<16>& x, vfloat<
   y.v = _mm512_i32gather_ps(offsets, f + 1, 1);
   z.v = _mm512_i32gather_ps(offsets, f + 2, 1);
 }
+// (AVX-512 keeps load3's gathers here: the 128-bit-load transpose was measured on AVX2
+// only.)
+inline void load3_padded(const std::byte* p, std::size_t stride, vfloat<16>& x, vfloat<16>& y, vfloat<16>& z) {
+  load3(p, stride, x, y, z);
+}
 inline void store3(std::byte* p, std::size_t stride, vfloat<16> x, vfloat<16> y, vfloat<16> z) {
   using namespace wide16;
   store3(p, stride, lo(x), lo(y), lo(z));
