@@ -59,8 +59,8 @@ template <int W>
   }
   vi x[3], y[3], code[3];
   for (int k = 0; k < 3; ++k) {
-    const vi x_code = simd::gather<2>(words, c.vertex[k]);
-    y[k] = simd::gather<2>(words + 1, c.vertex[k]);
+    vi x_code;
+    simd::gather_pairs(words, c.vertex[k], x_code, y[k]);
     x[k] = simd::shift_right<8>(x_code);
     code[k] = x_code & vi::broadcast(255);
   }
@@ -142,8 +142,8 @@ inline std::size_t cull_pieces(const raster::VertexSnap* snaps, std::size_t vert
                                std::int32_t id_base, raster::CullBatch& out, raster::PieceBatch& pieces,
                                std::size_t& group_end) {
   std::size_t i = begin;
-  // Gathers address a VertexSnap word by a 32-bit index (2 words per vertex).
-  if (W > 1 && vertex_count <= (std::size_t(1) << 30))
+  // The gathers take a vertex index as a signed 32-bit lane.
+  if (W > 1 && vertex_count <= (std::size_t(1) << 31))
     for (; i + W <= n; i += W) {
       group_end = i;
       if (pieces.count + W > raster::kPieceBatch) return i;
@@ -154,7 +154,7 @@ inline std::size_t cull_pieces(const raster::VertexSnap* snaps, std::size_t vert
         group_end = i + W;
         return i;
       }
-      append_pieces<W>(c, static_cast<std::int32_t>(id_base + std::int64_t(i)), pieces);
+      if (simd::any(c.draw)) append_pieces<W>(c, static_cast<std::int32_t>(id_base + std::int64_t(i)), pieces);
     }
   for (; i < n; ++i) {
     group_end = i;

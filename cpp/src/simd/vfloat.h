@@ -76,11 +76,12 @@ template <int k>
 inline vint<1> shift_left(vint<1> a) {
   return {static_cast<std::int32_t>(static_cast<std::uint32_t>(a.v) << k)};
 }
-// base[kStride * idx] per lane, idx read as unsigned (in every width the caller keeps
-// kStride * idx below 2^31: the AVX2 gather's offsets are signed 32-bit).
-template <int kStride>
-inline vint<1> gather(const std::int32_t* base, vint<1> idx) {
-  return {base[std::size_t(static_cast<std::uint32_t>(idx.v)) * kStride]};
+// The word pair (base[2 idx], base[2 idx + 1]) per lane into first and second, for idx
+// in [0, 2^31) (the AVX2 gather's indices are signed 32-bit).
+inline void gather_pairs(const std::int32_t* base, vint<1> idx, vint<1>& first, vint<1>& second) {
+  const std::size_t at = 2 * std::size_t(static_cast<std::uint32_t>(idx.v));
+  first.v = base[at];
+  second.v = base[at + 1];
 }
 // The exact sign of a b - c d for |a|, |b|, |c|, |d| < 2^26: lanes where it is > 0 and < 0.
 inline void cross_sign(vint<1> a, vint<1> b, vint<1> c, vint<1> d, vmask<1>& positive, vmask<1>& negative) {
@@ -318,11 +319,18 @@ template <int k>
 inline vint<8> shift_right(vint<8> a) { return {_mm256_srai_epi32(a.v, k)}; }
 template <int k>
 inline vint<8> shift_left(vint<8> a) { return {_mm256_slli_epi32(a.v, k)}; }
-template <int kStride>
-inline vint<8> gather(const std::int32_t* base, vint<8> idx) {
-  static_assert(kStride == 1 || kStride == 2 || kStride == 4 || kStride == 8);
-  const __m256i offsets = kStride == 1 ? idx.v : _mm256_slli_epi32(idx.v, __builtin_ctz(kStride));
-  return {_mm256_i32gather_epi32(reinterpret_cast<const int*>(base), offsets, 4)};
+// Two 4-lane qword gathers instead of two 8-lane dword gathers: half the element loads
+// (on a Zen 3 a gather costs about one cycle per element). The indices are permuted
+// first (lanes 0 1 4 5 | 2 3 6 7) so that one shuffle per word sorts the pairs back
+// into lane order.
+inline void gather_pairs(const std::int32_t* base, vint<8> idx, vint<8>& first, vint<8>& second) {
+  const __m256i order = _mm256_permutevar8x32_epi32(idx.v, _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7));
+  const auto* q = reinterpret_cast<const long long*>(base);
+  // lo: words of lanes 0 1 | 4 5, hi: of lanes 2 3 | 6 7, each pair (first, second).
+  const __m256 lo = _mm256_castsi256_ps(_mm256_i32gather_epi64(q, _mm256_castsi256_si128(order), 8));
+  const __m256 hi = _mm256_castsi256_ps(_mm256_i32gather_epi64(q, _mm256_extracti128_si256(order, 1), 8));
+  first.v = _mm256_castps_si256(_mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(2, 0, 2, 0)));
+  second.v = _mm256_castps_si256(_mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(3, 1, 3, 1)));
 }
 // In double precision, 4 lanes at a time: products below 2^52 and their difference are
 // exact, so the sign is.
