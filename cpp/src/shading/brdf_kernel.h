@@ -52,6 +52,22 @@ struct Brdf {
     const vf gv = ndv / simd::madd(ndv, one_k, k), gl = ndl / simd::madd(ndl, one_k, k);
     return gv * gl;
   }
+  // D G / max(4 n.v n.l, 1e-4) (the seed shader's specular term without F) with one
+  // division: a2 n.v n.l / (pi d^2 g_v g_l max(4 n.v n.l, 1e-4)), where D = a2 / (pi d^2)
+  // and G = (n.v / g_v) (n.l / g_l) as above. The denominator stays above 1e-18 (alpha >=
+  // 1e-3 and g >= min(1, k) >= 1/8), so nothing underflows; the value differs from the
+  // three divisions' by a few ulps.
+  static vf distribution_masking_over(vf ndh, vf ndv, vf ndl, vf roughness) {
+    const vf one = vf::broadcast(1.0f);
+    const vf a = simd::max(roughness * roughness, vf::broadcast(shading::detail::kMinAlpha));
+    const vf a2 = a * a;
+    const vf d = simd::madd(ndh * ndh, a2 - one, one);
+    const vf r1 = roughness + one;
+    const vf k = r1 * r1 * vf::broadcast(0.125f), one_k = one - k;
+    const vf g = simd::madd(ndv, one_k, k) * simd::madd(ndl, one_k, k);
+    const vf cosines = ndv * ndl, denom = simd::max(vf::broadcast(4.0f) * cosines, vf::broadcast(1e-4f));
+    return a2 * cosines / (vf::broadcast(shading::kPi) * d * d * g * denom);
+  }
   // Fresnel-Schlick.
   static vf fresnel(vf vdh, vf f0) {
     const vf x = vf::broadcast(1.0f) - vdh, x2 = x * x;

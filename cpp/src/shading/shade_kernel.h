@@ -286,8 +286,13 @@ struct ShadeSpan {
     if constexpr (kTextured) textured(j, x, y, draw, base, rough, metal);
     const float ambient[3] = {p.ambient.x, p.ambient.y, p.ambient.z};
     for (int c = 0; c < 3; ++c) rgb[c] = vf::broadcast(ambient[c]) * base[c];
-    const vf zero = vf::broadcast(0.0f), one = vf::broadcast(1.0f), pi = vf::broadcast(shading::kPi);
+    const vf zero = vf::broadcast(0.0f), one = vf::broadcast(1.0f), inv_pi = vf::broadcast(1.0f / shading::kPi);
     const vf ndv = simd::max(dot(n, v), vf::broadcast(1e-4f));
+    // The lights' common factor of the diffuse term: base / pi (Lambert), (1 - metalness)
+    // base / pi (metal-rough; times 1 - F per light).
+    vf diffuse_base[3];
+    const vf kd = kModel == Material::Model::lambert ? inv_pi : (one - metal) * inv_pi;
+    for (int c = 0; c < 3; ++c) diffuse_base[c] = kd * base[c];
     for (std::size_t li = 0; li < p.light_count; ++li) {
       const Light& L = p.lights[li];
       vf l[3];
@@ -304,20 +309,17 @@ struct ShadeSpan {
       const vf ndl = simd::max(dot(n, l), zero);
       const vf radiance[3] = {vf::broadcast(L.color.x), vf::broadcast(L.color.y), vf::broadcast(L.color.z)};
       if constexpr (kModel == Material::Model::lambert) {
-        for (int c = 0; c < 3; ++c) rgb[c] = rgb[c] + base[c] / pi * radiance[c] * ndl;
+        for (int c = 0; c < 3; ++c) rgb[c] = rgb[c] + diffuse_base[c] * radiance[c] * ndl;
         continue;
       }
       vf h[3] = {l[0] + v[0], l[1] + v[1], l[2] + v[2]};
       normalize(h);
       const vf ndh = simd::max(dot(n, h), zero), vdh = simd::max(dot(v, h), zero);
-      const vf D = B::distribution(ndh, rough), G = B::masking(ndv, ndl, rough);
-      const vf denom = simd::max(vf::broadcast(4.0f) * ndv * ndl, vf::broadcast(1e-4f));
+      const vf dg = B::distribution_masking_over(ndh, ndv, ndl, rough);  // D G / (4 n.v n.l)
       for (int c = 0; c < 3; ++c) {
         const vf f0 = simd::madd(metal, base[c] - vf::broadcast(0.04f), vf::broadcast(0.04f));
         const vf F = B::fresnel(vdh, f0);
-        const vf spec = D * G * F / denom;
-        const vf diffuse = (one - F) * (one - metal) * base[c] / pi;
-        rgb[c] = rgb[c] + (diffuse + spec) * radiance[c] * ndl;
+        rgb[c] = rgb[c] + simd::madd(one - F, diffuse_base[c], dg * F) * radiance[c] * ndl;
       }
     }
   }
