@@ -13,6 +13,7 @@
 #include "simd/gather.h"
 
 #include <algorithm>
+#include <utility>
 
 namespace gfxcore::GFXCORE_ISA {
 
@@ -69,14 +70,15 @@ inline void for_each_pixel(const raster::ResolveJob& j, Mine mine, Other other) 
   }
 }
 
-// A draw of at most W channels (the common case): one masked vector per vertex row, the
-// job's fields in registers (a copy: the stores through its pointers cannot change it).
-template <int W>
+// A draw of K <= W channels (the common case): one masked vector per vertex row, the
+// job's fields in registers (a copy: the stores through its pointers cannot change it),
+// K a constant so that store_first's choice of stores is made at compile time.
+template <int W, int K>
 inline void resolve_narrow(const raster::ResolveJob& job) {
   using vf = simd::vfloat<W>;
   const raster::ResolveJob j = job;
-  const auto m = simd::lanes_below<W>(0, int(j.channels));
-  const std::size_t k = j.channels;
+  const auto m = simd::lanes_below<W>(0, K);
+  constexpr std::size_t k = K;
   const std::int32_t* const ids = j.pixels.triangle_id;
   const float* const bary = j.pixels.barycentrics;
   for_each_pixel<W>(
@@ -88,14 +90,20 @@ inline void resolve_narrow(const raster::ResolveJob& job) {
         const vf r = b0 * simd::load(j.vertex_attributes + std::size_t(tri[0]) * j.vertex_stride, m) +
                      b1 * simd::load(j.vertex_attributes + std::size_t(tri[1]) * j.vertex_stride, m) +
                      b2 * simd::load(j.vertex_attributes + std::size_t(tri[2]) * j.vertex_stride, m);
-        simd::store_first(j.attributes + p * k, r, int(k));
+        simd::store_first(j.attributes + p * k, r, K);
       },
-      [&](std::size_t p) { simd::store_first(j.attributes + p * k, vf::broadcast(0.0f), int(k)); });
+      [&](std::size_t p) { simd::store_first(j.attributes + p * k, vf::broadcast(0.0f), K); });
+}
+
+// resolve_narrow for the job's channel count, one of 1..W.
+template <int W, int... K>
+inline void resolve_narrow_any(const raster::ResolveJob& j, std::integer_sequence<int, K...>) {
+  (void)((j.channels == std::size_t(K + 1) && (resolve_narrow<W, K + 1>(j), true)) || ...);
 }
 
 template <int W>
 inline void resolve_tile(const raster::ResolveJob& j) {
-  if (j.channels <= std::size_t(W)) return resolve_narrow<W>(j);
+  if (j.channels <= std::size_t(W)) return resolve_narrow_any<W>(j, std::make_integer_sequence<int, W>{});
   for_each_pixel<W>(
       j, [&](std::size_t p, std::size_t v) { Resolve<W>::pixel(j, p, v); }, [&](std::size_t p) { Resolve<W>::zero(j, p); });
 }
