@@ -60,6 +60,10 @@ inline void for_each_pixel(const raster::ResolveJob& j, Mine mine, Other other) 
       const auto valid = simd::lanes_below<W>(x, j.x1);
       const std::size_t in = in_row + std::size_t(x - j.x0), out = row + std::size_t(x);
       const unsigned bits = simd::bits(valid & (simd::load(j.pixels.draw_id + in, valid) == vi::broadcast(j.draw)));
+      if (bits == (1u << W) - 1) {  // the common case, without the lane search
+        for (std::size_t lane = 0; lane < std::size_t(W); ++lane) mine(out + lane, in + lane);
+        continue;
+      }
       for (unsigned b = bits; b != 0; b &= b - 1) {
         const std::size_t lane = std::size_t(__builtin_ctz(b));
         mine(out + lane, in + lane);
