@@ -54,9 +54,10 @@ struct Brdf {
   }
   // D G / max(4 n.v n.l, 1e-4) (the seed shader's specular term without F) with one
   // division: a2 n.v n.l / (pi d^2 g_v g_l max(4 n.v n.l, 1e-4)), where D = a2 / (pi d^2)
-  // and G = (n.v / g_v) (n.l / g_l) as above. The denominator stays above 1e-18 (alpha >=
-  // 1e-3 and g >= min(1, k) >= 1/8), so nothing underflows; the value differs from the
-  // three divisions' by a few ulps.
+  // and G = (n.v / g_v) (n.l / g_l) as above. For roughness >= 0 the denominator stays
+  // above 4e-18 (d >= a2 >= 1e-6, g_v and g_l at least min(1, k) >= 1/8, the max at least
+  // 1e-4), so nothing underflows; the value differs from the three divisions' by a few
+  // ulps.
   static vf distribution_masking_over(vf ndh, vf ndv, vf ndl, vf roughness) {
     const vf one = vf::broadcast(1.0f);
     const vf a = simd::max(roughness * roughness, vf::broadcast(shading::detail::kMinAlpha));

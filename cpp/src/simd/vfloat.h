@@ -320,7 +320,8 @@ inline vint<8> shift_right(vint<8> a) { return {_mm256_srai_epi32(a.v, k)}; }
 template <int k>
 inline vint<8> shift_left(vint<8> a) { return {_mm256_slli_epi32(a.v, k)}; }
 // Two 4-lane qword gathers instead of two 8-lane dword gathers: half the element loads
-// (on a Zen 3 a gather costs about one cycle per element). The indices are permuted
+// (cull_pieces went from 11.6% to 8.7% of a W2_ggx profile on a Zen 3, with the skipped
+// appends of setup_kernel.h). The indices are permuted
 // first (lanes 0 1 4 5 | 2 3 6 7) so that one shuffle per word sorts the pairs back
 // into lane order.
 inline void gather_pairs(const std::int32_t* base, vint<8> idx, vint<8>& first, vint<8>& second) {
@@ -475,8 +476,8 @@ inline void store(float* p, vfloat<8> a) { _mm256_storeu_ps(p, a.v); }
 // The first k lanes (k in 0..8) as one 4-, 2- and 1-float store each as k's bits ask: the
 // same memory effect as a masked store of lanes_below(0, k), without vmaskmovps, whose
 // store form is microcoded on AMD Zen (a resolve of 6-channel pixels spent a third of
-// its time on it on a Zen 3). For a k that is the same from call to call (a draw's
-// channel count), the branches predict.
+// its time on it on a Zen 3). The resolve passes a constant k, so the choice of stores is
+// made at compile time.
 inline void store_first(float* p, vfloat<8> a, int k) {
   if (k == 8) return _mm256_storeu_ps(p, a.v);
   __m128 part = _mm256_castps256_ps128(a.v);
