@@ -88,6 +88,9 @@ class GFXCORE_API Texture {
   // Box-filters levels 1.. from level 0 in place and sets the level pointers.
   void build();
   friend struct TextureSampler;
+  // Floats of padding after the pyramid: the shading kernels load a texel's channels as
+  // 4 floats from any channel (simd::gather3_padded in cpp/src/simd/gather.h).
+  static constexpr std::size_t kTexelPad = 4;
   int m_channels = 0;
   Wrap m_wrap_u = Wrap::repeat, m_wrap_v = Wrap::repeat;
   std::vector<Level> m_levels;

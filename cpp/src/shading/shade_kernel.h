@@ -82,7 +82,8 @@ struct TextureLanes {
 
   // Bilinear taps of level l (per lane) for `nc` channels `ch`, into out.
   static void bilinear(const shading::detail::TextureLevels& t, vi l, vf u, vf v, const int* ch, int nc, vf* out) {
-    const vi w = simd::gather(t.width, l), h = simd::gather(t.height, l), base = simd::gather(t.offset, l);
+    static_assert(shading::detail::TextureLevels::kMaxLevels == 16);
+    const vi w = simd::lookup16(t.width, l), h = simd::lookup16(t.height, l), base = simd::lookup16(t.offset, l);
     const vf half = vf::broadcast(0.5f);
     const vf x = u * simd::to_float(w) - half, y = v * simd::to_float(h) - half;
     const vf xc = clamp_coordinate(x), yc = clamp_coordinate(y);
@@ -95,6 +96,21 @@ struct TextureLanes {
     const vi c = vi::broadcast(t.channels);
     const vi r0 = j0 * w, r1 = j1 * w;
     const vi o00 = base + (r0 + i0) * c, o10 = base + (r0 + i1) * c, o01 = base + (r1 + i0) * c, o11 = base + (r1 + i1) * c;
+    if (nc >= 2 && ch[nc - 1] == ch[0] + nc - 1) {
+      // Consecutive channels (RGB, or metal-rough's G and B): each tap's three floats at
+      // once (the pyramid ends with Texture::kTexelPad floats of padding).
+      const float* p = t.texels + ch[0];
+      vf t00[3], t10[3], t01[3], t11[3];
+      simd::gather3_padded(p, o00, t00);
+      simd::gather3_padded(p, o10, t10);
+      simd::gather3_padded(p, o01, t01);
+      simd::gather3_padded(p, o11, t11);
+      for (int k = 0; k < nc; ++k) {
+        const vf top = t00[k] + ax * (t10[k] - t00[k]), bottom = t01[k] + ax * (t11[k] - t01[k]);
+        out[k] = top + ay * (bottom - top);
+      }
+      return;
+    }
     for (int k = 0; k < nc; ++k) {
       const float* p = t.texels + ch[k];
       const vf t00 = simd::gather(p, o00), t10 = simd::gather(p, o10);

@@ -104,6 +104,15 @@ inline vfloat<kPair> to_float(vint<kPair> a) { return {to_float(a.lo), to_float(
 inline vint<kPair> truncate(vfloat<kPair> a) { return {truncate(a.lo), truncate(a.hi)}; }
 inline vfloat<kPair> gather(const float* base, vint<kPair> i) { return {gather(base, i.lo), gather(base, i.hi)}; }
 inline vint<kPair> gather(const std::int32_t* base, vint<kPair> i) { return {gather(base, i.lo), gather(base, i.hi)}; }
+inline vint<kPair> lookup16(const std::int32_t* table, vint<kPair> i) {
+  return {lookup16(table, i.lo), lookup16(table, i.hi)};
+}
+inline void gather3_padded(const float* base, vint<kPair> i, vfloat<kPair> out[3]) {
+  vfloat<kHalf> lo[3], hi[3];
+  gather3_padded(base, i.lo, lo);
+  gather3_padded(base, i.hi, hi);
+  for (int c = 0; c < 3; ++c) out[c] = {lo[c], hi[c]};
+}
 
 inline void store(float* p, vfloat<kPair> a) {
   store(p, a.lo);

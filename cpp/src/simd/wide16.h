@@ -86,6 +86,11 @@ inline vfloat<16> to_float(vint<16> a) { return {_mm512_cvtepi32_ps(a.v)}; }
 inline vint<16> truncate(vfloat<16> a) { return {_mm512_cvttps_epi32(a.v)}; }
 inline vfloat<16> gather(const float* base, vint<16> i) { return {_mm512_i32gather_ps(i.v, base, 4)}; }
 inline vint<16> gather(const std::int32_t* base, vint<16> i) { return {_mm512_i32gather_epi32(i.v, base, 4)}; }
+inline vint<16> lookup16(const std::int32_t* table, vint<16> i) { return gather(table, i); }
+// (AVX-512 keeps the gathers: the loads-and-transpose form was measured on AVX2 only.)
+inline void gather3_padded(const float* base, vint<16> i, vfloat<16> out[3]) {
+  for (int c = 0; c < 3; ++c) out[c] = gather(base + c, i);
+}
 inline void store(float* p, vfloat<16> a) { _mm512_storeu_ps(p, a.v); }
 inline void store(std::int32_t* p, vint<16> a) { _mm512_storeu_si512(p, a.v); }
 template <>

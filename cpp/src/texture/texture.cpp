@@ -118,7 +118,9 @@ float* Texture::allocate(int width, int height, int channels, Wrap wrap_u, Wrap 
       m_levels.push_back({w, h, total, nullptr});
       total += std::size_t(w) * h * channels;
     }
-  m_texels = std::make_shared<std::vector<float>>(total);
+  // kTexelPad floats after the pyramid: the shading kernels read a texel's channels as
+  // four floats from any channel (simd::gather3_padded).
+  m_texels = std::make_shared<std::vector<float>>(total + kTexelPad);
   return m_texels->data();
 }
 
