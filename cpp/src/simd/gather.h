@@ -58,15 +58,10 @@ inline vint<8> lookup16(const std::int32_t* table, vint<8> i) {
 inline void gather3_padded(const float* base, vint<8> i, vfloat<8> out[3]) {
   alignas(32) std::int32_t at[8];
   _mm256_store_si256(reinterpret_cast<__m256i*>(at), i.v);
-  const auto pair = [&](int k) {  // lanes k and k + 4: a b c . | a b c .
-    return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(base + at[k])), _mm_loadu_ps(base + at[k + 4]), 1);
-  };
-  const __m256 e0 = pair(0), e1 = pair(1), e2 = pair(2), e3 = pair(3);
-  const __m256 ab01 = _mm256_unpacklo_ps(e0, e1), ab23 = _mm256_unpacklo_ps(e2, e3);
-  const __m256 c01 = _mm256_unpackhi_ps(e0, e1), c23 = _mm256_unpackhi_ps(e2, e3);
-  out[0].v = _mm256_shuffle_ps(ab01, ab23, _MM_SHUFFLE(1, 0, 1, 0));
-  out[1].v = _mm256_shuffle_ps(ab01, ab23, _MM_SHUFFLE(3, 2, 3, 2));
-  out[2].v = _mm256_shuffle_ps(c01, c23, _MM_SHUFFLE(1, 0, 1, 0));
+  __m256 e[4];
+  for (int k = 0; k < 4; ++k)
+    e[k] = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(base + at[k])), _mm_loadu_ps(base + at[k + 4]), 1);
+  transpose3_of_4(e, out[0], out[1], out[2]);
 }
 inline void store_rgba8(std::uint8_t* p, vint<8> r, vint<8> g, vint<8> b, vint<8> a) {
   const __m256i px = _mm256_or_si256(_mm256_or_si256(r.v, _mm256_slli_epi32(g.v, 8)),

@@ -527,19 +527,23 @@ inline void load3(const std::byte* p, std::size_t stride, vfloat<8>& x, vfloat<8
 // and a 4 x 4 transpose in each half instead of three gathers. For six-float pixels (a
 // normal and a position) on a Zen 3 the shading pass spent a fifth of its time in
 // load3's gathers.
-inline void load3_padded(const std::byte* p, std::size_t stride, vfloat<8>& x, vfloat<8>& y, vfloat<8>& z) {
-  if (stride == 3 * sizeof(float)) return load3(p, stride, x, y, z);
-  const auto pair = [&](std::size_t i) {  // elements i and i + 4: x y z . | x y z .
-    const __m128 a = _mm_loadu_ps(reinterpret_cast<const float*>(p + i * stride));
-    const __m128 b = _mm_loadu_ps(reinterpret_cast<const float*>(p + (i + 4) * stride));
-    return _mm256_insertf128_ps(_mm256_castps128_ps256(a), b, 1);
-  };
-  const __m256 e0 = pair(0), e1 = pair(1), e2 = pair(2), e3 = pair(3);
-  const __m256 xy01 = _mm256_unpacklo_ps(e0, e1), xy23 = _mm256_unpacklo_ps(e2, e3);  // x0 x1 y0 y1
-  const __m256 z01 = _mm256_unpackhi_ps(e0, e1), z23 = _mm256_unpackhi_ps(e2, e3);    // z0 z1 . .
+// Eight elements of 4 floats (x y z ., the fourth ignored), element i in e[i % 4]'s
+// half i / 4 (e[k] = element k | element k + 4), transposed to x, y, z lanes.
+inline void transpose3_of_4(const __m256 e[4], vfloat<8>& x, vfloat<8>& y, vfloat<8>& z) {
+  const __m256 xy01 = _mm256_unpacklo_ps(e[0], e[1]), xy23 = _mm256_unpacklo_ps(e[2], e[3]);  // x0 x1 y0 y1
+  const __m256 z01 = _mm256_unpackhi_ps(e[0], e[1]), z23 = _mm256_unpackhi_ps(e[2], e[3]);    // z0 z1 . .
   x.v = _mm256_shuffle_ps(xy01, xy23, _MM_SHUFFLE(1, 0, 1, 0));
   y.v = _mm256_shuffle_ps(xy01, xy23, _MM_SHUFFLE(3, 2, 3, 2));
   z.v = _mm256_shuffle_ps(z01, z23, _MM_SHUFFLE(1, 0, 1, 0));
+}
+
+inline void load3_padded(const std::byte* p, std::size_t stride, vfloat<8>& x, vfloat<8>& y, vfloat<8>& z) {
+  if (stride == 3 * sizeof(float)) return load3(p, stride, x, y, z);
+  __m256 e[4];
+  for (std::size_t k = 0; k < 4; ++k)
+    e[k] = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(reinterpret_cast<const float*>(p + k * stride))),
+                                _mm_loadu_ps(reinterpret_cast<const float*>(p + (k + 4) * stride)), 1);
+  transpose3_of_4(e, x, y, z);
 }
 
 inline void stream3(float* p, vfloat<8> x, vfloat<8> y, vfloat<8> z) {
