@@ -2,6 +2,7 @@
 // out of range, in every SIMD lane and tail, and that a rejected draw changes nothing.
 #include <gfxcore/cpu.h>
 #include <gfxcore/raster.h>
+#include <gfxcore/texture.h>
 
 #include <gtest/gtest.h>
 
@@ -255,4 +256,53 @@ TEST(RasterApi, ShadedDrawEqualsDrawThenShade) {
     EXPECT_EQ(std::memcmp(hdr_of[k].data(), hdr_of[0].data(), hdr_of[0].size() * sizeof(float)), 0) << k;
     EXPECT_EQ(color_of[k], color_of[0]) << k;
   }
+}
+
+// Textured shading reads a tap's three consecutive channels as four floats in the AVX2
+// pass (the pyramid's padding covers the last texel): a quad whose uv runs past both ends
+// of a clamped RGB base-color and a metal-rough texture (odd sizes, one level each, so
+// that the clamped corner texel is the last in memory), under the sanitizers too, must
+// shade to the scalar pass's frame bit for bit.
+TEST(RasterApi, TexturedShadingReadsTheLastTexelLikeTheScalarPass) {
+  std::vector<float> rgb, mr;
+  for (int i = 0; i < 7 * 5; ++i) {
+    rgb.insert(rgb.end(), {0.1f + 0.02f * i, 0.9f - 0.01f * i, 0.5f});
+    mr.insert(mr.end(), {0.0f, 0.2f + 0.015f * i, 0.05f * (i % 7)});
+  }
+  const Texture base(rgb.data(), 7, 5, 3, Wrap::clamp, false), metal_rough(mr.data(), 7, 5, 3, Wrap::clamp, false);
+  // Two triangles over the frame; uv from -0.3 to 1.3, so the edge texels are taken.
+  const std::vector<ClipPoint> pts = {{-1, -1, 0.5f, 1}, {1, -1, 0.5f, 1}, {1, 1, 0.5f, 1}, {-1, 1, 0.5f, 1}};
+  const std::int32_t quad[6] = {0, 1, 2, 0, 2, 3};
+  std::vector<float> attributes;
+  const float uv[4][2] = {{-0.3f, -0.3f}, {1.3f, -0.3f}, {1.3f, 1.3f}, {-0.3f, 1.3f}};
+  for (const auto& t : uv) attributes.insert(attributes.end(), {0, 0, 1, 0, 0, 0, t[0], t[1]});
+  const Light light{Light::Type::directional, {0.0f, 0.0f, -1.0f}, {1.0f, 1.0f, 1.0f}};
+  ShadeParams p;
+  p.normal_channel = 0;
+  p.position_channel = 3;
+  p.uv_channel = 6;
+  p.eye = {0.0f, 0.0f, 2.0f};
+  p.lights = &light;
+  p.light_count = 1;
+  p.material.base_color_texture = &base;
+  p.material.metal_rough_texture = &metal_rough;
+  constexpr int kWidth = 150, kHeight = 70;  // rows end in a 16-, an 8- and a 1-pixel span
+  std::vector<float> hdr[2];
+  for (Isa isa : {Isa::scalar, Isa::avx2}) {
+    if (supported_isa() < isa) continue;
+    set_max_isa(isa);
+    Rasterizer r(kWidth, kHeight, 1);
+    DrawCall c;
+    c.clip_positions = {pts.data(), pts.size()};
+    c.triangles = {reinterpret_cast<const Triangle*>(quad), 2};
+    c.cull = CullMode::none;
+    c.attributes = attributes.data();
+    c.attribute_count = c.attribute_stride = 8;
+    r.draw(c);
+    r.shade(p);
+    hdr[int(isa)].assign(r.hdr(), r.hdr() + 3 * kWidth * kHeight);
+  }
+  set_max_isa(Isa::avx512);
+  for (float v : hdr[0]) ASSERT_TRUE(std::isfinite(v));
+  if (!hdr[1].empty()) EXPECT_EQ(std::memcmp(hdr[1].data(), hdr[0].data(), hdr[0].size() * sizeof(float)), 0);
 }
