@@ -196,7 +196,7 @@ struct ShadeSpan {
   // Neighbours are looked up inside the pixel's tile (ShadeJob::tile) only, so that a
   // draw's own pass over one tile finds what the pass over the frame finds.
   // d[0] is d/dx, d[1] d/dy, each (u, v).
-  static void quad_derivatives(const shading::detail::ShadeJob& j, int x, int y, vi draw, const vf uv[2], vf d[2][2]) {
+  static void quad_derivatives(const shading::detail::ShadeJob& j, int x, int y, const vi& draw, const vf uv[2], vf d[2][2]) {
     const std::size_t uvc = std::size_t(j.params->uv_channel), k = j.channels;
     const int tx0 = x - x % j.tile, ty0 = y - y % j.tile;
     const int tx1 = std::min(tx0 + j.tile, j.width), ty1 = std::min(ty0 + j.tile, j.height);
@@ -246,7 +246,7 @@ struct ShadeSpan {
 
   // The material's textures at pixels [x, x + W) of row y: base color, roughness and
   // metalness multiplied by their samples.
-  static void textured(const shading::detail::ShadeJob& j, int x, int y, vi draw, vf base[3], vf& rough, vf& metal) {
+  static void textured(const shading::detail::ShadeJob& j, int x, int y, const vi& draw, vf base[3], vf& rough, vf& metal) {
     const shading::detail::ShadeTextures& tx = *j.textures;
     const float* a = j.attributes + j.attrs.index(x, y) * j.channels + std::size_t(j.params->uv_channel);
     const vf uv[2] = {load_channel(a, j.channels), load_channel(a + 1, j.channels)};
@@ -286,7 +286,7 @@ struct ShadeSpan {
   // The lit color of the covered lanes (others hold garbage), compiled per material model
   // and for textured or constant materials (lit() picks one).
   template <Material::Model kModel, bool kTextured>
-  static void lit_as(const shading::detail::ShadeJob& j, int x, int y, vi draw, vf rgb[3]) {
+  static void lit_as(const shading::detail::ShadeJob& j, int x, int y, const vi& draw, vf rgb[3]) {
     const ShadeParams& p = *j.params;
     const Material& m = p.material;
     const std::size_t stride = j.channels * sizeof(float);
@@ -340,7 +340,7 @@ struct ShadeSpan {
     }
   }
 
-  static void lit(const shading::detail::ShadeJob& j, int x, int y, vi draw, vf rgb[3]) {
+  static void lit(const shading::detail::ShadeJob& j, int x, int y, const vi& draw, vf rgb[3]) {
     constexpr auto lambert = Material::Model::lambert, metal_rough = Material::Model::metal_rough;
     const bool textured_material = j.textures->has_base_color || j.textures->has_metal_rough;
     if (j.params->material.model == lambert)
@@ -361,11 +361,13 @@ struct ShadeSpan {
       keep = simd::bits(covered) & ~simd::bits(lanes);
       if (keep == simd::bits(vm::all())) return;
     }
-    const vf bg[3] = {vf::broadcast(p.background.x), vf::broadcast(p.background.y), vf::broadcast(p.background.z)};
-    vf rgb[3] = {bg[0], bg[1], bg[2]};
+    const float bg[3] = {p.background.x, p.background.y, p.background.z};
+    vf rgb[3];
     if (simd::any(lanes)) {
       lit(j, x, y, draw, rgb);
-      for (int c = 0; c < 3; ++c) rgb[c] = simd::select(lanes, rgb[c], bg[c]);
+      for (int c = 0; c < 3; ++c) rgb[c] = simd::select(lanes, rgb[c], vf::broadcast(bg[c]));
+    } else {
+      for (int c = 0; c < 3; ++c) rgb[c] = vf::broadcast(bg[c]);
     }
     const vf s = vf::broadcast(scale);
     for (vf& c : rgb) c = c * s;
