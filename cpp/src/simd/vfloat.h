@@ -400,8 +400,16 @@ inline vmask<8> lanes_below<8>(std::int32_t first, std::int32_t limit) {
   const __m256i idx = _mm256_add_epi32(_mm256_set1_epi32(first), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
   return {_mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_set1_epi32(limit), idx))};
 }
+// vblendvps as one instruction. GCC 12 folds _mm256_blendv_ps into "m < 0 ? a : b" and
+// then tests the sign of masks that are already all-ones or all-zeros (one vpcmpgtd
+// per select in the shading pass).
+inline __m256 blend(__m256 b, __m256 a, __m256 m) {
+  __m256 r;
+  asm("vblendvps %3, %2, %1, %0" : "=x"(r) : "x"(b), "x"(a), "x"(m));
+  return r;
+}
 inline vint<8> select(vmask<8> m, vint<8> a, vint<8> b) {
-  return {_mm256_castps_si256(_mm256_blendv_ps(_mm256_castsi256_ps(b.v), _mm256_castsi256_ps(a.v), m.v))};
+  return {_mm256_castps_si256(blend(_mm256_castsi256_ps(b.v), _mm256_castsi256_ps(a.v), m.v))};
 }
 
 template <>
@@ -456,9 +464,7 @@ inline float reduce_max(vfloat<8> a) {
 }
 
 inline vfloat<8> madd(vfloat<8> a, vfloat<8> b, vfloat<8> c) { return a * b + c; }
-inline vfloat<8> select(vmask<8> m, vfloat<8> a, vfloat<8> b) {
-  return {_mm256_blendv_ps(b.v, a.v, m.v)};
-}
+inline vfloat<8> select(vmask<8> m, vfloat<8> a, vfloat<8> b) { return {blend(b.v, a.v, m.v)}; }
 
 inline vfloat<8> load(const float* p, vmask<8> valid) {
   return {_mm256_maskload_ps(p, _mm256_castps_si256(valid.v))};
