@@ -7,7 +7,7 @@
 
 #include <gfxcore/bvh.h>
 
-#include "bvh/huge_pages.h"
+#include "core/huge_pages.h"
 
 #include <atomic>
 #include <cstddef>

@@ -4,6 +4,7 @@
 #include <gfxcore/raster.h>
 
 #include "build_config.h"
+#include "core/huge_pages.h"
 #include "core/aligned_buffer.h"
 #include "core/thread_pool.h"
 #include "math/screen_transform.h"
@@ -108,9 +109,15 @@ struct Rasterizer::Impl {
   int width, height, threads;
   int tiles_x, tiles_y;
   detail::ThreadPool arena;
-  std::vector<float> depth;
-  std::vector<std::int32_t> triangle_id, draw_id;
-  std::vector<float> barycentrics;
+  // The visibility buffer, on huge pages (core/huge_pages.h). Its elements are not
+  // zeroed when allocated: the constructor's clear() leaves every tile pending, and a
+  // pending tile's values are written before any is read (clear_in_place, the tile
+  // pass's local copy, complete_clear).
+  template <class T>
+  using FrameVector = std::vector<T, detail::HugePageAllocator<T>>;
+  FrameVector<float> depth;
+  FrameVector<std::int32_t> triangle_id, draw_id;
+  FrameVector<float> barycentrics;
   int blocks_x, blocks_y;
   std::vector<float> block_min, block_max;  // hierarchical depth, per 8 x 8 block
   std::shared_ptr<float[]> attributes;
@@ -173,7 +180,7 @@ struct Rasterizer::Impl {
   void complete_clear();
   // One of the buffers, for an accessor: the deferred clear completed first.
   template <class T>
-  const T* handed_out(const std::vector<T>& buffer) {
+  const T* handed_out(const FrameVector<T>& buffer) {
     std::lock_guard<std::mutex> lock(mutex);
     complete_clear();
     return buffer.data();

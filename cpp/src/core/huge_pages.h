@@ -1,10 +1,13 @@
-// Transparent huge pages for the BVH's large arrays (madvise(MADV_HUGEPAGE), Linux; a
-// hint, ignored where unsupported or disabled; this machine's THP mode is "madvise", so
-// without it nothing gets huge pages). Two uses: traversal reads the wide nodes and leaf
+// Transparent huge pages for large arrays (madvise(MADV_HUGEPAGE), Linux; a hint,
+// ignored where unsupported or disabled; this machine's THP mode is "madvise", so
+// without it nothing gets huge pages). The BVH's: traversal reads the wide nodes and leaf
 // triangles at random, and with 4 KiB pages most fetches also miss the TLB (one 2 MiB
 // entry covers 512 of them; Embree advises its BVH memory the same way); the builders
 // write tens of MB of fresh memory, faulted in one 4 KiB page at a time otherwise (S1: 34 K
 // faults and about 40 ms of system time per build; 1.7 K and about 15 ms with the hint).
+// The rasterizer's framebuffers: a 128-pixel tile row is 512 bytes of a 7.5 KiB row at
+// 1920 pixels, so every row of every buffer a tile touches is another 4 KiB page (about
+// 800 per tile and draw at 1080p).
 // Internal.
 #pragma once
 
