@@ -9,6 +9,10 @@ target_link_libraries(bench_raster PRIVATE gfxcore::gfxcore benchmark::benchmark
 add_executable(profile_raster profile_raster.cpp)
 target_include_directories(profile_raster PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)  # icosphere.h
 target_link_libraries(profile_raster PRIVATE gfxcore::gfxcore)
+# Draws on request, for ab_draws.py's paired A/B runs of two builds of the library.
+add_executable(ab_draws ab_draws.cpp)
+target_include_directories(ab_draws PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)  # icosphere.h
+target_link_libraries(ab_draws PRIVATE gfxcore::gfxcore)
 
 add_executable(bench_shading bench_shading.cpp)
 target_link_libraries(bench_shading PRIVATE gfxcore::gfxcore benchmark::benchmark TBB::tbb)

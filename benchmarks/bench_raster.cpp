@@ -62,25 +62,11 @@ void BM_shaded(benchmark::State& state, Material::Model model, bool one_pass, Is
   }
   set_max_isa(isa);
   const workloads::Workload& w = get("W2_sphere");
-  std::vector<float> attributes;
-  attributes.reserve(w.positions.size() * 6);
-  for (const ClipPoint& p : w.positions) attributes.insert(attributes.end(), {p.x, p.y, p.z, p.x, p.y, p.z});
+  const workloads::ShadedW2 shaded(w, model);
   Rasterizer r(workloads::kWidth, workloads::kHeight, static_cast<int>(state.range(0)));
   DrawCall c = workloads::draw_call(w);
-  c.attributes = attributes.data();
-  c.attribute_count = c.attribute_stride = 6;
-  const Light light = model == Material::Model::lambert ? Light{Light::Type::directional, {-0.4f, -0.5f, -0.77f}, {1.0f, 1.0f, 1.0f}}
-                                                         : Light{Light::Type::point, {2.0f, 3.0f, 3.0f}, {3.0f, 3.0f, 3.0f}};
-  ShadeParams p;
-  p.normal_channel = 0;
-  p.position_channel = 3;
-  p.eye = {0, 0, 1.44f};
-  p.material.model = model;
-  p.material.base_color = {0.8f, 0.6f, 0.4f};
-  p.material.roughness = 0.5f;
-  p.lights = &light;
-  p.light_count = 1;
-  p.transfer = Transfer::gamma22;
+  shaded.attach(c);
+  const ShadeParams& p = shaded.params;
   if (one_pass) c.shade = &p;
   for (auto _ : state) {
     r.clear();

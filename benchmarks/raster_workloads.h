@@ -39,6 +39,41 @@ inline gfxcore::DrawCall draw_call(const Workload& w) {
   return c;
 }
 
+// W2 as a shaded draw (bench_raster's BM_shaded, ab_draws): six attribute channels per
+// vertex (its position's x, y, z twice, as the normal and the position), and the seed's
+// Cook-Torrance with one point light (metal_rough) or Lambert with one directional light.
+// Holds what the draw's views point at: neither copied nor moved.
+struct ShadedW2 {
+  std::vector<float> attributes;
+  gfxcore::Light light;
+  gfxcore::ShadeParams params;
+
+  ShadedW2(const Workload& w, gfxcore::Material::Model model) {
+    using gfxcore::Light;
+    attributes.reserve(w.positions.size() * 6);
+    for (const gfxcore::ClipPoint& p : w.positions) attributes.insert(attributes.end(), {p.x, p.y, p.z, p.x, p.y, p.z});
+    light = model == gfxcore::Material::Model::lambert ? Light{Light::Type::directional, {-0.4f, -0.5f, -0.77f}, {1.0f, 1.0f, 1.0f}}
+                                                        : Light{Light::Type::point, {2.0f, 3.0f, 3.0f}, {3.0f, 3.0f, 3.0f}};
+    params.normal_channel = 0;
+    params.position_channel = 3;
+    params.eye = {0, 0, 1.44f};
+    params.material.model = model;
+    params.material.base_color = {0.8f, 0.6f, 0.4f};
+    params.material.roughness = 0.5f;
+    params.lights = &light;
+    params.light_count = 1;
+    params.transfer = gfxcore::Transfer::gamma22;
+  }
+  ShadedW2(const ShadedW2&) = delete;
+  ShadedW2& operator=(const ShadedW2&) = delete;
+
+  // The attributes into c (c.shade is the caller's: set for a one-pass draw).
+  void attach(gfxcore::DrawCall& c) const {
+    c.attributes = attributes.data();
+    c.attribute_count = c.attribute_stride = 6;
+  }
+};
+
 // Clip coordinates (w = 1) of a screen position in pixels.
 inline gfxcore::ClipPoint screen(double x, double y, double z_ndc) {
   return {float(2 * x / kWidth - 1), float(1 - 2 * y / kHeight), float(z_ndc), 1.0f};
