@@ -4,11 +4,17 @@
                                                      shared-edge triangles (exit 1 on any
                                                      difference)
   python benchmarks/peers/raster_llvmpipe.py bench [--bench-binary PATH] [--threads 1 2]
+                                                     [--rounds N]
                                                      times W1-W4, W2_lambert, W2_ggx
                                                      (benchmarks/raster_workloads.h, dumped by
                                                      bench_raster) on both and prints the ratios;
                                                      W2_*_one_pass: gfxcore's shaded draw against
                                                      the same llvmpipe runs
+
+With --rounds N the two systems are timed N times in turn (gfxcore, llvmpipe, gfxcore, ...)
+and each row shows the median over the rounds of each system's time and of the round's
+ratio, and the range of the ratios: on a shared machine whose speed moves by tens of
+percent within minutes, one round's ratio says little.
 
 Timing: best of 5 after 2 warm-ups, each a clear plus the whole draw. llvmpipe writes a
 constant color into RGBA8 with a D32F depth buffer and ends with glFinish; for W2_lambert
@@ -239,6 +245,7 @@ def main() -> int:
     b = sub.add_parser("bench")
     b.add_argument("--bench-binary", type=Path, default=default_binary())
     b.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    b.add_argument("--rounds", type=int, default=1)
     b.add_argument("--json", action="store_true")
     w = sub.add_parser("_llvmpipe_worker")
     w.add_argument("binary", type=Path)
@@ -254,21 +261,31 @@ def main() -> int:
         res = coverage_check()
         print(json.dumps(res, indent=2))
         return 0 if all(v["different"] == 0 for k, v in res.items() if k != "renderer") else 1
+    if args.rounds < 1:
+        ap.error("--rounds must be at least 1")
     work = load_workloads(args.bench_binary)
     rows = []
     for t in args.threads:
-        ours = time_gfxcore(work, t)
-        theirs = time_llvmpipe(args.bench_binary, t)
+        rounds = [(time_gfxcore(work, t), time_llvmpipe(args.bench_binary, t)) for _ in range(args.rounds)]
         for name in WORKLOADS + SHADED + list(ONE_PASS):
-            peer_time = theirs["times"][ONE_PASS.get(name, name)]
-            rows.append({"workload": name, "threads": t, "gfxcore_ms": 1e3 * ours[name], "llvmpipe_ms": 1e3 * peer_time,
-                         "speedup": peer_time / ours[name], "renderer": theirs["renderer"]})
+            ours = [o[name] for o, _ in rounds]
+            theirs = [p["times"][ONE_PASS.get(name, name)] for _, p in rounds]
+            ratios = [b / a for a, b in zip(ours, theirs)]
+            rows.append({"workload": name, "threads": t, "gfxcore_ms": 1e3 * float(np.median(ours)),
+                         "llvmpipe_ms": 1e3 * float(np.median(theirs)), "speedup": float(np.median(ratios)),
+                         "speedup_min": min(ratios), "speedup_max": max(ratios), "rounds": args.rounds,
+                         "renderer": rounds[0][1]["renderer"]})
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
-    print(f"{'workload':<19} {'threads':>7} {'gfxcore ms':>11} {'llvmpipe ms':>12} {'llvmpipe/gfxcore':>17}")
+    spread = args.rounds > 1
+    print(f"{'workload':<19} {'threads':>7} {'gfxcore ms':>11} {'llvmpipe ms':>12} {'llvmpipe/gfxcore':>17}"
+          + (f" {'range':>14}" if spread else ""))
     for r in rows:
-        print(f"{r['workload']:<19} {r['threads']:>7} {r['gfxcore_ms']:>11.1f} {r['llvmpipe_ms']:>12.1f} {r['speedup']:>16.2f}x")
+        print(f"{r['workload']:<19} {r['threads']:>7} {r['gfxcore_ms']:>11.1f} {r['llvmpipe_ms']:>12.1f} {r['speedup']:>16.2f}x"
+              + (f" {r['speedup_min']:>6.2f}-{r['speedup_max']:.2f}x" if spread else ""))
+    if spread:
+        print(f"# medians over {args.rounds} rounds of both systems in turn")
     print(f"# {rows[0]['renderer']}; gfxcore ISA {__import__('gfxcore').active_isa()}")
     return 0
 
