@@ -720,6 +720,20 @@ std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw,
         load_rows(l.barycentrics, 2 * ln, barycentrics.data() + 2 * corner, 2 * fs, 2 * n, h);
       }
     }
+    // The resolve reads, per pixel the draw won, its triangle's index row and three vertex
+    // rows: the caller's arrays, at random (out of cache and TLB for a large mesh). So
+    // the index rows of the tile's triangles are prefetched before its rasterization, and
+    // their vertex rows (the index rows by then in cache) after it.
+    const auto* index_rows = reinterpret_cast<const std::int32_t*>(c.triangles.data());
+    const std::size_t index_stride = c.triangles.stride_bytes() / sizeof(std::int32_t);
+    const bool resolves = c.attribute_count > 0;
+    if (resolves)
+      for (const Chunk& ch : chunks) {
+        if (ch.bins.empty()) continue;
+        const raster::TileBin& bin = ch.bins[std::size_t(tile)];
+        for (std::size_t i = 0; i < bin.size(); ++i)
+          __builtin_prefetch(index_rows + std::size_t(bin.data()[i].triangle_id) * index_stride);
+      }
     std::uint64_t f = 0;
     for (const Chunk& ch : chunks) {
       if (ch.bins.empty() || ch.bins[std::size_t(tile)].empty()) continue;
@@ -734,6 +748,15 @@ std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw,
     }
     (void)isa;
     fragments += f;
+    if (resolves)
+      for (const Chunk& ch : chunks) {
+        if (ch.bins.empty()) continue;
+        const raster::TileBin& bin = ch.bins[std::size_t(tile)];
+        for (std::size_t i = 0; i < bin.size(); ++i) {
+          const std::int32_t* t = index_rows + std::size_t(bin.data()[i].triangle_id) * index_stride;
+          for (int k = 0; k < 3; ++k) __builtin_prefetch(c.attributes + std::size_t(t[k]) * c.attribute_stride);
+        }
+      }
     if (shading) shade_tile(c, job, slot, *shading);
     else resolve_tile(c, job);
     if (local) {
