@@ -61,6 +61,7 @@ inline void for_each_pixel(const raster::ResolveJob& j, Mine mine, Other other) 
       const std::size_t in = in_row + std::size_t(x - j.x0), out = row + std::size_t(x);
       const unsigned bits = simd::bits(valid & (simd::load(j.pixels.draw_id + in, valid) == vi::broadcast(j.draw)));
       if (bits == (1u << W) - 1) {  // the common case, without the lane search
+#pragma GCC unroll 8
         for (std::size_t lane = 0; lane < std::size_t(W); ++lane) mine(out + lane, in + lane);
         continue;
       }
