@@ -69,6 +69,22 @@ struct Brdf {
     const vf cosines = ndv * ndl, denom = simd::max(vf::broadcast(4.0f) * cosines, vf::broadcast(1e-4f));
     return a2 * cosines / (vf::broadcast(shading::kPi) * d * d * g * denom);
   }
+  // distribution_masking_over from the unnormalized half vector l + v (l and v unit
+  // vectors): nh = max(n . (l + v), 0) and hh = |l + v|^2, so that n.h^2 = nh^2 / hh,
+  // and D's d hh = nh^2 (a^2 - 1) + hh needs no square root or division of its own.
+  // hh at least 1e-8 (l within 1e-4 of -v: ndh is then any value in [0, 1]), which keeps
+  // d hh >= 1e-14 and every product below normal.
+  static vf distribution_masking_over_half(vf nh, vf hh, vf ndv, vf ndl, vf roughness) {
+    const vf one = vf::broadcast(1.0f);
+    const vf a = simd::max(roughness * roughness, vf::broadcast(shading::detail::kMinAlpha));
+    const vf a2 = a * a;
+    const vf dh = simd::madd(nh * nh, a2 - one, hh);
+    const vf r1 = roughness + one;
+    const vf k = r1 * r1 * vf::broadcast(0.125f), one_k = one - k;
+    const vf g = simd::madd(ndv, one_k, k) * simd::madd(ndl, one_k, k);
+    const vf cosines = ndv * ndl, denom = simd::max(vf::broadcast(4.0f) * cosines, vf::broadcast(1e-4f));
+    return a2 * cosines * (hh * hh) / (vf::broadcast(shading::kPi) * dh * dh * g * denom);
+  }
   // Fresnel-Schlick.
   static vf fresnel(vf vdh, vf f0) {
     const vf x = vf::broadcast(1.0f) - vdh, x2 = x * x;

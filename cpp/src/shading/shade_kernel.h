@@ -328,10 +328,14 @@ struct ShadeSpan {
         for (int c = 0; c < 3; ++c) rgb[c] = rgb[c] + diffuse_base[c] * radiance[c] * ndl;
         continue;
       }
-      vf h[3] = {l[0] + v[0], l[1] + v[1], l[2] + v[2]};
-      normalize(h);
-      const vf ndh = simd::max(dot(n, h), zero), vdh = simd::max(dot(v, h), zero);
-      const vf dg = B::distribution_masking_over(ndh, ndv, ndl, rough);  // D G / (4 n.v n.l)
+      // The half vector h = (l + v) / |l + v| without normalizing it: v.h = |l + v| / 2
+      // for unit l and v, and D takes n.h^2 as (n . (l + v))^2 / |l + v|^2.
+      const vf hu[3] = {l[0] + v[0], l[1] + v[1], l[2] + v[2]};
+      const vf hh = dot(hu, hu);
+      const vf vdh = simd::min(vf::broadcast(0.5f) * simd::sqrt(hh), one);
+      const vf nh = simd::max(dot(n, hu), zero);
+      // D G / (4 n.v n.l)
+      const vf dg = B::distribution_masking_over_half(nh, simd::max(hh, vf::broadcast(1e-8f)), ndv, ndl, rough);
       for (int c = 0; c < 3; ++c) {
         const vf f0 = simd::madd(metal, base[c] - vf::broadcast(0.04f), vf::broadcast(0.04f));
         const vf F = B::fresnel(vdh, f0);
