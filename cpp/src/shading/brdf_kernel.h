@@ -53,27 +53,14 @@ struct Brdf {
     return gv * gl;
   }
   // D G / max(4 n.v n.l, 1e-4) (the seed shader's specular term without F) with one
-  // division: a2 n.v n.l / (pi d^2 g_v g_l max(4 n.v n.l, 1e-4)), where D = a2 / (pi d^2)
-  // and G = (n.v / g_v) (n.l / g_l) as above. For roughness >= 0 the denominator stays
-  // above 4e-18 (d >= a2 >= 1e-6, g_v and g_l at least min(1, k) >= 1/8, the max at least
-  // 1e-4), so nothing underflows; the value differs from the three divisions' by a few
-  // ulps.
-  static vf distribution_masking_over(vf ndh, vf ndv, vf ndl, vf roughness) {
-    const vf one = vf::broadcast(1.0f);
-    const vf a = simd::max(roughness * roughness, vf::broadcast(shading::detail::kMinAlpha));
-    const vf a2 = a * a;
-    const vf d = simd::madd(ndh * ndh, a2 - one, one);
-    const vf r1 = roughness + one;
-    const vf k = r1 * r1 * vf::broadcast(0.125f), one_k = one - k;
-    const vf g = simd::madd(ndv, one_k, k) * simd::madd(ndl, one_k, k);
-    const vf cosines = ndv * ndl, denom = simd::max(vf::broadcast(4.0f) * cosines, vf::broadcast(1e-4f));
-    return a2 * cosines / (vf::broadcast(shading::kPi) * d * d * g * denom);
-  }
-  // distribution_masking_over from the unnormalized half vector l + v (l and v unit
-  // vectors): nh = max(n . (l + v), 0) and hh = |l + v|^2, so that n.h^2 = nh^2 / hh,
-  // and D's d hh = nh^2 (a^2 - 1) + hh needs no square root or division of its own.
-  // hh at least 1e-8 (l within 1e-4 of -v: ndh is then any value in [0, 1]), which keeps
-  // d hh >= 1e-14 and every product below normal.
+  // division, from the unnormalized half vector l + v of unit l and v: nh =
+  // max(n . (l + v), 0) and hh = |l + v|^2, so that n.h^2 = nh^2 / hh and D = a2 / (pi d^2)
+  // with d hh = nh^2 (a2 - 1) + hh, which needs no square root or division of its own;
+  // with G = (n.v / g_v) (n.l / g_l) as above, the value is
+  // a2 n.v n.l hh^2 / (pi (d hh)^2 g_v g_l max(4 n.v n.l, 1e-4)). hh at least 1e-8 (l
+  // within 1e-4 of -v: n.h is then any value in [0, 1]) keeps d hh >= 1e-14 (a2 >=
+  // 1e-6), and with g_v, g_l at least min(1, k) >= 1/8 and the max at least 1e-4 the
+  // denominator stays a normal float (above 3e-34) for roughness >= 0.
   static vf distribution_masking_over_half(vf nh, vf hh, vf ndv, vf ndl, vf roughness) {
     const vf one = vf::broadcast(1.0f);
     const vf a = simd::max(roughness * roughness, vf::broadcast(shading::detail::kMinAlpha));
