@@ -20,16 +20,6 @@
 #include <memory>
 #include <string>
 
-namespace {
-
-std::uint64_t fnv1a(std::uint64_t h, const void* p, std::size_t bytes) {
-  const auto* b = static_cast<const unsigned char*>(p);
-  for (std::size_t i = 0; i < bytes; ++i) h = (h ^ b[i]) * 1099511628211ull;
-  return h;
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
   if (argc != 3) {
     std::fprintf(stderr, "usage: ab_draws WORKLOAD THREADS\n");
@@ -68,13 +58,13 @@ int main(int argc, char** argv) {
   while (std::fgets(line, sizeof line, stdin)) {
     if (line[0] == 'h') {
       const std::size_t n = std::size_t(workloads::kWidth) * workloads::kHeight;
-      std::uint64_t h = 1469598103934665603ull;
+      std::uint64_t h = workloads::kFnvBasis;
       if (shaded) {
-        h = fnv1a(h, r.color(), 4 * n);
+        h = workloads::fnv1a(h, r.color(), 4 * n);
       } else {
-        h = fnv1a(h, r.depth(), n * sizeof(float));
-        h = fnv1a(h, r.triangle_id(), n * sizeof(std::int32_t));
-        h = fnv1a(h, r.barycentrics(), 2 * n * sizeof(float));
+        h = workloads::fnv1a(h, r.depth(), n * sizeof(float));
+        h = workloads::fnv1a(h, r.triangle_id(), n * sizeof(std::int32_t));
+        h = workloads::fnv1a(h, r.barycentrics(), 2 * n * sizeof(float));
       }
       std::printf("%016llx\n", static_cast<unsigned long long>(h));
     } else {

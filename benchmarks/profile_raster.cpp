@@ -26,17 +26,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace {
-
 using namespace gfxcore;
-
-std::uint64_t fnv1a(std::uint64_t h, const void* p, std::size_t n) {
-  const auto* b = static_cast<const unsigned char*>(p);
-  for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
-  return h;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 2) {
@@ -63,11 +53,11 @@ int main(int argc, char** argv) {
   const DrawStats st = r.draw(c);
   CALLGRIND_TOGGLE_COLLECT;
   const std::size_t n = std::size_t(r.width()) * std::size_t(r.height());
-  std::uint64_t h = 1469598103934665603ull;
-  h = fnv1a(h, r.depth(), n * 4);
-  h = fnv1a(h, r.triangle_id(), n * 4);
-  h = fnv1a(h, r.draw_id(), n * 4);
-  h = fnv1a(h, r.barycentrics(), n * 8);
+  std::uint64_t h = workloads::kFnvBasis;
+  h = workloads::fnv1a(h, r.depth(), n * 4);
+  h = workloads::fnv1a(h, r.triangle_id(), n * 4);
+  h = workloads::fnv1a(h, r.draw_id(), n * 4);
+  h = workloads::fnv1a(h, r.barycentrics(), n * 8);
   double best = 0;
   for (int i = 0, reps = argc > 4 ? std::atoi(argv[4]) : 0; i < reps; ++i) {
     r.clear();

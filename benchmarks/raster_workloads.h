@@ -74,6 +74,15 @@ struct ShadedW2 {
   }
 };
 
+// 64-bit FNV-1a of `bytes` bytes, continuing from h (start: kFnvBasis): the output hashes
+// that profile_raster and ab_draws print.
+inline constexpr std::uint64_t kFnvBasis = 1469598103934665603ull;
+inline std::uint64_t fnv1a(std::uint64_t h, const void* p, std::size_t bytes) {
+  const auto* b = static_cast<const unsigned char*>(p);
+  for (std::size_t i = 0; i < bytes; ++i) h = (h ^ b[i]) * 1099511628211ull;
+  return h;
+}
+
 // Clip coordinates (w = 1) of a screen position in pixels.
 inline gfxcore::ClipPoint screen(double x, double y, double z_ndc) {
   return {float(2 * x / kWidth - 1), float(1 - 2 * y / kHeight), float(z_ndc), 1.0f};
