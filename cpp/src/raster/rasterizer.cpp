@@ -4,8 +4,8 @@
 #include <gfxcore/raster.h>
 
 #include "build_config.h"
-#include "core/huge_pages.h"
 #include "core/aligned_buffer.h"
+#include "core/huge_pages.h"
 #include "core/thread_pool.h"
 #include "math/screen_transform.h"
 #include "raster/resolve.h"
