@@ -1,10 +1,11 @@
 """Two or more builds of libgfxcore side by side: draws alternated between them, paired.
 
   python benchmarks/ab_draws.py [--workload W2_ggx] [--threads 2] [--rounds 40]
-                                [--server build/prof/benchmarks/ab_draws] LIBDIR LIBDIR...
+                                [--server build/test/benchmarks/ab_draws] LIBDIR LIBDIR...
 
-Each LIBDIR holds a copy of one build's libgfxcore.so* (e.g. `cp -a build/prof/cpp/
-libgfxcore*.so* /tmp/lib-a/`, before and after a change). One ab_draws server per LIBDIR
+Each LIBDIR holds a copy of one build's libgfxcore.so* (e.g. `cp -a build/test/cpp/
+libgfxcore*.so* /tmp/lib-a/`, before and after a change; the server is the one
+`scripts/test.sh` builds, and LD_LIBRARY_PATH overrides its RUNPATH). One ab_draws server per LIBDIR
 runs with LD_LIBRARY_PATH=LIBDIR, each keeping its workload and rasterizer warm; a round
 asks every server for one draw, in turn (the order reversed every other round). Printed
 per build: the least and the median draw time, the hash of its outputs (builds that
@@ -31,7 +32,7 @@ def main() -> int:
     ap.add_argument("--workload", default="W2_ggx")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--rounds", type=int, default=40)
-    ap.add_argument("--server", type=Path, default=ROOT / "build" / "prof" / "benchmarks" / "ab_draws")
+    ap.add_argument("--server", type=Path, default=ROOT / "build" / "test" / "benchmarks" / "ab_draws")
     args = ap.parse_args()
     if len(args.libdirs) < 2 or args.rounds < 1:
         ap.error("give at least two library directories and at least one round")
