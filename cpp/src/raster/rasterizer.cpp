@@ -723,7 +723,9 @@ std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw,
     // The resolve reads, per pixel the draw won, its triangle's index row and three vertex
     // rows: the caller's arrays, at random (out of cache and TLB for a large mesh). So
     // the index rows of the tile's triangles are prefetched before its rasterization, and
-    // their vertex rows (the index rows by then in cache) after it.
+    // their vertex rows (the index rows by then in cache) after it. (The two walks over
+    // the bins are written out: through one generic lambda taking the prefetch, GCC 12
+    // emitted no prefetch at all.)
     const auto* index_rows = reinterpret_cast<const std::int32_t*>(c.triangles.data());
     const std::size_t index_stride = c.triangles.stride_bytes() / sizeof(std::int32_t);
     const bool resolves = c.attribute_count > 0;
