@@ -142,25 +142,28 @@ def test_bad_input():
         r.shade(normal=0, position=3, eye=(0, 0, 1), tone_map="aces")
 
 
+@pytest.mark.parametrize("tone_map", ["none", "reinhard"])
 @pytest.mark.parametrize("transfer", ["srgb", "gamma2.2"])
-def test_encoding_rounds_at_every_code_boundary(transfer, isa):
-    # The 8-bit code of a linear value is the number of decoded midpoints at or below it.
-    # Each value here is a midpoint or its float neighbour, shaded as ambient * base color
-    # (so hdr is the value itself) and encoded by the pass's lanes.
+def test_encoding_rounds_at_every_code_boundary(transfer, tone_map, isa):
+    # The 8-bit code of a linear value is the number of decoded midpoints t at or below it
+    # (t in double, rounded to float once); with Reinhard, of their preimages t / (1 - t)
+    # under v / (1 + v) (the tone-mapped value itself is never rounded). Each value here is a threshold or its
+    # float neighbour, shaded as ambient * base color (so hdr is the value itself) and
+    # encoded by the pass's lanes.
     mid = (np.arange(255) + 0.5) / 255
-    if transfer == "srgb":
-        thresholds = gc.shading.srgb_decode(mid.astype(np.float32)).astype(np.float32)
-    else:
-        thresholds = (mid ** 2.2).astype(np.float32)
-    values = np.concatenate([thresholds, np.nextafter(thresholds, 0), np.nextafter(thresholds, 1)])
-    values = values[(values > 0) & (values < 1)]
+    t = np.where(mid <= 0.04045, mid / 12.92, ((mid + 0.055) / 1.055) ** 2.4) if transfer == "srgb" else mid ** 2.2
+    thresholds = (t / (1 - t) if tone_map == "reinhard" else t).astype(np.float32)
+    values = np.concatenate([thresholds, np.nextafter(thresholds, 0), np.nextafter(thresholds, np.inf),
+                             np.float32([0, 1e-30, 0.999, 1, 300, 1e30, np.inf])])
+    if tone_map == "none":
+        values = values[values < 1]
     pos = np.array([[-1, -1, 0, 1], [3, -1, 0, 1], [-1, 3, 0, 1]], np.float32)
     attr = np.tile([0, 0, 1, 0, 0, 0], (3, 1)).astype(np.float32)
     r = gc.Rasterizer(9, 1)  # an 8-lane span and a single pixel
     r.draw(pos, np.array([[0, 1, 2]], np.int32), attributes=attr, cull="none")
     got = []
     for v in values:
-        r.shade(normal=0, position=3, eye=(0, 0, 5), base_color=(float(v), 0, 1), ambient=(1, 1, 1), tone_map="none",
+        r.shade(normal=0, position=3, eye=(0, 0, 5), base_color=(float(v), 0, 1), ambient=(1, 1, 1), tone_map=tone_map,
                 transfer=transfer)
         assert r.hdr[0, 0, 0] == v and (r.color[0, :, 0] == r.color[0, 0, 0]).all()
         got.append(r.color[0, 0, 0])

@@ -14,23 +14,23 @@ namespace gfxcore::shading::detail {
 // Linear value to 8-bit code: tone map, then the transfer function, rounded to nearest.
 class Encoder {
  public:
-  // Buckets of v in [0, 1) by the float's bits: (bits >> 16) - kBucketBase, below 0 -> 0.
-  static constexpr std::int32_t kBucketBase = 0x3080;          // 2^-30 >> 16
-  static constexpr int kBuckets = 0x3f80 - kBucketBase;        // up to 1.0f = 0x3f800000
+  // Buckets of v by the float's bits: (bits >> 16) - kBucketBase, clamped to [0, last()].
+  // The buckets run from 2^-30 (everything below is bucket 0) up to 1 (up to 256 with
+  // Reinhard); the entry last() is every value beyond, code 255.
+  static constexpr std::int32_t kBucketBase = 0x3080;  // 2^-30 >> 16
   explicit Encoder(const ShadeParams& p);
   std::uint8_t operator()(float v) const;
 
-  // The table, for the shading kernels (which do the same per lane): entry e of
-  // bucket(v) holds the code at the bucket's start in bits 0-7 and, above, the low 16 bits
-  // of the one threshold inside the bucket (kNoThreshold if none): the code of v is
-  // (e & 255) plus one where (bits(v) & 0xffff) >= e >> 8 (in one bucket, v and the
+  // The table, for the shading kernels (which do the same per lane): entry e of a
+  // bucket holds the code at the bucket's start in bits 0-7 and, above, the low 16 bits
+  // of the one threshold inside the bucket less one (0xffff if none): the code of v is
+  // (e & 255) plus one where (bits(v) & 0xffff) > e >> 8 (in one bucket, v and the
   // threshold share their high 16 bits, so comparing the low ones compares the floats).
-  static constexpr std::int32_t kNoThreshold = 0x10000;
-  bool reinhard() const { return m_reinhard; }
+  // Values at or below 0, and NaNs, are to be made 0 first.
   const std::int32_t* table() const { return m_table.data(); }
+  std::int32_t last() const { return std::int32_t(m_table.size()) - 1; }
 
  private:
-  bool m_reinhard;
   std::vector<std::int32_t> m_table;
 };
 

@@ -270,17 +270,11 @@ struct ShadeSpan {
 
   // 8-bit codes of linear values (Encoder::operator() per lane).
   static vi encode(const shading::detail::Encoder& e, vf v) {
-    const vf zero = vf::broadcast(0.0f), one = vf::broadcast(1.0f);
-    v = simd::select(v > zero, v, zero);
-    if (e.reinhard()) v = v / (one + v);
-    const vm saturated = !(v < one);
-    v = simd::select(saturated, zero, v);
-    const vi bits = simd::as_int(v);
+    const vi bits = simd::as_int(simd::select(v > vf::broadcast(0.0f), v, vf::broadcast(0.0f)));
     const vi bucket = simd::shift_right<16>(bits) - vi::broadcast(shading::detail::Encoder::kBucketBase);
-    const vi entry = simd::gather(e.table(), simd::max(bucket, vi::broadcast(0)));
-    const vi code = entry & vi::broadcast(255);
-    const vm up = (bits & vi::broadcast(0xffff)) > simd::shift_right<8>(entry) - vi::broadcast(1);  // low >= threshold's
-    return simd::select(saturated, vi::broadcast(255), simd::select(up, code + vi::broadcast(1), code));
+    const vi entry = simd::gather(e.table(), simd::min(simd::max(bucket, vi::broadcast(0)), vi::broadcast(e.last())));
+    const vm up = (bits & vi::broadcast(0xffff)) > simd::shift_right<8>(entry);
+    return simd::select(up, entry + vi::broadcast(1), entry) & vi::broadcast(255);
   }
 
   // The lit color of the covered lanes (others hold garbage), compiled per material model
