@@ -52,6 +52,17 @@ struct Brdf {
     const vf gv = ndv / simd::madd(ndv, one_k, k), gl = ndl / simd::madd(ndl, one_k, k);
     return gv * gl;
   }
+  // The roughness's terms of distribution_masking_over_half (alpha = roughness^2, at
+  // least kMinAlpha; k = (roughness + 1)^2 / 8).
+  struct Roughness {
+    vf a2, a2_minus_1, k, one_minus_k;
+  };
+  static Roughness roughness_terms(vf roughness) {
+    const vf one = vf::broadcast(1.0f);
+    const vf a = simd::max(roughness * roughness, vf::broadcast(shading::detail::kMinAlpha));
+    const vf a2 = a * a, r1 = roughness + one, k = r1 * r1 * vf::broadcast(0.125f);
+    return {a2, a2 - one, k, one - k};
+  }
   // D G / max(4 n.v n.l, 1e-4) (the seed shader's specular term without F) with one
   // division, from the unnormalized half vector l + v of unit l and v: nh =
   // max(n . (l + v), 0) and hh = |l + v|^2, so that n.h^2 = nh^2 / hh and D = a2 / (pi d^2)
@@ -61,16 +72,11 @@ struct Brdf {
   // within 1e-4 of -v: n.h is then any value in [0, 1]) keeps d hh >= 1e-14 (a2 >=
   // 1e-6), and with g_v, g_l at least min(1, k) >= 1/8 and the max at least 1e-4 the
   // denominator stays a normal float (above 3e-34) for roughness >= 0.
-  static vf distribution_masking_over_half(vf nh, vf hh, vf ndv, vf ndl, vf roughness) {
-    const vf one = vf::broadcast(1.0f);
-    const vf a = simd::max(roughness * roughness, vf::broadcast(shading::detail::kMinAlpha));
-    const vf a2 = a * a;
-    const vf dh = simd::madd(nh * nh, a2 - one, hh);
-    const vf r1 = roughness + one;
-    const vf k = r1 * r1 * vf::broadcast(0.125f), one_k = one - k;
-    const vf g = simd::madd(ndv, one_k, k) * simd::madd(ndl, one_k, k);
+  static vf distribution_masking_over_half(vf nh, vf hh, vf ndv, vf ndl, const Roughness& r) {
+    const vf dh = simd::madd(nh * nh, r.a2_minus_1, hh);
+    const vf g = simd::madd(ndv, r.one_minus_k, r.k) * simd::madd(ndl, r.one_minus_k, r.k);
     const vf cosines = ndv * ndl, denom = simd::max(vf::broadcast(4.0f) * cosines, vf::broadcast(1e-4f));
-    return a2 * cosines * (hh * hh) / (vf::broadcast(shading::kPi) * dh * dh * g * denom);
+    return r.a2 * cosines * (hh * hh) / (vf::broadcast(shading::kPi) * dh * dh * g * denom);
   }
   // Fresnel-Schlick.
   static vf fresnel(vf vdh, vf f0) {

@@ -22,6 +22,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <tuple>
 #include <type_traits>
 
 namespace gfxcore::GFXCORE_ISA {
@@ -277,12 +278,67 @@ struct ShadeSpan {
     return simd::select(up, entry + vi::broadcast(1), entry) & vi::broadcast(255);
   }
 
+  // What the material gives each lane, for the lights: ambient (the ambient radiance times
+  // the base color), diffuse (the lights' common factor of the diffuse term: base / pi for
+  // Lambert, (1 - metalness) base / pi for metal-rough, times 1 - F per light), Fresnel-
+  // Schlick's F from (1 - v.h)^5 with F0 = mix(0.04, base, metalness), and the roughness's
+  // terms. A material's constants give one Surface, computed once per rectangle; a textured
+  // one computes F0 and the roughness's terms where they are used (kept as they are, they
+  // are more values live across the lights than the registers hold). Both round the same.
+  struct Surface {
+    vf ambient[3], diffuse[3];
+    vf f0[3], one_minus_f0[3];
+    typename B::Roughness rough;
+    vf fresnel(int c, vf x5) const { return simd::madd(one_minus_f0[c], x5, f0[c]); }
+    const typename B::Roughness& roughness() const { return rough; }
+  };
+  struct TexturedSurface {
+    vf ambient[3], diffuse[3];
+    vf base[3], metal, rough;
+    vf fresnel(int c, vf x5) const {
+      const vf dielectric = vf::broadcast(0.04f), f0 = simd::madd(metal, base[c] - dielectric, dielectric);
+      return simd::madd(vf::broadcast(1.0f) - f0, x5, f0);
+    }
+    typename B::Roughness roughness() const { return B::roughness_terms(rough); }
+  };
+  template <Material::Model kModel, class S>
+  static void diffuse_terms(const ShadeParams& p, const vf base[3], vf metal, S& s) {
+    const vf inv_pi = vf::broadcast(1.0f / shading::kPi);
+    const float ambient[3] = {p.ambient.x, p.ambient.y, p.ambient.z};
+    const vf kd = kModel == Material::Model::lambert ? inv_pi : (vf::broadcast(1.0f) - metal) * inv_pi;
+    for (int c = 0; c < 3; ++c) {
+      s.ambient[c] = vf::broadcast(ambient[c]) * base[c];
+      s.diffuse[c] = kd * base[c];
+    }
+  }
+
+  // What every span of a rectangle shares: the exposure's scale and, for a material
+  // without textures, its Surface (the same in every lane).
+  struct Frame {
+    static constexpr int kWidth = W;
+    float scale;
+    bool textured;
+    Surface uniform;
+    Frame(const shading::detail::ShadeJob& j, float s)
+        : scale(s), textured(j.textures->has_base_color || j.textures->has_metal_rough) {
+      const Material& m = j.params->material;
+      const vf base[3] = {vf::broadcast(m.base_color.x), vf::broadcast(m.base_color.y), vf::broadcast(m.base_color.z)};
+      const vf metal = vf::broadcast(m.metalness), dielectric = vf::broadcast(0.04f);
+      if (m.model == Material::Model::lambert) diffuse_terms<Material::Model::lambert>(*j.params, base, metal, uniform);
+      else diffuse_terms<Material::Model::metal_rough>(*j.params, base, metal, uniform);
+      for (int c = 0; c < 3; ++c) {
+        uniform.f0[c] = simd::madd(metal, base[c] - dielectric, dielectric);
+        uniform.one_minus_f0[c] = vf::broadcast(1.0f) - uniform.f0[c];
+      }
+      uniform.rough = B::roughness_terms(vf::broadcast(m.roughness));
+    }
+  };
+
   // The lit color of the covered lanes (others hold garbage), compiled per material model
   // and for textured or constant materials (lit() picks one).
   template <Material::Model kModel, bool kTextured>
-  static void lit_as(const shading::detail::ShadeJob& j, int x, int y, const vi& draw, vf rgb[3]) {
+  static void lit_as(const shading::detail::ShadeJob& j, const Frame& f, int x, int y, const vi& draw, vf rgb[3]) {
     const ShadeParams& p = *j.params;
-    const Material& m = p.material;
     const std::size_t stride = j.channels * sizeof(float);
     const auto* a = reinterpret_cast<const std::byte*>(j.attributes + j.attrs.index(x, y) * j.channels);
     vf n[3], pos[3];
@@ -291,18 +347,28 @@ struct ShadeSpan {
     normalize(n);
     vf v[3] = {vf::broadcast(p.eye.x) - pos[0], vf::broadcast(p.eye.y) - pos[1], vf::broadcast(p.eye.z) - pos[2]};
     normalize(v);
-    vf base[3] = {vf::broadcast(m.base_color.x), vf::broadcast(m.base_color.y), vf::broadcast(m.base_color.z)};
-    vf rough = vf::broadcast(m.roughness), metal = vf::broadcast(m.metalness);
-    if constexpr (kTextured) textured(j, x, y, draw, base, rough, metal);
-    const float ambient[3] = {p.ambient.x, p.ambient.y, p.ambient.z};
-    for (int c = 0; c < 3; ++c) rgb[c] = vf::broadcast(ambient[c]) * base[c];
-    const vf zero = vf::broadcast(0.0f), one = vf::broadcast(1.0f), inv_pi = vf::broadcast(1.0f / shading::kPi);
+    if constexpr (kTextured) {
+      const Material& m = p.material;
+      TexturedSurface s;
+      s.base[0] = vf::broadcast(m.base_color.x);
+      s.base[1] = vf::broadcast(m.base_color.y);
+      s.base[2] = vf::broadcast(m.base_color.z);
+      s.rough = vf::broadcast(m.roughness);
+      s.metal = vf::broadcast(m.metalness);
+      textured(j, x, y, draw, s.base, s.rough, s.metal);
+      diffuse_terms<kModel>(p, s.base, s.metal, s);
+      add_lights<kModel>(p, n, pos, v, s, rgb);
+    } else {
+      add_lights<kModel>(p, n, pos, v, f.uniform, rgb);
+    }
+  }
+
+  // rgb = the ambient term plus every light's.
+  template <Material::Model kModel, class S>
+  static void add_lights(const ShadeParams& p, const vf n[3], const vf pos[3], const vf v[3], const S& s, vf rgb[3]) {
+    for (int c = 0; c < 3; ++c) rgb[c] = s.ambient[c];
+    const vf zero = vf::broadcast(0.0f), one = vf::broadcast(1.0f);
     const vf ndv = simd::max(dot(n, v), vf::broadcast(1e-4f));
-    // The lights' common factor of the diffuse term: base / pi (Lambert), (1 - metalness)
-    // base / pi (metal-rough; times 1 - F per light).
-    vf diffuse_base[3];
-    const vf kd = kModel == Material::Model::lambert ? inv_pi : (one - metal) * inv_pi;
-    for (int c = 0; c < 3; ++c) diffuse_base[c] = kd * base[c];
     for (std::size_t li = 0; li < p.light_count; ++li) {
       const Light& L = p.lights[li];
       vf l[3];
@@ -319,7 +385,7 @@ struct ShadeSpan {
       const vf ndl = simd::max(dot(n, l), zero);
       const vf radiance[3] = {vf::broadcast(L.color.x), vf::broadcast(L.color.y), vf::broadcast(L.color.z)};
       if constexpr (kModel == Material::Model::lambert) {
-        for (int c = 0; c < 3; ++c) rgb[c] = rgb[c] + diffuse_base[c] * radiance[c] * ndl;
+        for (int c = 0; c < 3; ++c) rgb[c] = rgb[c] + s.diffuse[c] * radiance[c] * ndl;
         continue;
       }
       // The half vector h = (l + v) / |l + v| without normalizing it: v.h = |l + v| / 2
@@ -329,25 +395,24 @@ struct ShadeSpan {
       const vf vdh = simd::min(vf::broadcast(0.5f) * simd::sqrt(hh), one);
       const vf nh = simd::max(dot(n, hu), zero);
       // D G / (4 n.v n.l)
-      const vf dg = B::distribution_masking_over_half(nh, simd::max(hh, vf::broadcast(1e-8f)), ndv, ndl, rough);
+      const vf dg = B::distribution_masking_over_half(nh, simd::max(hh, vf::broadcast(1e-8f)), ndv, ndl, s.roughness());
+      const vf x1 = one - vdh, x2 = x1 * x1, x5 = x2 * x2 * x1;  // Fresnel-Schlick's (1 - v.h)^5
       for (int c = 0; c < 3; ++c) {
-        const vf f0 = simd::madd(metal, base[c] - vf::broadcast(0.04f), vf::broadcast(0.04f));
-        const vf F = B::fresnel(vdh, f0);
-        rgb[c] = rgb[c] + simd::madd(one - F, diffuse_base[c], dg * F) * radiance[c] * ndl;
+        const vf F = s.fresnel(c, x5);
+        rgb[c] = rgb[c] + simd::madd(one - F, s.diffuse[c], dg * F) * radiance[c] * ndl;
       }
     }
   }
 
-  static void lit(const shading::detail::ShadeJob& j, int x, int y, const vi& draw, vf rgb[3]) {
+  static void lit(const shading::detail::ShadeJob& j, const Frame& f, int x, int y, const vi& draw, vf rgb[3]) {
     constexpr auto lambert = Material::Model::lambert, metal_rough = Material::Model::metal_rough;
-    const bool textured_material = j.textures->has_base_color || j.textures->has_metal_rough;
     if (j.params->material.model == lambert)
-      return textured_material ? lit_as<lambert, true>(j, x, y, draw, rgb) : lit_as<lambert, false>(j, x, y, draw, rgb);
-    return textured_material ? lit_as<metal_rough, true>(j, x, y, draw, rgb) : lit_as<metal_rough, false>(j, x, y, draw, rgb);
+      return f.textured ? lit_as<lambert, true>(j, f, x, y, draw, rgb) : lit_as<lambert, false>(j, f, x, y, draw, rgb);
+    return f.textured ? lit_as<metal_rough, true>(j, f, x, y, draw, rgb) : lit_as<metal_rough, false>(j, f, x, y, draw, rgb);
   }
 
   // Pixels [x, x + W) of row y.
-  static void run(const shading::detail::ShadeJob& j, int x, int y, float scale) {
+  static void run(const shading::detail::ShadeJob& j, const Frame& f, int x, int y) {
     const ShadeParams& p = *j.params;
     const std::size_t o = std::size_t(y) * std::size_t(j.width) + std::size_t(x);
     const vi draw = vi::load(j.draw_id + j.ids.index(x, y));
@@ -362,12 +427,12 @@ struct ShadeSpan {
     const float bg[3] = {p.background.x, p.background.y, p.background.z};
     vf rgb[3];
     if (simd::any(lanes)) {
-      lit(j, x, y, draw, rgb);
+      lit(j, f, x, y, draw, rgb);
       for (int c = 0; c < 3; ++c) rgb[c] = simd::select(lanes, rgb[c], vf::broadcast(bg[c]));
     } else {
       for (int c = 0; c < 3; ++c) rgb[c] = vf::broadcast(bg[c]);
     }
-    const vf s = vf::broadcast(scale);
+    const vf s = vf::broadcast(f.scale);
     for (vf& c : rgb) c = c * s;
     float kept_hdr[3 * W];
     std::uint8_t kept_color[4 * W];
@@ -401,14 +466,15 @@ struct ShadeSpan {
 template <int... kWidths>
 inline void shade_rect(const shading::detail::ShadeJob& j, int x0, int y0, int x1, int y1) {
   const float scale = std::exp2(j.params->exposure);
+  const std::tuple<typename ShadeSpan<kWidths>::Frame..., typename ShadeSpan<1>::Frame> frames{
+      typename ShadeSpan<kWidths>::Frame(j, scale)..., typename ShadeSpan<1>::Frame(j, scale)};
   for (int y = y0; y < y1; ++y) {
     int x = x0;
-    const auto spans = [&](auto width) {
-      constexpr int w = decltype(width)::value;
-      for (; x + w <= x1; x += w) ShadeSpan<w>::run(j, x, y, scale);
+    const auto spans = [&](const auto& frame) {
+      constexpr int w = std::decay_t<decltype(frame)>::kWidth;
+      for (; x + w <= x1; x += w) ShadeSpan<w>::run(j, frame, x, y);
     };
-    (spans(std::integral_constant<int, kWidths>{}), ...);
-    spans(std::integral_constant<int, 1>{});
+    std::apply([&](const auto&... frame) { (spans(frame), ...); }, frames);
   }
 }
 
