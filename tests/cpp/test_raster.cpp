@@ -484,6 +484,49 @@ TEST_P(Raster, HierarchicalDepthKeepsNearTies) {
     }
 }
 
+// Small triangles do not keep the hierarchical depth bounds of the blocks they write
+// until a block walk reads them (the blocks are marked dirty): with the test off they
+// can leave depths beyond the old bounds, and a later walk must not reject on those.
+// Small triangles at depth 0.9 (0.1) over a clear of 0.5 with the test off, then large
+// ones at 0.7 (0.3) with less (greater) that pass everywhere, in a later draw and in the
+// same draw.
+TEST_P(Raster, HierarchicalDepthAfterSmallTrianglesWithTheTestOff) {
+  for (const DepthTest test : {DepthTest::less, DepthTest::greater})
+    for (const bool same_draw : {false, true}) {
+      const double small_z = test == DepthTest::less ? 0.8 : -0.8, large_z = test == DepthTest::less ? 0.4 : -0.4;
+      Scene small, large;
+      constexpr int kCell = 7;  // (the small-triangle path takes up to 16 x 16 pixels)
+      for (int y = 0; y < kH; y += kCell)
+        for (int x = 0; x < kW; x += kCell) {
+          const ClipPoint a = at_pixel(x, y, small_z, kW, kH), b = at_pixel(x + kCell, y, small_z, kW, kH),
+                          c = at_pixel(x + kCell, y + kCell, small_z, kW, kH), d = at_pixel(x, y + kCell, small_z, kW, kH);
+          small.add(a, b, c);
+          small.add(a, c, d);
+        }
+      large.add(at_pixel(-5, -5, large_z, kW, kH), at_pixel(kW + 5, -5, large_z, kW, kH),
+                at_pixel(kW + 5, kH + 5, large_z, kW, kH));
+      large.add(at_pixel(-5, -5, large_z, kW, kH), at_pixel(kW + 5, kH + 5, large_z, kW, kH),
+                at_pixel(-5, kH + 5, large_z, kW, kH));
+      Rasterizer r(kW, kH, threads());
+      r.clear(0.5f);
+      reference::Image ref(kW, kH, 0.5f);
+      r.draw(clip_call(small, CullMode::none, DepthTest::off));
+      reference::draw(ref, small.pts, small.tris, CullMode::none, DepthTest::off, 0);
+      if (same_draw) {  // small ones (dirty blocks), then the large ones, in one draw
+        Scene both = small;
+        for (const Triangle& t : large.tris)
+          both.add(large.pts[t.v[0]], large.pts[t.v[1]], large.pts[t.v[2]]);
+        r.draw(clip_call(both, CullMode::none, test));
+        reference::draw(ref, both.pts, both.tris, CullMode::none, test, 1);
+      } else {
+        r.draw(clip_call(large, CullMode::none, test));
+        reference::draw(ref, large.pts, large.tris, CullMode::none, test, 1);
+      }
+      expect_equal(r, ref, same_draw ? "small then large, one draw" : "small then large");
+      EXPECT_EQ(r.draw_id()[std::size_t(kH / 2) * kW + kW / 2], 1);
+    }
+}
+
 // Draw order through setup's batches: the first pass appends each 8-lane group's drawn
 // triangles to the piece batch at once, and a group holding a triangle for the clipper
 // goes triangle by triangle, so groups mixing drawn, clipped (guard band, near plane),

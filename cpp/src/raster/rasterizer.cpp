@@ -120,6 +120,7 @@ struct Rasterizer::Impl {
   FrameVector<float> barycentrics;
   int blocks_x, blocks_y;
   std::vector<float> block_min, block_max;  // hierarchical depth, per 8 x 8 block
+  std::vector<std::uint8_t> block_dirty, tile_dirty;  // (raster::TileJob) per block, per tile
   std::shared_ptr<float[]> attributes;
   std::size_t attribute_channels = 0;
   // The previous frame's attribute buffer when clear() found no view of it: reused by the
@@ -160,7 +161,7 @@ struct Rasterizer::Impl {
         arena(threads), depth(std::size_t(w) * h), triangle_id(depth.size()), draw_id(depth.size()),
         barycentrics(depth.size() * 2), blocks_x((w + raster::kBlockSize - 1) / raster::kBlockSize),
         blocks_y((h + raster::kBlockSize - 1) / raster::kBlockSize), block_min(std::size_t(blocks_x) * blocks_y),
-        block_max(block_min.size()), tile_state(std::size_t(tiles_x) * tiles_y),
+        block_max(block_min.size()), block_dirty(block_min.size()), tile_dirty(std::size_t(tiles_x) * tiles_y), tile_state(std::size_t(tiles_x) * tiles_y),
         background_written(tile_state.size()), local_tiles(std::size_t(threads)) {}
 
   void validate(const DrawCall& c);
@@ -309,6 +310,8 @@ void Rasterizer::clear(float depth) {
   if (s.views.use_count() > 1) s.complete_clear();  // someone may read the buffers directly
   std::fill(s.block_min.begin(), s.block_min.end(), depth);
   std::fill(s.block_max.begin(), s.block_max.end(), depth);
+  std::fill(s.block_dirty.begin(), s.block_dirty.end(), 0);
+  std::fill(s.tile_dirty.begin(), s.tile_dirty.end(), 0);
   // A new attribute buffer: views of the old one keep it alive, unchanged; without views
   // it is kept for reuse.
   if (s.attributes && s.attributes.use_count() == 1) {
@@ -692,7 +695,8 @@ std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw,
       if (shading) shade_background(tile, *shading);
       return;
     }
-    raster::TileJob job{frame, block_min.data(), block_max.data(), std::size_t(blocks_x),
+    raster::TileJob job{frame, block_min.data(), block_max.data(), block_dirty.data(), &tile_dirty[std::size_t(tile)],
+                        std::size_t(blocks_x),
                         0, 0, 0, 0, c.depth_test, draw};
     tile_rect(tile, job.x0, job.y0, job.x1, job.y1);
     const int w = job.x1 - job.x0, h = job.y1 - job.y0;

@@ -14,9 +14,13 @@ namespace gfxcore::raster {
 struct TileJob {
   VisibilityView pixels;
   // Hierarchical depth: the least and greatest stored depth of each 8 x 8 block
-  // (conservative bounds, exact after every write to the block).
+  // (conservative bounds), unless the block is dirty (block_dirty non-zero: small
+  // triangles wrote it since), when the kernel recomputes them from the depths before
+  // it reads them; tile_dirty (this tile's flag) is set while any of its blocks is.
   float* block_min;
   float* block_max;
+  std::uint8_t* block_dirty;
+  std::uint8_t* tile_dirty;
   std::size_t block_stride;  // blocks per framebuffer row
   int x0, y0, x1, y1;
   DepthTest test;

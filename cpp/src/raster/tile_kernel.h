@@ -56,7 +56,9 @@ struct TileKernel {
   };
 
   // The depth test and the writes for the lanes `cover` of span p at pixel index `at`, in
-  // the row fy pixels below the triangle's first.
+  // the row fy pixels below the triangle's first; the written depths' range too when
+  // kBounds (the small-triangle path may mark its blocks dirty instead).
+  template <bool kBounds>
   void write_span(const raster::RasterTriangle& t, const Span& p, vm cover, std::size_t at, float fy, Written& w) {
     const vf one = vf::broadcast(1.0f), zero = vf::broadcast(0.0f);
     float* depth = job.pixels.depth + at;
@@ -87,8 +89,10 @@ struct TileKernel {
     const vf b2 = (p.e2x + vf::broadcast(t.e2.cy * fy + t.e2.c)) * inv;
     simd::store_pairs(bary, b1, b2, pass, full);
     w.count += simd::count(pass);
-    w.lo = simd::min(w.lo, simd::select(pass, z, one));
-    w.hi = simd::max(w.hi, simd::select(pass, z, zero));
+    if constexpr (kBounds) {
+      w.lo = simd::min(w.lo, simd::select(pass, z, one));
+      w.hi = simd::max(w.hi, simd::select(pass, z, zero));
+    }
   }
 
   // Whether the triangle may pass the depth test somewhere in the w x h pixels from
@@ -192,6 +196,22 @@ struct TileKernel {
     }
   }
 
+  // Recomputes the bounds of the tile's dirty blocks and marks them clean (kept out of
+  // line: it runs at most once per call).
+  [[gnu::noinline]] void clean_tile() {
+    constexpr int B = raster::kBlockSize;
+    for (int by = job.y0; by < job.y1; by += B) {
+      const std::size_t row = std::size_t(by / B) * job.block_stride;
+      for (int bx = job.x0; bx < job.x1; bx += B) {
+        std::uint8_t& dirty = job.block_dirty[row + std::size_t(bx / B)];
+        if (!dirty) continue;
+        recompute_bounds(bx, by, std::min(B, job.x1 - bx), std::min(B, job.y1 - by), row + std::size_t(bx / B));
+        dirty = 0;
+      }
+    }
+    *job.tile_dirty = 0;
+  }
+
   // After this many writes to a block, re-reading its 64 depths for exact bounds pays
   // off (big triangles: W3); after fewer (small triangles: W1), widening is cheaper.
   static constexpr int kRecomputeAfter = 16;
@@ -255,7 +275,7 @@ struct TileKernel {
       for (int k = 0; k < K; ++k) {
         const vm cover = sp[k].lanes & simd::nonnegative(q[k][0] | q[k][1] | q[k][2]);
         for (int e = 0; e < 3; ++e) q[k][e] = q[k][e] + step[e];
-        if (simd::any(cover)) write_span(t, sp[k], cover, at + std::size_t(k) * W, fy, w);
+        if (simd::any(cover)) write_span<true>(t, sp[k], cover, at + std::size_t(k) * W, fy, w);
       }
     }
     if (w.count == 0) return;
@@ -271,14 +291,14 @@ struct TileKernel {
   // row), walked row by row from the first column (not block-aligned), all three edges
   // tested per pixel, no block walk. The edge values of a span are one vector per edge,
   // stepped by qy from row to row (the spans' plane products come from make_span, as in
-  // the block walk). Hierarchical depth is not consulted, but kept valid: the bounds
-  // of every block the triangle touched are widened by the depths it wrote. Returns false
-  // (and does nothing) when an edge's values could leave 32 bits, which sends the
-  // triangle to the block walk: over the pixels walked (and the one row step after them)
-  // Q moves by at most 2 W |qx| + (kSmallRows + 1) |qy| < 2^29 (|qx|, |qy| < 2^23,
+  // the block walk). Hierarchical depth is not consulted; the bounds of the blocks the
+  // triangle touched are widened by the depths it wrote (kBounds), or the blocks are
+  // marked dirty (see bounds_read). Returns false (and does nothing) when an edge's
+  // values could leave 32 bits, which sends the triangle to the block walk: over the
+  // pixels walked (and the one row step after them) Q moves by at most 2 W |qx| + (kSmallRows + 1) |qy| < 2^29 (|qx|, |qy| < 2^23,
   // setup.h), so |Q| < 2^30 at (x0, y0) keeps every value below 2^31.
   static constexpr int kSmallRows = 16;
-  template <int S>
+  template <int S, bool kBounds>
   bool small(const raster::RasterTriangle& t, int x0, int y0, int x1, int y1) {
     static_assert(W <= 8 && S <= 2);
     vi q[S][3], q_step[3];
@@ -299,16 +319,23 @@ struct TileKernel {
       for (int k = 0; k < S; ++k) {
         const vm cover = sp[k].lanes & simd::nonnegative(q[k][0] | q[k][1] | q[k][2]);
         for (int e = 0; e < 3; ++e) q[k][e] = q[k][e] + q_step[e];
-        if (simd::any(cover)) write_span(t, sp[k], cover, at + std::size_t(k) * W, fy, w);
+        if (simd::any(cover)) write_span<kBounds>(t, sp[k], cover, at + std::size_t(k) * W, fy, w);
       }
     }
     if (w.count == 0) return true;
     fragments += static_cast<std::uint64_t>(w.count);
-    const float zlo = simd::reduce_min(w.lo), zhi = simd::reduce_max(w.hi);
     // (Coordinates are non-negative: unsigned division is a shift.)
     constexpr unsigned B = raster::kBlockSize;
     const unsigned bx0 = unsigned(x0) / B, bx1 = unsigned(x1 - 1) / B;
     const unsigned by0 = unsigned(y0) / B, by1 = unsigned(y1 - 1) / B;
+    if constexpr (!kBounds) {
+      std::uint8_t* dirty = job.block_dirty + std::size_t(by0) * job.block_stride;
+      for (unsigned by = by0; by <= by1; ++by, dirty += job.block_stride)
+        for (unsigned bx = bx0; bx <= bx1; ++bx) dirty[bx] = 1;
+      *job.tile_dirty = 1;
+      return true;
+    }
+    const float zlo = simd::reduce_min(w.lo), zhi = simd::reduce_max(w.hi);
     float* lo = job.block_min + std::size_t(by0) * job.block_stride;
     float* hi = job.block_max + std::size_t(by0) * job.block_stride;
     for (unsigned by = by0; by <= by1; ++by, lo += job.block_stride, hi += job.block_stride)
@@ -319,13 +346,22 @@ struct TileKernel {
     return true;
   }
 
+  // Whether a block walk has read the tile's bounds in this call: from then on small
+  // triangles keep the bounds of the blocks they write (widened by their depths), since
+  // they are likely to be read again; before, they only mark the blocks dirty, which costs
+  // less where no walk follows (W2: 5% of a frame) and at most one recomputation per
+  // block where one does (the first walk cleans the tile).
+  bool bounds_read = false;
+
   void triangle(const raster::RasterTriangle& t) {
     const int x0 = std::max(t.min_x, job.x0), x1 = std::min(t.max_x + 1, job.x1);
     const int y0 = std::max(t.min_y, job.y0), y1 = std::min(t.max_y + 1, job.y1);
     if (x0 >= x1 || y0 >= y1) return;
     const std::uint64_t before = fragments;
+    const bool narrow = x1 - x0 <= W;
     if (W > 1 && y1 - y0 <= kSmallRows && x1 - x0 <= 2 * W &&
-        (x1 - x0 <= W ? small<1>(t, x0, y0, x1, y1) : small<2>(t, x0, y0, x1, y1))) {
+        (bounds_read ? (narrow ? small<1, true>(t, x0, y0, x1, y1) : small<2, true>(t, x0, y0, x1, y1))
+                     : (narrow ? small<1, false>(t, x0, y0, x1, y1) : small<2, false>(t, x0, y0, x1, y1)))) {
       tile_bounds_stale |= fragments != before;
       return;
     }
@@ -338,6 +374,10 @@ struct TileKernel {
     constexpr int B = raster::kBlockSize;
     const std::uint64_t before = fragments;
     // Hierarchical depth at the tile level: the whole rectangle at once.
+    if (!bounds_read) {
+      bounds_read = true;
+      if (*job.tile_dirty) clean_tile();
+    }
     if (tile_bounds_stale) refresh_tile_bounds();
     if (!may_pass(t, x0, y0, x1 - x0, y1 - y0, tile_min, tile_max)) return;
     vi lane_q_all[3];
