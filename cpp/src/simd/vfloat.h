@@ -319,17 +319,21 @@ template <int k>
 inline vint<8> shift_right(vint<8> a) { return {_mm256_srai_epi32(a.v, k)}; }
 template <int k>
 inline vint<8> shift_left(vint<8> a) { return {_mm256_slli_epi32(a.v, k)}; }
-// Two 4-lane qword gathers instead of two 8-lane dword gathers: half the element loads
-// (cull_pieces went from 11.6% to 8.7% of a W2_ggx profile on a Zen 3, with the skipped
-// appends of setup_kernel.h). The indices are permuted
-// first (lanes 0 1 4 5 | 2 3 6 7) so that one shuffle per word sorts the pairs back
-// into lane order.
+// Each lane's two words as one 64-bit load, the index read back from memory: a qword
+// gather (the version before) cost more than its 8 loads on a Zen 3, where cull_pieces
+// spent half its time after the gathers. The pairs of lanes 0 1 | 4 5 and 2 3 | 6 7
+// go into two vectors, so that one shuffle per word sorts them back into lane order.
 inline void gather_pairs(const std::int32_t* base, vint<8> idx, vint<8>& first, vint<8>& second) {
-  const __m256i order = _mm256_permutevar8x32_epi32(idx.v, _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7));
-  const auto* q = reinterpret_cast<const long long*>(base);
-  // lo: words of lanes 0 1 | 4 5, hi: of lanes 2 3 | 6 7, each pair (first, second).
-  const __m256 lo = _mm256_castsi256_ps(_mm256_i32gather_epi64(q, _mm256_castsi256_si128(order), 8));
-  const __m256 hi = _mm256_castsi256_ps(_mm256_i32gather_epi64(q, _mm256_extracti128_si256(order, 1), 8));
+  alignas(32) std::int32_t at[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(at), idx.v);
+  const auto pair = [base](std::int32_t i) {
+    long long v;
+    std::memcpy(&v, base + 2 * std::ptrdiff_t(i), sizeof v);
+    return v;
+  };
+  const auto two = [&](int a, int b) { return _mm_insert_epi64(_mm_cvtsi64_si128(pair(at[a])), pair(at[b]), 1); };
+  const __m256 lo = _mm256_castsi256_ps(_mm256_inserti128_si256(_mm256_castsi128_si256(two(0, 1)), two(4, 5), 1));
+  const __m256 hi = _mm256_castsi256_ps(_mm256_inserti128_si256(_mm256_castsi128_si256(two(2, 3)), two(6, 7), 1));
   first.v = _mm256_castps_si256(_mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(2, 0, 2, 0)));
   second.v = _mm256_castps_si256(_mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(3, 1, 3, 1)));
 }
