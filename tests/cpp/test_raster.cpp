@@ -498,8 +498,8 @@ TEST_P(Raster, HierarchicalDepthAfterSmallTrianglesWithTheTestOff) {
       constexpr int kCell = 7;  // (the small-triangle path takes up to 16 x 16 pixels)
       for (int y = 0; y < kH; y += kCell)
         for (int x = 0; x < kW; x += kCell) {
-          const ClipPoint a = at_pixel(x, y, small_z, kW, kH), b = at_pixel(x + kCell, y, small_z, kW, kH),
-                          c = at_pixel(x + kCell, y + kCell, small_z, kW, kH), d = at_pixel(x, y + kCell, small_z, kW, kH);
+          const auto at = [&](int px, int py) { return at_pixel(px, py, small_z, kW, kH); };
+          const ClipPoint a = at(x, y), b = at(x + kCell, y), c = at(x + kCell, y + kCell), d = at(x, y + kCell);
           small.add(a, b, c);
           small.add(a, c, d);
         }

@@ -147,16 +147,14 @@ def test_bad_input():
 def test_encoding_rounds_at_every_code_boundary(transfer, tone_map, isa):
     # The 8-bit code of a linear value is the number of decoded midpoints t at or below it
     # (t in double, rounded to float once); with Reinhard, of their preimages t / (1 - t)
-    # under v / (1 + v) (the tone-mapped value itself is never rounded). Each value here is a threshold or its
-    # float neighbour, shaded as ambient * base color (so hdr is the value itself) and
-    # encoded by the pass's lanes.
+    # under v / (1 + v) (the tone-mapped value itself is never rounded). Each value here
+    # is a threshold or its float neighbour (and a few beyond the table's ends), shaded as
+    # ambient * base color (so hdr is the value itself) and encoded by the pass's lanes.
     mid = (np.arange(255) + 0.5) / 255
     t = np.where(mid <= 0.04045, mid / 12.92, ((mid + 0.055) / 1.055) ** 2.4) if transfer == "srgb" else mid ** 2.2
     thresholds = (t / (1 - t) if tone_map == "reinhard" else t).astype(np.float32)
     values = np.concatenate([thresholds, np.nextafter(thresholds, 0), np.nextafter(thresholds, np.inf),
                              np.float32([0, 1e-30, 0.999, 1, 300, 1e30, np.inf])])
-    if tone_map == "none":
-        values = values[values < 1]
     pos = np.array([[-1, -1, 0, 1], [3, -1, 0, 1], [-1, 3, 0, 1]], np.float32)
     attr = np.tile([0, 0, 1, 0, 0, 0], (3, 1)).astype(np.float32)
     r = gc.Rasterizer(9, 1)  # an 8-lane span and a single pixel

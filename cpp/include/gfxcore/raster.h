@@ -125,9 +125,9 @@ struct Material {
   const Texture* metal_rough_texture = nullptr;   // glTF layout: G roughness, B metalness
 };
 
-// color is hdr (times 2^exposure), tone-mapped (Reinhard: v / (1 + v)), encoded by the
-// transfer and rounded to the nearest 8-bit code, all as in exact arithmetic (a table of
-// the linear values where the code changes, computed in double).
+// color is hdr tone-mapped (Reinhard: v / (1 + v)), encoded by the transfer and rounded
+// to the nearest 8-bit code, all as in exact arithmetic (a table of the linear values
+// where the code changes, computed in double and rounded to float once).
 enum class ToneMap { none, reinhard };
 enum class Transfer { srgb, gamma22 };
 

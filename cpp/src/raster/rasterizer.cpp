@@ -161,8 +161,8 @@ struct Rasterizer::Impl {
         arena(threads), depth(std::size_t(w) * h), triangle_id(depth.size()), draw_id(depth.size()),
         barycentrics(depth.size() * 2), blocks_x((w + raster::kBlockSize - 1) / raster::kBlockSize),
         blocks_y((h + raster::kBlockSize - 1) / raster::kBlockSize), block_min(std::size_t(blocks_x) * blocks_y),
-        block_max(block_min.size()), block_dirty(block_min.size()), tile_dirty(std::size_t(tiles_x) * tiles_y), tile_state(std::size_t(tiles_x) * tiles_y),
-        background_written(tile_state.size()), local_tiles(std::size_t(threads)) {}
+        block_max(block_min.size()), block_dirty(block_min.size()), tile_dirty(std::size_t(tiles_x) * tiles_y),
+        tile_state(std::size_t(tiles_x) * tiles_y), background_written(tile_state.size()), local_tiles(std::size_t(threads)) {}
 
   void validate(const DrawCall& c);
   // The element-by-element checks, which throw on the first bad value.
@@ -696,8 +696,7 @@ std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw,
       return;
     }
     raster::TileJob job{frame, block_min.data(), block_max.data(), block_dirty.data(), &tile_dirty[std::size_t(tile)],
-                        std::size_t(blocks_x),
-                        0, 0, 0, 0, c.depth_test, draw};
+                        std::size_t(blocks_x), 0, 0, 0, 0, c.depth_test, draw};
     tile_rect(tile, job.x0, job.y0, job.x1, job.y1);
     const int w = job.x1 - job.x0, h = job.y1 - job.y0;
     const std::size_t corner = frame.index(job.x0, job.y0);

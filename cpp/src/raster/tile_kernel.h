@@ -295,8 +295,9 @@ struct TileKernel {
   // triangle touched are widened by the depths it wrote (kBounds), or the blocks are
   // marked dirty (see bounds_read). Returns false (and does nothing) when an edge's
   // values could leave 32 bits, which sends the triangle to the block walk: over the
-  // pixels walked (and the one row step after them) Q moves by at most 2 W |qx| + (kSmallRows + 1) |qy| < 2^29 (|qx|, |qy| < 2^23,
-  // setup.h), so |Q| < 2^30 at (x0, y0) keeps every value below 2^31.
+  // pixels walked (and the one row step after them) Q moves by at most
+  // 2 W |qx| + (kSmallRows + 1) |qy| < 2^29 (|qx|, |qy| < 2^23, setup.h), so |Q| < 2^30
+  // at (x0, y0) keeps every value below 2^31.
   static constexpr int kSmallRows = 16;
   template <int S, bool kBounds>
   bool small(const raster::RasterTriangle& t, int x0, int y0, int x1, int y1) {

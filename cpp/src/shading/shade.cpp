@@ -23,13 +23,15 @@ namespace gfxcore::shading::detail {
 // where t_j is the linear value whose encoded value is (j + 0.5) / 255 (decoded midpoints),
 // which is rounding the encoded value to the nearest code. A table over buckets of the
 // float's bits (1/128 of an octave each, from 2^-30 up to 1, or 256 with Reinhard;
-// everything below is bucket 0, everything beyond one last entry of code 255) gives the code at each bucket's start. Neighbouring thresholds are at least 0.87% apart
-// (the top codes of sRGB; gamma 2.2 near black is much wider in relative terms) and a
-// bucket is at most 0.79% wide, so at most one threshold falls inside a bucket and a
-// single comparison finishes the rounding (checked here). The threshold's low 16 bits
-// share the bucket's entry with the code, so one lookup per value does. (The table of
-// 2^16 equal buckets of [0, 1] used before had t_0 and t_1 of gamma 2.2, 1.1e-6 and
-// 1.24e-5, in one bucket, so v in [1.24e-5, 1.53e-5) got code 1 instead of 2.)
+// everything below is bucket 0, everything beyond one last entry of code 255) gives the
+// code at each bucket's start. Neighbouring thresholds are at least 0.87% apart (the top
+// codes of sRGB; gamma 2.2 near black is much wider in relative terms; Reinhard's
+// preimages are wider still) and a bucket is at most 0.79% wide, so at most one
+// threshold falls inside a bucket and a single comparison finishes the rounding (checked
+// here). The threshold's low 16 bits share the bucket's entry with the code, so one
+// lookup per value does. (The table of 2^16 equal buckets of [0, 1] used before had t_0
+// and t_1 of gamma 2.2, 1.1e-6 and 1.24e-5, in one bucket, so v in [1.24e-5, 1.53e-5)
+// got code 1 instead of 2.)
 Encoder::Encoder(const ShadeParams& p) {
   // The decoded midpoints t in double, rounded to float once. Reinhard maps v to v / (1 + v):
   // its thresholds are the midpoints' preimages t / (1 - t) (the value v / (1 + v) is never
