@@ -292,11 +292,16 @@ struct ShadeSpan {
     vf fresnel(int c, vf x5) const { return simd::madd(one_minus_f0[c], x5, f0[c]); }
     const typename B::Roughness& roughness() const { return rough; }
   };
+  // mix(0.04, base, metalness)
+  static vf f0_of(vf metal, vf base) {
+    const vf dielectric = vf::broadcast(0.04f);
+    return simd::madd(metal, base - dielectric, dielectric);
+  }
   struct TexturedSurface {
     vf ambient[3], diffuse[3];
     vf base[3], metal, rough;
     vf fresnel(int c, vf x5) const {
-      const vf dielectric = vf::broadcast(0.04f), f0 = simd::madd(metal, base[c] - dielectric, dielectric);
+      const vf f0 = f0_of(metal, base[c]);
       return simd::madd(vf::broadcast(1.0f) - f0, x5, f0);
     }
     typename B::Roughness roughness() const { return B::roughness_terms(rough); }
@@ -312,6 +317,15 @@ struct ShadeSpan {
     }
   }
 
+  // The material's constants in every lane.
+  static void material_lanes(const Material& m, vf base[3], vf& rough, vf& metal) {
+    base[0] = vf::broadcast(m.base_color.x);
+    base[1] = vf::broadcast(m.base_color.y);
+    base[2] = vf::broadcast(m.base_color.z);
+    rough = vf::broadcast(m.roughness);
+    metal = vf::broadcast(m.metalness);
+  }
+
   // What every span of a rectangle shares: the exposure's scale and, for a material
   // without textures, its Surface (the same in every lane).
   struct Frame {
@@ -321,16 +335,15 @@ struct ShadeSpan {
     Surface uniform;
     Frame(const shading::detail::ShadeJob& j, float s)
         : scale(s), textured(j.textures->has_base_color || j.textures->has_metal_rough) {
-      const Material& m = j.params->material;
-      const vf base[3] = {vf::broadcast(m.base_color.x), vf::broadcast(m.base_color.y), vf::broadcast(m.base_color.z)};
-      const vf metal = vf::broadcast(m.metalness), dielectric = vf::broadcast(0.04f);
-      if (m.model == Material::Model::lambert) diffuse_terms<Material::Model::lambert>(*j.params, base, metal, uniform);
+      vf base[3], rough, metal;
+      material_lanes(j.params->material, base, rough, metal);
+      if (j.params->material.model == Material::Model::lambert) diffuse_terms<Material::Model::lambert>(*j.params, base, metal, uniform);
       else diffuse_terms<Material::Model::metal_rough>(*j.params, base, metal, uniform);
       for (int c = 0; c < 3; ++c) {
-        uniform.f0[c] = simd::madd(metal, base[c] - dielectric, dielectric);
+        uniform.f0[c] = f0_of(metal, base[c]);
         uniform.one_minus_f0[c] = vf::broadcast(1.0f) - uniform.f0[c];
       }
-      uniform.rough = B::roughness_terms(vf::broadcast(m.roughness));
+      uniform.rough = B::roughness_terms(rough);
     }
   };
 
@@ -348,13 +361,8 @@ struct ShadeSpan {
     vf v[3] = {vf::broadcast(p.eye.x) - pos[0], vf::broadcast(p.eye.y) - pos[1], vf::broadcast(p.eye.z) - pos[2]};
     normalize(v);
     if constexpr (kTextured) {
-      const Material& m = p.material;
       TexturedSurface s;
-      s.base[0] = vf::broadcast(m.base_color.x);
-      s.base[1] = vf::broadcast(m.base_color.y);
-      s.base[2] = vf::broadcast(m.base_color.z);
-      s.rough = vf::broadcast(m.roughness);
-      s.metal = vf::broadcast(m.metalness);
+      material_lanes(p.material, s.base, s.rough, s.metal);
       textured(j, x, y, draw, s.base, s.rough, s.metal);
       diffuse_terms<kModel>(p, s.base, s.metal, s);
       add_lights<kModel>(p, n, pos, v, s, rgb);
