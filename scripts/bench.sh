@@ -11,8 +11,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 source scripts/python-env.sh
-"$PY" -m pip install -q --disable-pip-version-check --no-build-isolation \
-  -C build-dir=build/test -C cmake.define.GFXCORE_BUILD_TESTS=ON -C cmake.define.GFXCORE_BUILD_BENCHMARKS=ON .
+install_gfxcore build/test GFXCORE_BUILD_TESTS=ON GFXCORE_BUILD_BENCHMARKS=ON
 out=build/bench
 mkdir -p "$out"
 bin=build/test/benchmarks

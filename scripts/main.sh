@@ -5,7 +5,7 @@ cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 source scripts/python-env.sh
 echo "main: building and installing gfxcore (pip install .)"
-"$PY" -m pip install -q --disable-pip-version-check --no-build-isolation -C build-dir=build/main .
+install_gfxcore build/main
 gfxcore info
 out="$PWD/gfxcore-render.png"
 gfxcore render -o "$out"

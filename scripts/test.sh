@@ -7,11 +7,7 @@ cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 source scripts/python-env.sh
 echo "test: building (pip install . with tests and benchmarks)"
-"$PY" -m pip install -q --disable-pip-version-check --no-build-isolation \
-  -C build-dir=build/test \
-  -C cmake.define.GFXCORE_BUILD_TESTS=ON \
-  -C cmake.define.GFXCORE_BUILD_BENCHMARKS=ON \
-  .
+install_gfxcore build/test GFXCORE_BUILD_TESTS=ON GFXCORE_BUILD_BENCHMARKS=ON
 echo "test: ctest"
 ctest --test-dir build/test --output-on-failure
 echo "test: pytest"
