@@ -77,6 +77,15 @@ step() {
   return $rc
 }
 
+# bootstrap RELEASE ROOT MIRROR: a minbase root with what a clone needs; its log beside the root.
+bootstrap() {
+  local log="$fresh_dir/$1-debootstrap.log"
+  debootstrap --variant=minbase --include=ca-certificates,git "$1" "$2" "$3" >"$log" 2>&1 || {
+    tail -n 20 "$log" >&2
+    return 1
+  }
+}
+
 prepare_root() {
   local release=$1 root=$2 mirror=$3 host_release f
   host_release=$(. /etc/os-release && echo "${VERSION_CODENAME:-}")
@@ -121,11 +130,7 @@ run_release() {
     bash -c 'apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq debootstrap >/dev/null'
   remove_root "$root"
   mkdir -p "$fresh_dir"
-  step "$release: debootstrap" debootstrap --variant=minbase --include=ca-certificates,git \
-    "$release" "$root" "$mirror" >"$fresh_dir/$release-debootstrap.log" 2>&1 || {
-    tail -n 20 "$fresh_dir/$release-debootstrap.log" >&2
-    return 1
-  }
+  step "$release: debootstrap" bootstrap "$release" "$root" "$mirror" || return 1
   prepare_root "$release" "$root" "$mirror"
   active_root=$root
   enter "$root"
