@@ -19,7 +19,8 @@ target_link_libraries(test_gltf PRIVATE gfxcore::io)
 target_compile_definitions(test_gltf PRIVATE GFXCORE_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data")
 
 # The C++ package as a user meets it: install this tree into a staging prefix, then
-# configure, build and run tests/consumer against it with find_package(gfxcore).
+# configure, build and run tests/consumer (and the README's C++ example) against it
+# with find_package(gfxcore).
 add_test(NAME consumer
   COMMAND ${CMAKE_COMMAND}
     -DBUILD_DIR=${PROJECT_BINARY_DIR}
@@ -28,4 +29,5 @@ add_test(NAME consumer
     -DGENERATOR=${CMAKE_GENERATOR}
     -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
     -DSANITIZE=${GFXCORE_SANITIZE}
+    -DREADME=${PROJECT_SOURCE_DIR}/README.md
     -P ${PROJECT_SOURCE_DIR}/tests/consumer/run_consumer.cmake)
