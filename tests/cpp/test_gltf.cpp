@@ -373,6 +373,12 @@ TEST_F(GltfMalformed, TheBaseFileLoads) {
 
 TEST_F(GltfMalformed, MissingFile) { expect_error((m_dir / "nope.gltf").string(), "cannot open", true); }
 
+// Issue 25: a folder opens as a stream; its read error used to escape without the path.
+TEST_F(GltfMalformed, AFolderIsAFileError) {
+  fs::create_directories(m_dir / "scene.gltf");
+  expect_error((m_dir / "scene.gltf").string(), "it is a folder", true);
+}
+
 TEST_F(GltfMalformed, BadJson) {
   write_raw("bad.gltf", "{\"asset\": {\"version\": \"2.0\"}, \"nodes\": [ ");
   expect_error((m_dir / "bad.gltf").string(), "load_gltf");

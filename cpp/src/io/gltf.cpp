@@ -25,6 +25,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <system_error>
 #include <tuple>
 #include <utility>
 
@@ -583,9 +584,17 @@ void Loader::add_light(const tinygltf::Node& node, const Mat4& world, const std:
 // ---- the file ----
 
 std::vector<unsigned char> read_file(const std::string& path) {
+  std::error_code ec;
+  // A folder opens as a stream on Linux; its read then fails with no path in the message.
+  if (std::filesystem::is_directory(path, ec)) throw FileError("load_gltf: cannot open '" + path + "': it is a folder");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw FileError("load_gltf: cannot open '" + path + "': " + std::strerror(errno));
-  std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<unsigned char> bytes;
+  try {  // libstdc++'s filebuf throws on a read error even without exceptions() set
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  } catch (const std::ios_base::failure&) {
+    throw FileError("load_gltf: cannot read '" + path + "': " + std::strerror(errno));
+  }
   if (in.bad()) throw FileError("load_gltf: cannot read '" + path + "'");
   if (bytes.empty()) throw FileError("load_gltf: '" + path + "' is empty");
   return bytes;
