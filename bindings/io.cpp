@@ -1,4 +1,4 @@
-// gfxcore._files: read_image, write_image and load_gltf (gfxcore/io.h). Not "_io": the stub
+// gfxcore._files: read_image, write_image, check_image_output and load_gltf (gfxcore/io.h). Not "_io": the stub
 // generator would import the standard library's builtin module of that name instead.
 #include "arrays.h"
 
@@ -71,7 +71,11 @@ NB_MODULE(_files, m) {
       nb::sig("def write_image(path: str, array: numpy.typing.NDArray[numpy.uint8] | numpy.typing.NDArray[numpy.float32]) -> None"),
       "Writes an (H, W, C) or (H, W) uint8 or float32 array (C in 1..4); the format follows the "
       "extension. float32 goes to 8-bit formats (PNG, JPEG) clamped to [0, 1] and rounded; EXR and "
-      "HDR keep floats. Raises OSError naming the file on failure.");
+      "HDR keep floats. The file is written to a temporary file in the same folder and renamed into "
+      "place: the path never holds a partial file. Raises OSError naming the file on failure.");
+  m.def("check_image_output", &io::check_image_output, nb::arg("path"),
+        "Raises the OSError write_image would raise for the path alone (no writer for the extension, "
+        "the folder missing or not writable, the path a folder), without writing.");
   m.def(
       "load_gltf",
       [](const std::string& path) {

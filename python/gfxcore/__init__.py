@@ -54,6 +54,7 @@ __all__ = [
     "__version__",
     "active_isa",
     "build_info",
+    "check_image_output",
     "cmake_dir",
     "default_camera",
     "default_scene",
@@ -87,10 +88,20 @@ def read_image(path: "str | _os.PathLike[str]") -> _typing.Any:
 
 def write_image(path: "str | _os.PathLike[str]", array: _typing.Any) -> None:
     """Writes an (H, W, C) or (H, W) uint8 or float32 array; the format follows the file
-    extension (float32 is clamped and rounded for PNG/JPEG, kept for EXR/HDR)."""
+    extension (float32 is clamped and rounded for PNG/JPEG, kept for EXR/HDR). The file is
+    written next to the path and renamed into place, so the path never holds a partial
+    file. Raises OSError naming the file on failure (a full disk included)."""
     from ._files import write_image as _write
 
     _write(_os.fspath(path), array)
+
+
+def check_image_output(path: "str | _os.PathLike[str]") -> None:
+    """Raises the OSError write_image would raise for the path alone (no writer for the
+    extension, the folder missing or not writable, the path a folder), without writing."""
+    from ._files import check_image_output as _check
+
+    _check(_os.fspath(path))
 
 
 def load_gltf(path: "str | _os.PathLike[str]") -> RenderScene:

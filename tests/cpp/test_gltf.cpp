@@ -379,6 +379,33 @@ TEST_F(GltfMalformed, AFolderIsAFileError) {
   expect_error((m_dir / "scene.gltf").string(), "it is a folder", true);
 }
 
+// Image files, in the folder of the malformed glTF files (tri.bin in it is a file, not a folder).
+class ImageFiles : public GltfMalformed {};
+
+// Issue 22: a write that cannot happen is a FileError naming the file, and leaves nothing.
+TEST_F(ImageFiles, WriteErrorsAreFileErrorsAndLeaveNoFile) {
+  const std::uint8_t pixels[3] = {1, 2, 3};
+  for (const fs::path& p : {m_dir / "missing" / "a.png", m_dir / "a.unknown_ext", m_dir / "tri.bin" / "a.png"}) {
+    try {
+      io::write_image(p.string(), pixels, 1, 1, 3, io::PixelType::u8);
+      ADD_FAILURE() << p << " written";
+    } catch (const io::FileError& e) {
+      EXPECT_NE(std::string(e.what()).find(p.string()), std::string::npos) << e.what();
+    }
+    EXPECT_THROW(io::check_image_output(p.string()), io::FileError);
+  }
+  const std::vector<std::uint8_t> wide(65501 * 3);  // past libjpeg's limit, which would end the process
+  EXPECT_THROW(io::write_image((m_dir / "a.jpg").string(), wide.data(), 65501, 1, 3, io::PixelType::u8), io::FileError);
+  EXPECT_FALSE(fs::exists(m_dir / "a.jpg"));
+  io::write_image((m_dir / "a.png").string(), pixels, 1, 1, 3, io::PixelType::u8);
+  const io::Image back = io::read_image((m_dir / "a.png").string());
+  EXPECT_EQ(back.bytes, std::vector<std::uint8_t>(pixels, pixels + 3));
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(m_dir)) names.push_back(entry.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"a.png", "tri.bin"}));  // no temporary file left
+}
+
 TEST_F(GltfMalformed, BadJson) {
   write_raw("bad.gltf", "{\"asset\": {\"version\": \"2.0\"}, \"nodes\": [ ");
   expect_error((m_dir / "bad.gltf").string(), "load_gltf");

@@ -79,3 +79,107 @@ def test_import_gfxcore_does_not_load_openimageio():
             "print('gfxcore._files' in sys.modules, 'libOpenImageIO' in maps)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     assert out == ["False", "False"]
+
+
+# Issue 22: a write either replaces the file with the whole image or raises OSError and
+# leaves the folder as it was; no library error handler may end the process.
+
+def noise(h=256, w=256):
+    return RNG.integers(0, 256, (h, w, 3), dtype=np.uint8)  # incompressible: ~196 KB in any format
+
+
+@pytest.mark.parametrize("ext", ["png", "bmp", "exr", "hdr", "tif"])
+def test_a_write_to_a_full_disk_raises_and_leaves_no_file(full_disk, ext):
+    path = full_disk / f"out.{ext}"
+    with pytest.raises(OSError, match=rf"out\.{ext}.*No space left on device"):
+        gc.write_image(path, noise())
+    assert sorted(p.name for p in full_disk.iterdir()) == ["filler"]  # no partial or temporary file
+
+
+def test_a_failed_write_keeps_the_previous_file(small_disk, fill_disk):
+    path = small_disk / "out.png"
+    old = noise(8, 8)
+    gc.write_image(path, old)
+    fill_disk(small_disk)
+    with pytest.raises(OSError, match="out.png"):
+        gc.write_image(path, noise())
+    assert np.array_equal(gc.read_image(path), old)
+    assert sorted(p.name for p in small_disk.iterdir()) == ["filler", "out.png"]
+
+
+def run_isolated(code):
+    """Runs `code` in a fresh interpreter: a library that ends the process (libjpeg's
+    exit()) fails the test instead of ending pytest."""
+    return subprocess.run([sys.executable, "-c", "import gfxcore as gc, numpy as np\n" + code],
+                          capture_output=True, text=True)
+
+
+def test_a_jpeg_write_to_a_full_disk_raises_instead_of_ending_the_process(full_disk):
+    path = full_disk / "out.jpg"
+    r = run_isolated(f"""
+try:
+    gc.write_image({str(path)!r}, np.random.default_rng(1).integers(0, 256, (256, 256, 3), dtype=np.uint8))
+except OSError as e:
+    print("OSError:", e)
+""")
+    assert r.returncode == 0, r.stderr
+    assert "OSError: cannot write" in r.stdout and "out.jpg" in r.stdout and "No space left" in r.stdout
+    assert sorted(p.name for p in full_disk.iterdir()) == ["filler"]
+
+
+def test_a_jpeg_wider_than_libjpeg_allows_raises_instead_of_ending_the_process(tmp_path):
+    path = tmp_path / "wide.jpg"
+    r = run_isolated(f"""
+try:
+    gc.write_image({str(path)!r}, np.zeros((1, 65501, 3), np.uint8))
+except OSError as e:
+    print("OSError:", e)
+gc.write_image({str(tmp_path / 'widest.jpg')!r}, np.zeros((1, 65500, 3), np.uint8))
+print(gc.read_image({str(tmp_path / 'widest.jpg')!r}).shape)
+""")
+    assert r.returncode == 0, r.stderr
+    assert "OSError: cannot write" in r.stdout and "wide.jpg" in r.stdout and "65500" in r.stdout
+    assert "(1, 65500, 3)" in r.stdout
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["widest.jpg"]
+
+
+def test_a_symbolic_link_at_the_path_is_replaced_not_followed(tmp_path):
+    # Where the link points (here /dev/full, which fails every write) is never written.
+    link = tmp_path / "out.png"
+    link.symlink_to("/dev/full")
+    img = noise(8, 8)
+    gc.write_image(link, img)
+    assert not link.is_symlink() and np.array_equal(gc.read_image(link), img)
+    assert Path("/dev/full").is_char_device()
+
+
+def test_bad_output_paths_are_refused_before_writing(tmp_path):
+    img = noise(4, 4)
+    for path, why in [(tmp_path / "missing" / "a.png", "folder .* does not exist"),
+                      (tmp_path, "format writer"),  # no extension
+                      (tmp_path / "a.unknown_ext", "format writer"),
+                      ("/dev/full", "format writer")]:
+        with pytest.raises(OSError, match=why):
+            gc.check_image_output(path)
+        with pytest.raises(OSError, match=why):
+            gc.write_image(path, img)
+    folder = tmp_path / "dir.png"
+    folder.mkdir()
+    with pytest.raises(OSError, match="dir.png': it is a directory"):
+        gc.check_image_output(folder)
+    with pytest.raises(OSError, match="dir.png': it is a directory"):
+        gc.write_image(folder, img)
+    assert gc.check_image_output(tmp_path / "fine.png") is None
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dir.png"]  # checks write nothing
+
+
+def test_writes_from_many_threads_to_one_path_leave_one_whole_image(tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    path = tmp_path / "same.png"
+    images = [np.full((64, 64, 3), 10 * i, np.uint8) for i in range(8)]
+    with ThreadPoolExecutor(4) as pool:
+        list(pool.map(lambda img: gc.write_image(path, img), images))
+    back = gc.read_image(path)
+    assert any(np.array_equal(back, img) for img in images)
+    assert [p.name for p in tmp_path.iterdir()] == ["same.png"]

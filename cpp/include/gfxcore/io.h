@@ -31,13 +31,25 @@ struct Image {
 GFXCORE_API Image read_image(const std::string& path);
 
 // Writes pixels; the format follows the file extension. f32 pixels go to 8-bit formats
-// (PNG, JPEG) clamped to [0, 1] and rounded; EXR and HDR keep floats. Throws
-// std::invalid_argument for bad sizes, std::runtime_error naming the file on failure.
+// (PNG, JPEG) clamped to [0, 1] and rounded; EXR and HDR keep floats. The file is encoded
+// in memory, written to a temporary file in the same folder, flushed (fsync) and renamed
+// onto `path`: the path holds its old file or the complete new one, never a part, and no
+// temporary file is left on failure (an existing file is replaced, with default
+// permissions; a symbolic link at `path` is replaced, not followed). Throws
+// std::invalid_argument for bad sizes and FileError naming the file for everything else:
+// no writer for the extension, a missing or read-only folder, a size the format cannot
+// hold, a write error such as a full disk. Cost: the encoded file is held in memory.
 GFXCORE_API void write_image(const std::string& path, const void* pixels, int width, int height, int channels,
                              PixelType type);
 
-// A file that could not be read (missing, unreadable, empty): the file itself or one it
-// references (a glTF buffer or image). Other bad data throws plain std::runtime_error.
+// Throws the FileError write_image would throw for `path` alone (no writer for the
+// extension, the folder missing or not writable, `path` a folder), without writing: a
+// check to run before the work that produces the pixels.
+GFXCORE_API void check_image_output(const std::string& path);
+
+// A file that could not be read (missing, unreadable, empty: the file itself or one it
+// references, a glTF buffer or image) or written. Other bad data throws plain
+// std::runtime_error.
 struct FileError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };

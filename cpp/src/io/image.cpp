@@ -6,12 +6,21 @@
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <array>
+#include <atomic>
+#include <cerrno>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <system_error>
+#include <utility>
+#include <vector>
 
 namespace gfxcore::io {
 namespace {
@@ -122,22 +131,103 @@ Image decode_image(const std::string& label, const std::uint8_t* data, std::size
   return read_pixels(*in, label);
 }
 
-void write_image(const std::string& path, const void* pixels, int width, int height, int channels, PixelType type) {
-  if (width <= 0 || height <= 0 || channels <= 0 || channels > 4 || pixels == nullptr)
-    throw std::invalid_argument("write_image: need width, height > 0 and 1 to 4 channels, got " + std::to_string(width) +
-                                "x" + std::to_string(height) + "x" + std::to_string(channels));
+namespace {
+
+// libjpeg's JPEG_MAX_DIMENSION: past it libjpeg's error handler ends the process.
+constexpr int kMaxJpegSize = 65500;
+
+[[noreturn]] void fail_write(const std::string& path, const std::string& why) {
+  throw FileError("cannot write '" + path + "': " + (why.empty() ? std::string("unknown error") : why));
+}
+
+// The writer for the path's extension, after the folder it goes to was found writable.
+std::unique_ptr<OIIO::ImageOutput> writer_for(const std::string& path) {
   auto out = OIIO::ImageOutput::create(path);
-  if (!out) fail(path, "cannot write", OIIO::geterror());
-  const std::string format = out->format_name();
+  if (!out) fail_write(path, OIIO::geterror());
+  const std::filesystem::path file(path);
+  const std::filesystem::path folder = file.has_parent_path() ? file.parent_path() : std::filesystem::path(".");
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec)) fail_write(path, "it is a directory");
+  if (!std::filesystem::exists(folder, ec)) fail_write(path, "the folder '" + folder.string() + "' does not exist");
+  if (!std::filesystem::is_directory(folder, ec)) fail_write(path, "'" + folder.string() + "' is not a folder");
+  if (::access(folder.c_str(), W_OK | X_OK) != 0)
+    fail_write(path, "the folder '" + folder.string() + "' is not writable: " + std::strerror(errno));
+  return out;
+}
+
+// The encoded file, in memory: the encoders never see a file system error, which libjpeg
+// would answer by ending the process and libpng and the BMP writer by a truncated file.
+std::vector<unsigned char> encode(OIIO::ImageOutput& out, const std::string& path, const void* pixels, int width,
+                                  int height, int channels, PixelType type) {
+  const std::string format = out.format_name();
+  if (format == "jpeg" && (width > kMaxJpegSize || height > kMaxJpegSize))
+    fail_write(path, "JPEG holds at most " + std::to_string(kMaxJpegSize) + " pixels on a side, got " +
+                         std::to_string(width) + "x" + std::to_string(height));
   // Floats stay floats where the format holds them; 8-bit formats get 8 bits.
   const bool float_file = format == "openexr" || format == "hdr" || format == "tiff";
   const OIIO::TypeDesc stored = type == PixelType::u8 || !float_file ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT;
   OIIO::ImageSpec spec(width, height, channels, stored);
   spec.attribute("oiio:UnassociatedAlpha", 1);  // the pixels are not premultiplied
-  if (!out->open(path, spec)) fail(path, "cannot write", out->geterror());
+  std::vector<unsigned char> bytes;
+  OIIO::Filesystem::IOVecOutput proxy(bytes);
+  if (!out.set_ioproxy(&proxy)) fail_write(path, "the " + format + " writer cannot encode to memory");
+  if (!out.open(path, spec)) fail_write(path, out.geterror());
   const OIIO::TypeDesc given = type == PixelType::u8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT;
-  if (!out->write_image(given, pixels)) fail(path, "cannot write", out->geterror());
-  if (!out->close()) fail(path, "cannot write", out->geterror());
+  if (!out.write_image(given, pixels)) fail_write(path, out.geterror());
+  if (!out.close()) fail_write(path, out.geterror());
+  return bytes;
+}
+
+// A temporary file in the target's folder (rename is atomic only within one file system),
+// created exclusively so that concurrent writes of one path never share one.
+std::pair<int, std::string> create_temporary(const std::string& path) {
+  static std::atomic<unsigned> counter{0};
+  const std::filesystem::path file(path);
+  for (int attempt = 0;; ++attempt) {
+    std::filesystem::path tmp = file;
+    tmp.replace_filename("." + file.filename().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
+                         std::to_string(counter++));
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd >= 0) return {fd, tmp.string()};
+    if (errno != EEXIST || attempt == 100) fail_write(path, std::string("cannot create a temporary file: ") + std::strerror(errno));
+  }
+}
+
+// Writes the bytes to a temporary file, flushes them to the disk and renames the file into
+// place: the path holds the old file or the whole new one, never a part.
+void replace_file(const std::string& path, const std::vector<unsigned char>& bytes) {
+  const auto created = create_temporary(path);
+  int fd = created.first;
+  const std::string& tmp = created.second;
+  auto abandon = [&](const char* step) {
+    const std::string why = std::string(step) + ": " + std::strerror(errno);
+    if (fd >= 0) ::close(fd);
+    ::unlink(tmp.c_str());
+    fail_write(path, why);
+  };
+  for (std::size_t done = 0; done < bytes.size();) {
+    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) abandon("write failed");
+    done += std::size_t(n);
+  }
+  if (::fsync(fd) != 0) abandon("fsync failed");
+  const int closed = ::close(fd);
+  fd = -1;
+  if (closed != 0) abandon("close failed");
+  if (::rename(tmp.c_str(), path.c_str()) != 0) abandon("rename failed");
+}
+
+}  // namespace
+
+void check_image_output(const std::string& path) { writer_for(path); }
+
+void write_image(const std::string& path, const void* pixels, int width, int height, int channels, PixelType type) {
+  if (width <= 0 || height <= 0 || channels <= 0 || channels > 4 || pixels == nullptr)
+    throw std::invalid_argument("write_image: need width, height > 0 and 1 to 4 channels, got " + std::to_string(width) +
+                                "x" + std::to_string(height) + "x" + std::to_string(channels));
+  auto out = writer_for(path);
+  replace_file(path, encode(*out, path, pixels, width, height, channels, type));
 }
 
 }  // namespace gfxcore::io
