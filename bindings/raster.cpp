@@ -233,6 +233,7 @@ nb::ndarray<nb::numpy, const T> buffer_view(const Rasterizer& r, const T* data, 
 }  // namespace
 
 void bind_raster(nb::module_& m) {
+  m.attr("MAX_FRAMEBUFFER_SIZE") = kMaxFramebufferSize;
   nb::class_<PyShadeParams>(m, "ShadeParams",
                       "The shading pass's parameters, as Rasterizer.shade() takes them, for draw(shade=...): "
                       "a draw given one shades its pixels as its tiles are drawn.")
@@ -250,7 +251,7 @@ void bind_raster(nb::module_& m) {
                          "(see gfxcore/raster.h for the exact rules: 8 subpixel bits, top-left fill rule, "
                          "homogeneous clipping, perspective-correct barycentrics).")
       .def(nb::init<int, int, int>(), nb::arg("width"), nb::arg("height"), nb::arg("threads") = 0,
-           "A width x height framebuffer (1..8192 each); threads=0 uses every core.")
+           "A width x height framebuffer (1..MAX_FRAMEBUFFER_SIZE each); threads=0 uses every core.")
       .def(
           "clear", [](Rasterizer& r, float depth) {
             nb::gil_scoped_release release;

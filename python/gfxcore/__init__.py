@@ -12,6 +12,7 @@ import os as _os
 import typing as _typing
 
 from ._core import (
+    MAX_FRAMEBUFFER_SIZE,
     Camera,
     Frame,
     Hits,
@@ -42,6 +43,7 @@ from ._core import (
 from ._render import render
 
 __all__ = [
+    "MAX_FRAMEBUFFER_SIZE",
     "Camera",
     "Frame",
     "Hits",
