@@ -18,7 +18,8 @@ def resolve_camera(scene: _core.RenderScene, camera: _core.Camera | int | None) 
     if isinstance(camera, bool) or not isinstance(camera, int):
         raise TypeError(f"render(): camera must be a gfxcore.Camera, a camera index or None (got {type(camera).__name__})")
     if not 0 <= camera < len(cameras):
-        raise IndexError(f"render(): the scene has {len(cameras)} cameras; there is no camera {camera}")
+        has = {0: "no camera", 1: "1 camera"}.get(len(cameras), f"{len(cameras)} cameras")
+        raise IndexError(f"render(): the scene has {has}; there is no camera {camera}")
     return cameras[camera]
 
 

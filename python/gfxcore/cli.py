@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 import typing
@@ -16,9 +17,42 @@ def _size(text: str) -> tuple[int, int]:
         w, h = (int(p) for p in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT, e.g. 640x480; got {text!r}") from None
-    if w <= 0 or h <= 0 or w > 16384 or h > 16384:
-        raise argparse.ArgumentTypeError(f"width and height must be in 1..16384; got {text!r}")
+    limit = _core.MAX_FRAMEBUFFER_SIZE
+    if w <= 0 or h <= 0 or w > limit or h > limit:
+        raise argparse.ArgumentTypeError(f"width and height must be in 1..{limit}; got {text!r}")
     return w, h
+
+
+def _glue_negative_sizes(argv: list[str]) -> list[str]:
+    """`--size -5x10` as `--size=-5x10`: argparse takes a value that starts with '-' (and is
+    not a plain negative number) for an option and would report a missing value instead of
+    the bad size."""
+    out: list[str] = []
+    for arg in argv:
+        if out and out[-1] == "--size" and arg[:1] == "-" and arg[1:2].isdigit():
+            out[-1] = f"--size={arg}"
+        else:
+            out.append(arg)
+    return out
+
+
+def _quantity(value: float, unit: str) -> str:
+    """A figure with three significant digits and a k, M or G prefix, so that small and
+    large ones both read: '12 triangles/s', '12.3 k triangles/s', '4.56 M rays/s'."""
+    for prefix, scale in (("G ", 1e9), ("M ", 1e6), ("k ", 1e3)):
+        if abs(value) >= 0.9995 * scale:  # what .3g rounds up to 1000 of the unit below
+            return f"{value / scale:.3g} {prefix}{unit}"
+    return f"{value:.3g} {unit}"
+
+
+def _ms(seconds: float) -> str:
+    """A time in milliseconds, three significant digits below 100 ms: '0.0421 ms', '12.5 ms'."""
+    ms = seconds * 1e3
+    return f"{ms:.0f} ms" if ms >= 99.95 else f"{ms:.3g} ms"
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
 
 
 def _color(text: str) -> tuple[float, float, float]:
@@ -49,13 +83,19 @@ def cmd_info(_: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from . import _demo
+    from . import _demo, check_image_output
 
     width, height = args.size
-    stats = _demo.run(args.output, width, height, args.threads)
-    print(f"wrote {args.output} ({width}x{height}): Spot, {int(stats['triangles'])} triangles rasterized "
-          f"in {stats['draw_seconds'] * 1e3:.2f} ms ({stats['triangles_per_second'] / 1e6:.1f} M triangles/s, "
-          f"{int(stats['fragments'])} fragments, ISA {_core.active_isa()}), shaded in {stats['shade_seconds'] * 1e3:.2f} ms; "
+    try:
+        check_image_output(args.output)  # before the work, not after
+        stats = _demo.run(args.output, width, height, args.threads)
+    except OSError as e:
+        print(f"gfxcore demo: {e}", file=sys.stderr)
+        return 2
+    print(f"wrote {args.output} ({width}x{height}): Spot, {_count(int(stats['triangles']), 'triangle')} rasterized "
+          f"in {_ms(stats['draw_seconds'])} ({_quantity(stats['triangles_per_second'], 'triangles/s')}, "
+          f"{_count(int(stats['fragments']), 'fragment')}, ISA {_core.active_isa()}), "
+          f"shaded in {_ms(stats['shade_seconds'])}; "
           f"{100 * stats['coverage']:.1f}% of pixels covered")
     return 0
 
@@ -85,9 +125,14 @@ class Progress:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    from . import _render, _scenes, load_gltf, write_image
+    from . import _render, _scenes, check_image_output, load_gltf, write_image
 
     width, height = args.size
+    try:  # before the scene is loaded and rendered, not after
+        check_image_output(args.output)
+    except OSError as e:
+        print(f"gfxcore render: {e}", file=sys.stderr)
+        return 2
     t0 = time.perf_counter()
     background = args.background
     camera: _core.Camera | None = None
@@ -114,9 +159,13 @@ def cmd_render(args: argparse.Namespace) -> int:
     t_load = time.perf_counter() - t0
     if background is None:
         background = (0.02, 0.02, 0.025)
-    progress = Progress(f"{args.mode} {width}x{height}")
     try:
         renderer = _core.Renderer(scene, backend=args.backend, threads=args.threads)
+    except ValueError as e:  # the scene's own problems, e.g. nothing to draw
+        print(f"gfxcore render: {name}: {e}", file=sys.stderr)
+        return 2
+    progress = Progress(f"{args.mode} {width}x{height}")
+    try:
         frame = renderer.render(camera, width=width, height=height, mode=args.mode, max_depth=args.max_depth,
                                 exposure=args.exposure, background=background, supersample=args.supersample,
                                 progress=progress)
@@ -131,17 +180,17 @@ def cmd_render(args: argparse.Namespace) -> int:
     samples = f", {args.supersample}x{args.supersample} samples per pixel" if args.supersample > 1 else ""
     print(f"wrote {args.output} ({width}x{height}{samples}, {args.mode}, {renderer.backend} backend, "
           f"{renderer.threads} threads): {name}")
-    print(f"  scene: {tris} triangles in {len(scene.instances)} instances, loaded in {t_load * 1e3:.0f} ms, "
-          f"acceleration structure built in {renderer.build_seconds * 1e3:.1f} ms "
-          f"({tris / max(renderer.build_seconds, 1e-9) / 1e6:.2f} M triangles/s)")
-    line = f"  frame: {st['seconds'] * 1e3:.1f} ms"
+    print(f"  scene: {_count(tris, 'triangle')} in {_count(len(scene.instances), 'instance')}, loaded in {_ms(t_load)}, "
+          f"acceleration structure built in {_ms(renderer.build_seconds)} "
+          f"({_quantity(tris / max(renderer.build_seconds, 1e-9), 'triangles/s')})")
+    line = f"  frame: {_ms(st['seconds'])}"
     if st["raster_seconds"] > 0:
-        line += (f"; rasterized {st['triangles_drawn']} triangles in {st['raster_seconds'] * 1e3:.1f} ms "
-                 f"({st['triangles_drawn'] / st['raster_seconds'] / 1e6:.1f} M triangles/s)")
+        line += (f"; rasterized {_count(st['triangles_drawn'], 'triangle')} in {_ms(st['raster_seconds'])} "
+                 f"({_quantity(st['triangles_drawn'] / st['raster_seconds'], 'triangles/s')})")
     if st["rays"] > 0:
-        line += (f"; {st['rays'] / 1e6:.2f} M rays ({st['primary_rays']} primary, {st['shadow_rays']} shadow, "
-                 f"{st['secondary_rays']} secondary) traced in {st['trace_seconds'] * 1e3:.1f} ms "
-                 f"({st['rays'] / max(st['trace_seconds'], 1e-9) / 1e6:.2f} M rays/s)")
+        line += (f"; {_quantity(st['rays'], 'rays')} ({st['primary_rays']} primary, {st['shadow_rays']} shadow, "
+                 f"{st['secondary_rays']} secondary) traced in {_ms(st['trace_seconds'])} "
+                 f"({_quantity(st['rays'] / max(st['trace_seconds'], 1e-9), 'rays/s')})")
     print(line)
     return 0
 
@@ -155,6 +204,8 @@ def add_camera_lights(scene: _core.RenderScene, camera: _core.Camera) -> None:
     m = np.asarray(camera.camera_to_world)
     right, up, back, eye = m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3]
     lo, hi = scene.bounds()
+    if not np.all(lo <= hi):  # no geometry, nothing to light: the Renderer reports the empty scene
+        return
     center = 0.5 * (lo + hi).astype(np.float64)
     dist = float(np.linalg.norm(center - eye)) or 1.0
     key = eye + dist * (0.6 * right + 0.8 * up + 0.2 * back)
@@ -165,6 +216,22 @@ def add_camera_lights(scene: _core.RenderScene, camera: _core.Camera) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command; returns its exit status. Output cut short by a closed pipe
+    (`gfxcore info | head -1`) ends it quietly with 141, as SIGPIPE's default action would."""
+    try:
+        try:
+            status = _run(sys.argv[1:] if argv is None else argv)
+        except SystemExit as e:  # argparse's --help and usage errors: their output is flushed below too
+            status = e.code if isinstance(e.code, int) else 2
+        sys.stdout.flush()  # here, where a closed pipe is caught, not at interpreter exit
+    except BrokenPipeError:
+        # Python flushes stdout again at exit; pointing it at /dev/null keeps that quiet.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + 13
+    return status
+
+
+def _run(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="gfxcore", description="gfxcore command line")
     sub = parser.add_subparsers(dest="command", required=True)
     render = sub.add_parser("render", help="render a glTF file, or the bundled default scene, to an image file")
@@ -172,8 +239,13 @@ def main(argv: list[str] | None = None) -> int:
                         help="a .gltf or .glb file (default: the bundled scene)")
     render.add_argument("-o", "--output", type=Path, default=Path("gfxcore-render.png"),
                         help="image file (PNG, JPEG, EXR, ...; default gfxcore-render.png)")
-    render.add_argument("--mode", choices=("raster", "raytrace", "hybrid"), default="hybrid")
-    render.add_argument("--size", type=_size, default=(1280, 720), help="WIDTHxHEIGHT (default 1280x720)")
+    render.add_argument("--mode", choices=("raster", "raytrace", "hybrid"), default="hybrid",
+                        help="raster (visibility buffer and shading pass, no rays), raytrace (Whitted: "
+                        "shadows, reflection, refraction) or hybrid (rasterized primary visibility, the rest "
+                        "ray traced); default %(default)s")
+    render.add_argument("--size", type=_size, default=(1280, 720),
+                        help=f"WIDTHxHEIGHT, each at most {_core.MAX_FRAMEBUFFER_SIZE} / S, S the supersampling "
+                        "(default 1280x720)")
     render.add_argument("--threads", type=int, default=0, help="worker threads (default 0: every core)")
     render.add_argument("--backend", choices=("native", "embree"), default="native",
                         help="ray tracing backend (default native)")
@@ -188,13 +260,20 @@ def main(argv: list[str] | None = None) -> int:
     sub.add_parser("info", help="print the build: version, ISA, backends, dependency versions")
     demo = sub.add_parser("demo", help="rasterize and shade the bundled, textured Spot mesh (an image file)")
     demo.add_argument("-o", "--output", type=Path, default=Path("gfxcore-demo.png"))
-    demo.add_argument("--size", type=_size, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)")
+    demo.add_argument("--size", type=_size, default=(640, 480),
+                      help=f"WIDTHxHEIGHT, each at most {_core.MAX_FRAMEBUFFER_SIZE} (default 640x480)")
     demo.add_argument("--threads", type=int, default=0, help="rasterizer threads (default 0: every core)")
-    args = parser.parse_args(argv)
+    args, unknown = parser.parse_known_args(_glue_negative_sizes(argv))
+    command = {"render": render, "demo": demo}.get(args.command, parser)
+    if unknown:  # with the usage of the subcommand they were given to
+        command.error(f"unrecognized arguments: {' '.join(unknown)}")
     if args.command in ("demo", "render") and args.threads < 0:
-        parser.error("--threads must be >= 0")
+        command.error("--threads must be >= 0")
+    if args.command == "render" and max(args.size) * args.supersample > _core.MAX_FRAMEBUFFER_SIZE:
+        command.error(f"--size {args.size[0]}x{args.size[1]} with --supersample {args.supersample}: the frame of "
+                      f"samples must be at most {_core.MAX_FRAMEBUFFER_SIZE} on a side")
     if args.command == "render" and args.backend == "embree" and not _core.build_info()["embree"]:
-        parser.error("--backend embree: this build of gfxcore has no Embree backend")
+        command.error("--backend embree: this build of gfxcore has no Embree backend")
     return {"info": cmd_info, "demo": cmd_demo, "render": cmd_render}[args.command](args)
 
 
