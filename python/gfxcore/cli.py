@@ -180,7 +180,8 @@ def cmd_render(args: argparse.Namespace) -> int:
     samples = f", {args.supersample}x{args.supersample} samples per pixel" if args.supersample > 1 else ""
     print(f"wrote {args.output} ({width}x{height}{samples}, {args.mode}, {renderer.backend} backend, "
           f"{renderer.threads} threads): {name}")
-    print(f"  scene: {_count(tris, 'triangle')} in {_count(len(scene.instances), 'instance')}, loaded in {_ms(t_load)}, "
+    print(f"  scene: {_count(tris, 'triangle')} in {_count(len(scene.instances), 'instance')}, "
+          f"loaded in {_ms(t_load)}, "
           f"acceleration structure built in {_ms(renderer.build_seconds)} "
           f"({_quantity(tris / max(renderer.build_seconds, 1e-9), 'triangles/s')})")
     line = f"  frame: {_ms(st['seconds'])}"

@@ -156,7 +156,8 @@ def test_output_cut_short_by_a_closed_pipe_ends_quietly():
     read_end, write_end = os.pipe()
     os.close(read_end)  # as `gfxcore info | head -0` leaves it
     try:
-        r = subprocess.run([sys.executable, "-m", "gfxcore", "info"], stdout=write_end, stderr=subprocess.PIPE, text=True)
+        r = subprocess.run([sys.executable, "-m", "gfxcore", "info"], stdout=write_end, stderr=subprocess.PIPE,
+                           text=True)
     finally:
         os.close(write_end)
     assert r.stderr == "" and r.returncode == 141

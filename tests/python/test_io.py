@@ -165,9 +165,9 @@ def test_bad_output_paths_are_refused_before_writing(tmp_path):
             gc.write_image(path, img)
     folder = tmp_path / "dir.png"
     folder.mkdir()
-    with pytest.raises(OSError, match="dir.png': it is a directory"):
+    with pytest.raises(OSError, match="dir.png': it is a folder"):
         gc.check_image_output(folder)
-    with pytest.raises(OSError, match="dir.png': it is a directory"):
+    with pytest.raises(OSError, match="dir.png': it is a folder"):
         gc.write_image(folder, img)
     assert gc.check_image_output(tmp_path / "fine.png") is None
     assert sorted(p.name for p in tmp_path.iterdir()) == ["dir.png"]  # checks write nothing

@@ -147,7 +147,7 @@ std::unique_ptr<OIIO::ImageOutput> writer_for(const std::string& path) {
   const std::filesystem::path file(path);
   const std::filesystem::path folder = file.has_parent_path() ? file.parent_path() : std::filesystem::path(".");
   std::error_code ec;
-  if (std::filesystem::is_directory(file, ec)) fail_write(path, "it is a directory");
+  if (std::filesystem::is_directory(file, ec)) fail_write(path, "it is a folder");
   if (!std::filesystem::exists(folder, ec)) fail_write(path, "the folder '" + folder.string() + "' does not exist");
   if (!std::filesystem::is_directory(folder, ec)) fail_write(path, "'" + folder.string() + "' is not a folder");
   if (::access(folder.c_str(), W_OK | X_OK) != 0)
@@ -189,7 +189,8 @@ std::pair<int, std::string> create_temporary(const std::string& path) {
                          std::to_string(counter++));
     const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
     if (fd >= 0) return {fd, tmp.string()};
-    if (errno != EEXIST || attempt == 100) fail_write(path, std::string("cannot create a temporary file: ") + std::strerror(errno));
+    if (errno != EEXIST || attempt == 100)
+      fail_write(path, std::string("cannot create a temporary file: ") + std::strerror(errno));
   }
 }
 
