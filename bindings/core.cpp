@@ -4,6 +4,7 @@
 
 #include <gfxcore/build_info.h>
 #include <gfxcore/cpu.h>
+#include <gfxcore/threads.h>
 
 #include <string>
 
@@ -12,6 +13,8 @@ namespace nb = nanobind;
 namespace gfxcore::py {
 
 void bind_core(nb::module_& m) {
+  // The largest `threads` that Rasterizer, Scene, Renderer and render accept (0: every core).
+  m.attr("MAX_THREADS") = kMaxThreads;
   m.def("supported_isa", [] { return std::string(isa_name(supported_isa())); },
         "The best instruction set this CPU, OS and build can run: 'avx512', 'avx2' or 'scalar'.");
   m.def("active_isa", [] { return std::string(isa_name(active_isa())); },

@@ -84,10 +84,12 @@ void bind_render(nb::module_& m) {
       .def(
           "__init__",
           [](Renderer* r, const RenderScene& scene, const std::string& backend, int threads) {
-            if (threads < 0) throw std::invalid_argument("Renderer(): threads must be >= 0, got " + std::to_string(threads));
             const Backend b = parse_backend(backend.c_str());
+            // RenderScene's mutators hold the GIL (bindings/render_scene.cpp): copy it under the
+            // GIL, then build without it.
+            RenderScene copy = scene;
             nb::gil_scoped_release release;
-            new (r) Renderer(scene, b, threads);
+            new (r) Renderer(std::move(copy), b, threads);
           },
           nb::arg("scene"), nb::arg("backend") = "native", nb::arg("threads") = 0)
       .def(

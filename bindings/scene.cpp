@@ -186,14 +186,22 @@ void bind_scene(nb::module_& m) {
           "Adds spheres: centers (N, 3) float32, radii (N,) float32 > 0. Returns the geom_id.")
       .def(
           "add_instance",
-          [](Scene& s, std::uint32_t geom, nb::handle t) { return s.add_instance(geom, as_mat4(t, "add_instance", "transform")); },
+          [](Scene& s, std::uint32_t geom, nb::handle t) {
+            const Mat4 m = as_mat4(t, "add_instance", "transform");
+            nb::gil_scoped_release release;  // it may wait for queries on other threads
+            return s.add_instance(geom, m);
+          },
           nb::arg("geom"), nb::arg("transform"),
           nb::sig("def add_instance(self, geom: int, transform: numpy.typing.ArrayLike) -> int"),
           "Places geometry geom by an affine, invertible (4, 4) object-to-world matrix. Once a "
           "geometry has instances, only they are traced. Returns the inst_id.")
       .def(
           "set_transform",
-          [](Scene& s, std::uint32_t inst, nb::handle t) { s.set_transform(inst, as_mat4(t, "set_transform", "transform")); },
+          [](Scene& s, std::uint32_t inst, nb::handle t) {
+            const Mat4 m = as_mat4(t, "set_transform", "transform");
+            nb::gil_scoped_release release;
+            s.set_transform(inst, m);
+          },
           nb::arg("inst"), nb::arg("transform"),
           nb::sig("def set_transform(self, inst: int, transform: numpy.typing.ArrayLike) -> None"),
           "Moves an instance; the next commit() rebuilds only the top level.")
@@ -208,7 +216,8 @@ void bind_scene(nb::module_& m) {
           nb::arg("geom"), nb::arg("vertices"),
           nb::sig("def update_vertices(self, geom: int, vertices: numpy.typing.NDArray[numpy.float32]) -> None"),
           "Replaces a mesh's vertices (same count); the next commit() refits its BVH (O(N)).")
-      .def("rebuild", &Scene::rebuild, nb::arg("geom"), "Requests a full rebuild of geom at the next commit().")
+      .def("rebuild", &Scene::rebuild, nb::arg("geom"), nb::call_guard<nb::gil_scoped_release>(),
+           "Requests a full rebuild of geom at the next commit().")
       .def(
           "commit",
           [](Scene& s) {
@@ -249,7 +258,11 @@ void bind_scene(nb::module_& m) {
       .def(
           "stats",
           [](const Scene& s) {
-            const SceneStats st = s.stats();
+            SceneStats st;
+            {
+              nb::gil_scoped_release release;
+              st = s.stats();
+            }
             nb::dict d;
             d["backend"] = backend_name(st.backend);
             d["threads"] = s.threads();

@@ -13,6 +13,7 @@ import typing as _typing
 
 from ._core import (
     MAX_FRAMEBUFFER_SIZE,
+    MAX_THREADS,
     Camera,
     Frame,
     Hits,
@@ -44,6 +45,7 @@ from ._render import render
 
 __all__ = [
     "MAX_FRAMEBUFFER_SIZE",
+    "MAX_THREADS",
     "Camera",
     "Frame",
     "Hits",

@@ -11,5 +11,6 @@
 #include <gfxcore/scene.h>
 #include <gfxcore/shading.h>
 #include <gfxcore/texture.h>
+#include <gfxcore/threads.h>
 #include <gfxcore/version.h>
 #include <gfxcore/view.h>

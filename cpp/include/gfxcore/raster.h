@@ -27,13 +27,20 @@
 // - Barycentrics and attributes are perspective-correct and refer to the original
 //   triangle, also where it was clipped: (b1, b2) are the weights of its second and third
 //   vertex (b0 = 1 - b1 - b2), as in ray tracing's (u, v).
-// Thread safety: a Rasterizer may be used from one thread at a time (calls from several
-// threads are serialized by an internal lock). Work inside a call runs on the
-// rasterizer's own thread pool; results are identical for any thread count.
+// Thread safety (gfxcore/threads.h): every method may be called from any thread; calls
+// are serialized by an internal lock (a second caller waits; width, height and threads
+// are constant and never wait). The buffer pointers alias the live buffers: what is read
+// through them while another thread draws or clears is that draw's work in progress. Work
+// inside a call runs on the rasterizer's own thread pool (threads: 0 for every core, at
+// most kMaxThreads); results are identical for any thread count. A draw reads the
+// caller's arrays during the call; it copies the indices as it first reads them, so a
+// caller rewriting its arrays meanwhile gets an error or some mix of old and new
+// triangles, never an access outside the arrays.
 #pragma once
 
 #include <gfxcore/export.h>
 #include <gfxcore/math.h>
+#include <gfxcore/threads.h>
 #include <gfxcore/view.h>
 
 #include <cstddef>
@@ -153,7 +160,8 @@ struct ShadeParams {
 // stay valid for its lifetime (the attribute buffer until its channel count changes).
 class GFXCORE_API Rasterizer {
  public:
-  // 1 <= width, height <= kMaxFramebufferSize; threads = 0 uses every core.
+  // 1 <= width, height <= kMaxFramebufferSize; threads = 0 uses every core, otherwise
+  // 1..kMaxThreads (std::invalid_argument).
   Rasterizer(int width, int height, int threads = 0);
   ~Rasterizer();
   Rasterizer(Rasterizer&&) noexcept;

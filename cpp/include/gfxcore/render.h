@@ -208,14 +208,17 @@ GFXCORE_API Camera default_camera(const RenderScene& scene);
 
 class RendererImpl;
 
-// Builds the acceleration structure of a scene once and renders frames of it. The scene is
-// read at construction (it is not referenced afterwards). Thread safety: render() calls
-// are serialized.
+// Builds the acceleration structure of a scene once and renders frames of it. The renderer
+// keeps its own copy of the scene (pass an rvalue to move it in instead), so later changes
+// to the caller's scene do not reach it. Thread safety: render() calls are serialized (a
+// second caller waits); the other accessors are constant.
 class GFXCORE_API Renderer {
  public:
   // Throws std::invalid_argument when the scene is inconsistent (RenderScene::validate)
-  // or draws nothing, and what Scene throws for the backend.
-  explicit Renderer(const RenderScene& scene, Backend backend = Backend::native, int threads = 0);
+  // or draws nothing, for threads outside 0..kMaxThreads, and what Scene throws for the
+  // backend. The copy of `scene` is made by the caller, on its thread, before anything
+  // else: no other thread may mutate the scene during that copy.
+  explicit Renderer(RenderScene scene, Backend backend = Backend::native, int threads = 0);
   ~Renderer();
   Renderer(Renderer&&) noexcept;
   Renderer& operator=(Renderer&&) noexcept;

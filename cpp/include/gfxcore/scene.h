@@ -36,10 +36,16 @@
 //   coherent flag for a chunk of 64 rays whose groups all pass. The packet path returns
 //   bit-identical hits (t, u, v, ids, normal) to the single-ray path, so the rule only
 //   changes speed: order camera rays so that neighbours are consecutive.
-// Thread safety: intersect, occluded and stats are const and may run concurrently
-// from any threads once the scene is committed. add_*, set_transform, update_vertices
-// and commit must not race with anything. Each query runs on the scene's oneTBB arena
-// of `threads` workers (0: all cores); results do not depend on the thread count.
+// Thread safety (gfxcore/threads.h): every method may be called from any thread. The
+// queries (intersect, occluded, stats, committed) run concurrently with each other; the
+// mutations (add_*, set_transform, update_vertices, rebuild, commit) wait until running
+// queries have finished and run alone, and queries arriving meanwhile wait for them (a
+// waiting mutation holds off new queries, so it cannot be starved). A query made between
+// a mutation and its commit (say on another thread) throws std::invalid_argument
+// (uncommitted changes); one thread that mutates and commits while others query should
+// expect that, or order its calls. Each query runs on the scene's oneTBB arena of
+// `threads` workers (0: all cores; at most kMaxThreads); results do not depend on the
+// thread count.
 // Lifetime: the scene copies every input it keeps (vertices, indices, spheres,
 // matrices); caller memory is only read during the call that receives it.
 #pragma once
@@ -47,6 +53,7 @@
 #include <gfxcore/bvh.h>
 #include <gfxcore/export.h>
 #include <gfxcore/math.h>
+#include <gfxcore/threads.h>
 #include <gfxcore/view.h>
 
 #include <array>
@@ -116,9 +123,9 @@ class SceneImpl;
 
 class GFXCORE_API Scene {
  public:
-  // Throws std::invalid_argument for bad options (threads < 0, bad build options, the
-  // Embree backend in a build without Embree) and std::runtime_error when Embree
-  // cannot create a device.
+  // Throws std::invalid_argument for bad options (threads outside 0..kMaxThreads, bad
+  // build options, the Embree backend in a build without Embree) and std::runtime_error
+  // when Embree cannot create a device.
   explicit Scene(const SceneOptions& options = {});
   ~Scene();
   Scene(Scene&&) noexcept;

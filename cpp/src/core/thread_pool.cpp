@@ -5,6 +5,8 @@
 
 #include <cstdlib>
 #include <cstring>
+#include <stdexcept>
+#include <string>
 
 namespace gfxcore::detail {
 namespace {
@@ -63,8 +65,15 @@ class ThreadPool::Pinner : public tbb::task_scheduler_observer {
   std::vector<int> m_cpus;
 };
 
+int check_threads(int threads, const char* who) {
+  if (threads < 0 || threads > kMaxThreads)
+    throw std::invalid_argument(std::string(who) + ": threads must be in 0.." + std::to_string(kMaxThreads) +
+                                " (0: every core), got " + std::to_string(threads));
+  return threads;
+}
+
 ThreadPool::ThreadPool(int threads)
-    : m_threads(threads > 0 ? threads : tbb::this_task_arena::max_concurrency()), m_arena(m_threads) {
+    : m_threads(check_threads(threads, "ThreadPool") > 0 ? threads : tbb::this_task_arena::max_concurrency()), m_arena(m_threads) {
   std::vector<int> cpus = allowed_cpus();
   // Pin only when there is more than one thread and at least as many CPUs as threads.
   if (pinning_enabled() && m_threads > 1 && cpus.size() >= std::size_t(m_threads))

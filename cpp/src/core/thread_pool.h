@@ -7,6 +7,8 @@
 // pinned only while it helps the pool. GFXCORE_PIN_THREADS=0 turns pinning off.
 #pragma once
 
+#include <gfxcore/threads.h>
+
 #include <tbb/task_arena.h>
 #include <tbb/task_scheduler_observer.h>
 
@@ -15,9 +17,13 @@
 
 namespace gfxcore::detail {
 
+// Returns `threads` when it is in 0..kMaxThreads; throws std::invalid_argument naming
+// `who` otherwise (arenas far larger than any machine fail inside oneTBB).
+int check_threads(int threads, const char* who);
+
 class ThreadPool {
  public:
-  // threads = 0: every core.
+  // threads = 0: every core; otherwise 1..kMaxThreads (check_threads).
   explicit ThreadPool(int threads);
   ~ThreadPool();
   ThreadPool(const ThreadPool&) = delete;

@@ -151,6 +151,10 @@ struct Rasterizer::Impl {
   std::vector<LocalTile> local_tiles;  // per pool thread
   std::mutex mutex;
   // Scratch kept between draws.
+  // The draw's index rows, copied from the caller's array by setup as it reads them: the
+  // later stages (the bad-index check, the resolve) read them again, and the caller's
+  // array may change meanwhile (another thread), so every stage sees the values checked.
+  detail::UninitArray<Triangle> indices;
   std::vector<Xydw> verts;
   std::vector<raster::VertexSnap> snaps;
   std::vector<Chunk> chunks;
@@ -168,8 +172,12 @@ struct Rasterizer::Impl {
   // The element-by-element checks, which throw on the first bad value.
   static void validate_vertices(const DrawCall& c, bool object, std::size_t n);
   static void validate_indices(const DrawCall& c, std::size_t n);
+  // Indices too large for setup's int32 lanes to check (indices_checked_in_setup): here,
+  // on the copy setup made.
+  void check_large_indices(const DrawCall& c);
   // Returns whether every position was finite.
   bool vertex_stage(const DrawCall& c);
+  // Also copies the indices into `indices`.
   void setup(const DrawCall& c);
   std::uint64_t tile_pass(const DrawCall& c, std::int32_t draw, const shading::detail::ShadeJob* shading);
   void resolve_tile(const DrawCall& c, const raster::TileJob& job);
@@ -204,8 +212,7 @@ Rasterizer::Rasterizer(int width, int height, int threads) {
   if (width < 1 || height < 1 || width > kMaxFramebufferSize || height > kMaxFramebufferSize)
     throw std::invalid_argument("Rasterizer: width and height must be in 1.." + std::to_string(kMaxFramebufferSize) +
                                 ", got " + std::to_string(width) + "x" + std::to_string(height));
-  if (threads < 0) throw std::invalid_argument("Rasterizer: threads must be >= 0, got " + std::to_string(threads));
-  m_impl = std::make_unique<Impl>(width, height, threads);
+  m_impl = std::make_unique<Impl>(width, height, detail::check_threads(threads, "Rasterizer"));
   clear();
 }
 Rasterizer::~Rasterizer() = default;
@@ -215,8 +222,14 @@ Rasterizer& Rasterizer::operator=(Rasterizer&&) noexcept = default;
 int Rasterizer::width() const { return m_impl->width; }
 int Rasterizer::height() const { return m_impl->height; }
 int Rasterizer::threads() const { return m_impl->threads; }
-int Rasterizer::draw_count() const { return m_impl->draws; }
-std::size_t Rasterizer::attribute_channels() const { return m_impl->attribute_channels; }
+int Rasterizer::draw_count() const {
+  std::lock_guard<std::mutex> lock(m_impl->mutex);
+  return m_impl->draws;
+}
+std::size_t Rasterizer::attribute_channels() const {
+  std::lock_guard<std::mutex> lock(m_impl->mutex);
+  return m_impl->attribute_channels;
+}
 const float* Rasterizer::depth() const { return m_impl->handed_out(m_impl->depth); }
 const std::int32_t* Rasterizer::draw_id() const { return m_impl->handed_out(m_impl->draw_id); }
 const std::int32_t* Rasterizer::triangle_id() const { return m_impl->handed_out(m_impl->triangle_id); }
@@ -228,8 +241,14 @@ std::shared_ptr<const float[]> Rasterizer::attributes() const {
   s.zero_stale_attributes();
   return s.attributes;
 }
-const float* Rasterizer::hdr() const { return m_impl->hdr.empty() ? nullptr : m_impl->hdr.data(); }
-const std::uint8_t* Rasterizer::color() const { return m_impl->color.empty() ? nullptr : m_impl->color.data(); }
+const float* Rasterizer::hdr() const {
+  std::lock_guard<std::mutex> lock(m_impl->mutex);
+  return m_impl->hdr.empty() ? nullptr : m_impl->hdr.data();
+}
+const std::uint8_t* Rasterizer::color() const {
+  std::lock_guard<std::mutex> lock(m_impl->mutex);
+  return m_impl->color.empty() ? nullptr : m_impl->color.data();
+}
 
 namespace {
 // Throws std::invalid_argument (message starting with `who`) unless p's channels lie
@@ -405,29 +424,12 @@ void Rasterizer::Impl::validate(const DrawCall& c) {
   if (!c.triangles.empty() && n == 0) invalid("triangles given but no vertices");
   std::uint32_t bad = 0;
   const auto bit_or = [](std::uint32_t a, std::uint32_t b) { return a | b; };
-  const auto bit_max = [](std::uint32_t a, std::uint32_t b) { return std::max(a, b); };
   // A draw with triangles has its positions checked by the vertex stage, which loads
   // them anyway (draw()); one without is checked here, element by element.
   if (c.triangles.empty()) validate_vertices(c, object, n);
   if (c.mvp)
     for (double m : c.mvp->m)
       if (!std::isfinite(m)) invalid("mvp has a non-finite entry");
-  // Indices are checked by the cull pass, which loads them anyway (draw()), unless the
-  // vertex count is beyond its int32 lanes: then here.
-  if (!c.triangles.empty() && !indices_checked_in_setup(n)) {
-    std::uint32_t largest = 0;
-    if (c.triangles.packed()) {
-      largest = reduce_chunks(
-          arena, c.triangles.size(),
-          [&](std::size_t b, std::size_t e) { return largest_word(c.triangles.data() + b, 3 * (e - b)); }, bit_max);
-    } else {
-      for (std::size_t t = 0; t < c.triangles.size(); ++t) {
-        const Triangle& tri = c.triangles[t];
-        largest = std::max({largest, tri.v[0], tri.v[1], tri.v[2]});
-      }
-    }
-    if (largest >= n) validate_indices(c, n);
-  }
   if (draws > 0 && (c.shade != nullptr) != frame_shaded)
     invalid(c.shade ? "a shaded draw (DrawCall::shade) cannot follow draws without shading since clear()"
                     : "a draw without shading cannot follow shaded draws (DrawCall::shade) since clear()");
@@ -463,6 +465,16 @@ void Rasterizer::Impl::validate(const DrawCall& c) {
           if (!std::isfinite(c.attributes[i * stride + ch]))
             invalid("attribute " + std::to_string(ch) + " of vertex " + std::to_string(i) + " is not finite");
   }
+}
+
+void Rasterizer::Impl::check_large_indices(const DrawCall& c) {
+  const std::size_t n = c.positions.empty() ? c.clip_positions.size() : c.positions.size();
+  if (c.triangles.empty() || indices_checked_in_setup(n)) return;
+  const auto bit_max = [](std::uint32_t a, std::uint32_t b) { return std::max(a, b); };
+  const std::uint32_t largest = reduce_chunks(
+      arena, c.triangles.size(),
+      [&](std::size_t b, std::size_t e) { return largest_word(c.triangles.data() + b, 3 * (e - b)); }, bit_max);
+  if (largest >= n) validate_indices(c, n);
 }
 
 void Rasterizer::Impl::validate_vertices(const DrawCall& c, bool object, std::size_t n) {
@@ -530,9 +542,10 @@ void Rasterizer::Impl::setup(const DrawCall& c) {
   const raster::SetupParams params{width, height, c.cull, active_isa(), indices_checked_in_setup(vertices)
                                                                             ? static_cast<std::int32_t>(vertices)
                                                                             : 0};
-  // Setup bins each piece as it is made; index lists that are not packed are copied in
-  // batches first.
+  // Each chunk copies its index rows a batch at a time (one read of the caller's array;
+  // setup then reads the copy in cache) and bins each piece as it is made.
   constexpr std::size_t kBatch = raster::kSetupBatch;
+  if (indices.size() < m) indices = detail::UninitArray<Triangle>(m);
   tbb::parallel_for(std::size_t(0), count, [&](std::size_t k) {
     Chunk& ch = chunks[k];
     ch.counts = {};
@@ -541,17 +554,13 @@ void Rasterizer::Impl::setup(const DrawCall& c) {
     raster::Bins bins{ch.bins.data(), tiles_x};
     if (!ch.pieces) ch.pieces = std::make_unique<raster::PieceBatch>();
     const std::size_t begin = k * per, end = std::min(m, begin + per);
-    if (c.triangles.packed()) {
-      raster::setup_triangles(verts.data(), snaps.data(), verts.size(), c.triangles.data(), begin, end, params, 0, bins,
-                              *ch.pieces, ch.counts);
-      return;
-    }
-    Triangle local[kBatch];
     for (std::size_t b0 = begin; b0 < end; b0 += kBatch) {
       const std::size_t b1 = std::min(end, b0 + kBatch);
-      for (std::size_t t = b0; t < b1; ++t) local[t - b0] = c.triangles[t];
-      raster::setup_triangles(verts.data(), snaps.data(), verts.size(), local, 0, b1 - b0, params,
-                              static_cast<std::int32_t>(b0), bins, *ch.pieces, ch.counts);
+      if (c.triangles.packed()) std::memcpy(&indices[b0], c.triangles.data() + b0, (b1 - b0) * sizeof(Triangle));
+      else
+        for (std::size_t t = b0; t < b1; ++t) indices[t] = c.triangles[t];
+      raster::setup_triangles(verts.data(), snaps.data(), verts.size(), indices.data(), b0, b1, params, 0, bins,
+                              *ch.pieces, ch.counts);
     }
   });
   for (std::size_t k = count; k < chunks.size(); ++k) {
@@ -790,11 +799,15 @@ DrawStats Rasterizer::draw(const DrawCall& call) {
     const bool object = !call.positions.empty();
     s.validate_vertices(call, object, object ? call.positions.size() : call.clip_positions.size());
   }
-  // So are the indices, by setup (its bins are scratch until the tile pass).
+  // So are the indices, by setup (its bins are scratch until the tile pass), which copies
+  // them: from here on the draw reads the copy.
+  DrawCall copied = call;
   if (!call.triangles.empty()) {
     s.arena.execute([&] { s.setup(call); });
+    copied.triangles = {s.indices.data(), call.triangles.size()};
     for (const Chunk& ch : s.chunks)
-      if (ch.counts.bad_index) s.validate_indices(call, s.verts.size());  // (verts: one per vertex)
+      if (ch.counts.bad_index) s.validate_indices(copied, s.verts.size());  // (verts: one per vertex)
+    s.check_large_indices(copied);
   }
   // A shaded draw's textures are checked (ShadeTextures throws) before anything changes.
   std::optional<shading::detail::ShadeTextures> textures;
@@ -834,7 +847,7 @@ DrawStats Rasterizer::draw(const DrawCall& call) {
       });
     return stats;
   }
-  s.arena.execute([&] { stats.fragments = s.tile_pass(call, draw, shading ? &*shading : nullptr); });
+  s.arena.execute([&] { stats.fragments = s.tile_pass(copied, draw, shading ? &*shading : nullptr); });
   for (const Chunk& ch : s.chunks) {
     stats.triangles_culled += ch.counts.culled;
     stats.triangles_clipped += ch.counts.clipped;

@@ -181,8 +181,8 @@ struct Surface {
 // ---------------------------------------------------------------------------------------
 class RendererImpl {
  public:
-  RendererImpl(const RenderScene& s, Backend backend, int threads)
-      : scene(s), accel(make_options(backend, threads)), pool(threads) {
+  RendererImpl(RenderScene s, Backend backend, int threads)
+      : scene(std::move(s)), accel(make_options(backend, threads)), pool(threads) {
     scene.validate();
     const double t0 = now();
     std::vector<std::int32_t> geom(scene.meshes.size(), -1);
@@ -1007,8 +1007,8 @@ Camera default_camera(const RenderScene& scene) {
   return c;
 }
 
-Renderer::Renderer(const RenderScene& scene, Backend backend, int threads)
-    : m_impl(std::make_unique<RendererImpl>(scene, backend, threads)) {}
+Renderer::Renderer(RenderScene scene, Backend backend, int threads)
+    : m_impl(std::make_unique<RendererImpl>(std::move(scene), backend, detail::check_threads(threads, "Renderer"))) {}
 Renderer::~Renderer() = default;
 Renderer::Renderer(Renderer&&) noexcept = default;
 Renderer& Renderer::operator=(Renderer&&) noexcept = default;

@@ -5,20 +5,23 @@
 
 #include "build_config.h"
 #include "bvh/aabb_ops.h"
+#include "core/shared_exclusive.h"
+#include "core/thread_pool.h"
 #include "scene/scene_data.h"
 #include "scene/trace.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include "core/thread_pool.h"
-
 #include <tbb/task_arena.h>
 
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <mutex>
+#include <shared_mutex>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace gfxcore {
 
@@ -39,12 +42,18 @@ std::string num(double v) {
   return buf;
 }
 
-void check_finite_points(StridedView<const Point3f> p, const char* fn, const char* what) {
-  for (std::size_t i = 0; i < p.size(); ++i)
-    if (!std::isfinite(p[i].x) || !std::isfinite(p[i].y) || !std::isfinite(p[i].z))
+// The caller's points, read once, as 3 floats each plus `pad` zeros; validated on the
+// copy, so a caller rewriting them meanwhile cannot slip a value past the check.
+std::vector<float> copy_finite_points(StridedView<const Point3f> p, std::size_t pad, const char* fn, const char* what) {
+  std::vector<float> out(3 * p.size() + pad, 0.0f);
+  for (std::size_t i = 0; i < p.size(); ++i) std::memcpy(&out[3 * i], &p[i], 3 * sizeof(float));
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const float* q = &out[3 * i];
+    if (!std::isfinite(q[0]) || !std::isfinite(q[1]) || !std::isfinite(q[2]))
       throw std::invalid_argument(std::string(fn) + ": " + what + " must be finite; " + what + "[" +
-                                  std::to_string(i) + "] is (" + num(p[i].x) + ", " + num(p[i].y) + ", " +
-                                  num(p[i].z) + ")");
+                                  std::to_string(i) + "] is (" + num(q[0]) + ", " + num(q[1]) + ", " + num(q[2]) + ")");
+  }
+  return out;
 }
 
 Mat4 inverse_affine(const Mat4& m, const char* fn) {
@@ -192,7 +201,7 @@ bool coherent_groups(const Ray* rays, std::size_t n) {
 class SceneImpl {
  public:
   explicit SceneImpl(const SceneOptions& o)
-      : options(o), arena(o.threads) {
+      : options(o), arena(detail::check_threads(o.threads, "Scene")) {
     backend = o.backend == Backend::embree ? detail::make_embree_backend(o) : detail::make_native_backend(o);
   }
 
@@ -285,6 +294,8 @@ class SceneImpl {
   }
 
   SceneOptions options;
+  // Queries hold it shared, everything that changes the scene exclusive (gfxcore/scene.h).
+  mutable detail::SharedExclusive lock;
   mutable detail::ThreadPool arena;  // pinned workers (core/thread_pool.h)
   detail::SceneData data;
   std::unique_ptr<detail::SceneBackend> backend;
@@ -293,8 +304,6 @@ class SceneImpl {
 };
 
 Scene::Scene(const SceneOptions& options) {
-  if (options.threads < 0)
-    throw std::invalid_argument("Scene: threads must be >= 0 (0: all cores), got " + std::to_string(options.threads));
   m_impl = std::make_unique<SceneImpl>(options);
 }
 Scene::~Scene() = default;
@@ -309,13 +318,11 @@ std::uint32_t Scene::add_mesh(StridedView<const Point3f> vertices,
                                 std::to_string(triangles.size()) + " triangles");
   if (triangles.size() > 0x7fffffffu || vertices.size() > 0xffffffffu)
     throw std::invalid_argument("add_mesh: too many triangles or vertices");
-  check_finite_points(vertices, "add_mesh", "vertices");
   auto g = std::make_unique<GeometryData>();
   g->kind = GeomKind::mesh;
   g->vertex_count = vertices.size();
   g->prim_count = triangles.size();
-  g->vertices.resize(3 * vertices.size() + 1, 0.0f);
-  for (std::size_t i = 0; i < vertices.size(); ++i) std::memcpy(&g->vertices[3 * i], &vertices[i], 3 * sizeof(float));
+  g->vertices = copy_finite_points(vertices, 1, "add_mesh", "vertices");
   g->indices.resize(3 * triangles.size());
   for (std::size_t i = 0; i < triangles.size(); ++i)
     for (int k = 0; k < 3; ++k) {
@@ -326,6 +333,7 @@ std::uint32_t Scene::add_mesh(StridedView<const Point3f> vertices,
                                 " vertices");
       g->indices[3 * i + k] = idx;
     }
+  std::unique_lock<detail::SharedExclusive> lock(m_impl->lock);
   m_impl->data.geoms.push_back(std::move(g));
   m_impl->data.top_dirty = true;
   m_impl->dirty = true;
@@ -337,7 +345,7 @@ std::uint32_t Scene::add_spheres(StridedView<const Point3f> centers, StridedView
     throw std::invalid_argument("add_spheres: need at least one sphere and as many radii as centers, got " +
                                 std::to_string(centers.size()) + " centers and " + std::to_string(radii.size()) +
                                 " radii");
-  check_finite_points(centers, "add_spheres", "centers");
+  const std::vector<float> c = copy_finite_points(centers, 0, "add_spheres", "centers");
   auto g = std::make_unique<GeometryData>();
   g->kind = GeomKind::spheres;
   g->prim_count = centers.size();
@@ -347,9 +355,10 @@ std::uint32_t Scene::add_spheres(StridedView<const Point3f> centers, StridedView
     if (!(r > 0) || !std::isfinite(r))
       throw std::invalid_argument("add_spheres: radii must be finite and > 0; radii[" + std::to_string(i) +
                                   "] is " + num(r));
-    const float s[4] = {centers[i].x, centers[i].y, centers[i].z, r};
+    const float s[4] = {c[3 * i], c[3 * i + 1], c[3 * i + 2], r};
     std::memcpy(&g->spheres[4 * i], s, sizeof s);
   }
+  std::unique_lock<detail::SharedExclusive> lock(m_impl->lock);
   m_impl->data.geoms.push_back(std::move(g));
   m_impl->data.top_dirty = true;
   m_impl->dirty = true;
@@ -357,6 +366,7 @@ std::uint32_t Scene::add_spheres(StridedView<const Point3f> centers, StridedView
 }
 
 std::uint32_t Scene::add_instance(std::uint32_t geom_id, const Mat4& object_to_world) {
+  std::unique_lock<detail::SharedExclusive> lock(m_impl->lock);
   GeometryData& g = m_impl->geometry(geom_id, "add_instance");
   const Mat4 inv = inverse_affine(object_to_world, "add_instance");
   const auto id = static_cast<std::uint32_t>(m_impl->data.insts.size());
@@ -368,6 +378,7 @@ std::uint32_t Scene::add_instance(std::uint32_t geom_id, const Mat4& object_to_w
 }
 
 void Scene::set_transform(std::uint32_t inst_id, const Mat4& object_to_world) {
+  std::unique_lock<detail::SharedExclusive> lock(m_impl->lock);
   auto& insts = m_impl->data.insts;
   if (inst_id >= insts.size())
     throw std::out_of_range("set_transform: inst_id " + std::to_string(inst_id) + " out of range (the scene has " +
@@ -379,20 +390,23 @@ void Scene::set_transform(std::uint32_t inst_id, const Mat4& object_to_world) {
 }
 
 void Scene::update_vertices(std::uint32_t geom_id, StridedView<const Point3f> vertices) {
+  const std::vector<float> v = copy_finite_points(vertices, 0, "update_vertices", "vertices");
+  std::unique_lock<detail::SharedExclusive> lock(m_impl->lock);
   GeometryData& g = m_impl->geometry(geom_id, "update_vertices");
   if (g.kind != GeomKind::mesh)
     throw std::invalid_argument("update_vertices: geometry " + std::to_string(geom_id) + " is not a mesh");
   if (vertices.size() != g.vertex_count)
     throw std::invalid_argument("update_vertices: mesh " + std::to_string(geom_id) + " has " +
                                 std::to_string(g.vertex_count) + " vertices, got " + std::to_string(vertices.size()));
-  check_finite_points(vertices, "update_vertices", "vertices");
-  for (std::size_t i = 0; i < vertices.size(); ++i) std::memcpy(&g.vertices[3 * i], &vertices[i], 3 * sizeof(float));
+  // In place: the Embree backend shares this buffer.
+  std::memcpy(g.vertices.data(), v.data(), v.size() * sizeof(float));
   if (g.change == detail::Change::none) g.change = detail::Change::refit;
   m_impl->data.top_dirty = true;  // the instance bounds move with the mesh
   m_impl->dirty = true;
 }
 
 void Scene::rebuild(std::uint32_t geom_id) {
+  std::unique_lock<detail::SharedExclusive> lock(m_impl->lock);
   m_impl->geometry(geom_id, "rebuild").change = detail::Change::rebuild;
   m_impl->data.top_dirty = true;
   m_impl->dirty = true;
@@ -400,6 +414,7 @@ void Scene::rebuild(std::uint32_t geom_id) {
 
 void Scene::commit() {
   SceneImpl& s = *m_impl;
+  std::unique_lock<detail::SharedExclusive> lock(s.lock);
   if (s.data.geoms.empty()) throw std::invalid_argument("commit: the scene has no geometry");
   if (!s.dirty) return;
   if (s.data.top_dirty) s.rebuild_traced();
@@ -412,6 +427,7 @@ void Scene::commit() {
 
 void Scene::intersect(const RayBatch& rays, Hits& hits) const {
   const SceneImpl& s = *m_impl;
+  std::shared_lock<detail::SharedExclusive> lock(s.lock);
   s.check_query(rays, rays.size(), "intersect");
   const std::size_t n = rays.size();
   hits.resize(n);
@@ -446,6 +462,7 @@ void Scene::intersect(const RayBatch& rays, Hits& hits) const {
 
 void Scene::occluded(const RayBatch& rays, StridedView<bool> out) const {
   const SceneImpl& s = *m_impl;
+  std::shared_lock<detail::SharedExclusive> lock(s.lock);
   s.check_query(rays, out.size(), "occluded");
   auto body = [&](const tbb::blocked_range<std::size_t>& range) {
     detail::Ray ray[kChunk], live[kChunk];
@@ -468,6 +485,7 @@ void Scene::occluded(const RayBatch& rays, StridedView<bool> out) const {
 
 SceneStats Scene::stats() const {
   const SceneImpl& s = *m_impl;
+  std::shared_lock<detail::SharedExclusive> lock(s.lock);
   SceneStats st;
   st.backend = s.options.backend;
   st.geometry_count = s.data.geoms.size();
@@ -479,6 +497,9 @@ SceneStats Scene::stats() const {
 
 Backend Scene::backend() const { return m_impl->options.backend; }
 int Scene::threads() const { return m_impl->arena.threads(); }
-bool Scene::committed() const { return m_impl->committed && !m_impl->dirty; }
+bool Scene::committed() const {
+  std::shared_lock<detail::SharedExclusive> lock(m_impl->lock);
+  return m_impl->committed && !m_impl->dirty;
+}
 
 }  // namespace gfxcore
