@@ -27,7 +27,7 @@ function(gfxcore_add_python_module name)
 endfunction()
 
 gfxcore_add_python_module(_core LINK gfxcore SOURCES
-  module.cpp arrays.cpp core.cpp math.cpp raster.cpp render.cpp render_scene.cpp scene.cpp shading.cpp texture.cpp testing.cpp)
+  module.cpp arrays.cpp core.cpp interrupt.cpp math.cpp raster.cpp render.cpp render_scene.cpp scene.cpp shading.cpp texture.cpp testing.cpp)
 
 # gfxcore._files: image files (OpenImageIO) and glTF (tinygltf), a module of its own so that
 # `import gfxcore` does not load OpenImageIO; gfxcore.read_image, write_image and load_gltf

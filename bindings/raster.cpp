@@ -1,5 +1,6 @@
 // gfxcore.Rasterizer (gfxcore/raster.h).
 #include "arrays.h"
+#include "interrupt.h"
 
 #include <nanobind/stl/string.h>
 
@@ -86,11 +87,10 @@ nb::dict draw_py(Rasterizer& r, nb::handle positions, nb::handle indices, nb::ha
   call.cull = parse_cull(cull);
   call.depth_test = parse_depth_test(depth_test);
   call.shade = shading_params(shade);
-  DrawStats st;
-  {
-    nb::gil_scoped_release release;
-    st = r.draw(call);
-  }
+  const DrawStats st = interruptible([&](const CancelToken* cancel) {
+    call.cancel = cancel;
+    return r.draw(call);
+  });
   nb::dict d;
   d["triangles"] = st.triangles_in;
   d["culled"] = st.triangles_culled;
@@ -293,41 +293,44 @@ void bind_raster(nb::module_& m) {
       .def_prop_ro(
           "hdr",
           [](const Rasterizer& r) -> std::optional<nb::ndarray<nb::numpy, const float>> {
-            if (!r.hdr()) return std::nullopt;
-            return view(r.hdr(), r.height(), r.width(), 3);
+            const float* hdr = without_gil([&] { return r.hdr(); });
+            if (!hdr) return std::nullopt;
+            return view(hdr, r.height(), r.width(), 3);
           },
           nb::rv_policy::reference_internal, "(H, W, 3) float32 linear color of the last shade() or shaded draw, or None.")
       .def_prop_ro(
           "color",
           [](const Rasterizer& r) -> std::optional<nb::ndarray<nb::numpy, const std::uint8_t>> {
-            if (!r.color()) return std::nullopt;
-            return view(r.color(), r.height(), r.width(), 4);
+            const std::uint8_t* color = without_gil([&] { return r.color(); });
+            if (!color) return std::nullopt;
+            return view(color, r.height(), r.width(), 4);
           },
           nb::rv_policy::reference_internal, "(H, W, 4) uint8 encoded color of the last shade() or shaded draw, or None.")
       .def_prop_ro("width", &Rasterizer::width)
       .def_prop_ro("height", &Rasterizer::height)
       .def_prop_ro("threads", &Rasterizer::threads)
-      .def_prop_ro("draw_count", &Rasterizer::draw_count, "Draws since the last clear.")
+      .def_prop_ro("draw_count", [](const Rasterizer& r) { return without_gil([&] { return r.draw_count(); }); },
+                   "Draws since the last clear.")
       .def_prop_ro(
-          "depth", [](const Rasterizer& r) { return buffer_view(r, r.depth()); },
+          "depth", [](const Rasterizer& r) { return buffer_view(r, without_gil([&] { return r.depth(); })); },
           nb::rv_policy::reference, "(H, W) float32 stored depth; a read-only view.")
       .def_prop_ro(
-          "triangle_id", [](const Rasterizer& r) { return buffer_view(r, r.triangle_id()); },
+          "triangle_id", [](const Rasterizer& r) { return buffer_view(r, without_gil([&] { return r.triangle_id(); })); },
           nb::rv_policy::reference, "(H, W) int32 index of the visible triangle in its draw, -1 where none.")
       .def_prop_ro(
-          "draw_id", [](const Rasterizer& r) { return buffer_view(r, r.draw_id()); },
+          "draw_id", [](const Rasterizer& r) { return buffer_view(r, without_gil([&] { return r.draw_id(); })); },
           nb::rv_policy::reference, "(H, W) int32 index of the visible draw since clear, -1 where none.")
       .def_prop_ro(
-          "barycentrics", [](const Rasterizer& r) { return buffer_view(r, r.barycentrics(), 2); },
+          "barycentrics", [](const Rasterizer& r) { return buffer_view(r, without_gil([&] { return r.barycentrics(); }), 2); },
           nb::rv_policy::reference,
           "(H, W, 2) float32 perspective-correct weights of the visible triangle's second and third vertex.")
       .def_prop_ro(
           "attributes",
           [](const Rasterizer& r) {
             // The buffer is shared: this view keeps it alive even after a clear() replaces it.
-            auto keep = new std::shared_ptr<const float[]>(r.attributes());
+            std::size_t c = 0;
+            auto keep = new std::shared_ptr<const float[]>(without_gil([&] { return r.attributes(&c); }));
             nb::capsule owner(keep, [](void* p) noexcept { delete static_cast<std::shared_ptr<const float[]>*>(p); });
-            const std::size_t c = r.attribute_channels();
             static const float kEmpty = 0.0f;
             const float* data = c ? keep->get() : &kEmpty;
             return nb::ndarray<nb::numpy, const float>(data, {std::size_t(r.height()), std::size_t(r.width()), c}, owner);

@@ -1,5 +1,6 @@
 // gfxcore.Renderer and gfxcore.Frame (gfxcore/render.h).
 #include "arrays.h"
+#include "interrupt.h"
 
 #include <nanobind/stl/function.h>
 #include <nanobind/stl/string.h>
@@ -126,8 +127,10 @@ void bind_render(nb::module_& m) {
                 progress(fraction);
               };
             }
-            nb::gil_scoped_release release;
-            return r.render(camera, o);
+            return interruptible([&](const CancelToken* cancel) {
+              o.cancel = cancel;
+              return r.render(camera, o);
+            });
           },
           nb::arg("camera"), nb::kw_only(), nb::arg("width") = 1280, nb::arg("height") = 720,
           nb::arg("mode") = "hybrid", nb::arg("max_depth") = 6, nb::arg("shadows") = true, nb::arg("anisotropy") = 8,
@@ -142,7 +145,7 @@ void bind_render(nb::module_& m) {
                   "tone_map: str = 'reinhard', transfer: str = 'srgb', "
                   "progress: collections.abc.Callable[[float], None] | None = None) -> Frame"),
           "Renders one frame (the GIL is released). supersample s: s x s samples per pixel, averaged. "
-          "progress(fraction) is called between bands of rows.")
+          "progress(fraction) is called between bands of rows. Ctrl-C interrupts it (KeyboardInterrupt).")
       .def_prop_ro("build_seconds", &Renderer::build_seconds)
       .def_prop_ro("triangle_count", &Renderer::triangle_count)
       .def_prop_ro("backend", [](const Renderer& r) { return std::string(backend_name(r.backend())); })

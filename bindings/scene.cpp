@@ -1,5 +1,6 @@
 // Ray tracing scenes and the single-ray triangle test (gfxcore/scene.h, gfxcore/bvh.h).
 #include "arrays.h"
+#include "interrupt.h"
 
 #include <gfxcore/bvh.h>
 #include <gfxcore/scene.h>
@@ -230,26 +231,21 @@ void bind_scene(nb::module_& m) {
           [](const Scene& s, nb::handle origins, nb::handle directions, nb::handle tnear, nb::handle tfar) {
             const RayArgs r = ray_args(origins, directions, tnear, tfar, "intersect");
             Hits hits;
-            {
-              nb::gil_scoped_release release;
-              s.intersect(r.batch(), hits);
-            }
+            interruptible([&](const CancelToken* cancel) { s.intersect(r.batch(), hits, cancel); });
             return hits;
           },
           nb::arg("origins"), nb::arg("directions"), nb::arg("tnear") = 0.0f, nb::arg("tfar") = kInf,
           nb::sig("def intersect(self, origins: numpy.typing.NDArray[numpy.float32], directions: numpy.typing.NDArray[numpy.float32], tnear: float | numpy.typing.NDArray[numpy.float32] = 0.0, tfar: float | numpy.typing.NDArray[numpy.float32] = math.inf) -> Hits"),
           "Closest hit of each ray o + t d, t in [tnear, tfar]: origins and directions (N, 3) "
           "float32, tnear / tfar numbers or (N,) float32 arrays (all read in place). Rays with "
-          "NaN, a zero direction or tnear > tfar miss. Releases the GIL; multithreaded.")
+          "NaN, a zero direction or tnear > tfar miss. Releases the GIL; multithreaded; Ctrl-C "
+          "interrupts it (KeyboardInterrupt).")
       .def(
           "occluded",
           [](const Scene& s, nb::handle origins, nb::handle directions, nb::handle tnear, nb::handle tfar) {
             const RayArgs r = ray_args(origins, directions, tnear, tfar, "occluded");
             auto out = new_array<bool, 1>({r.n});
-            {
-              nb::gil_scoped_release release;
-              s.occluded(r.batch(), StridedView<bool>(out.data(), r.n));
-            }
+            interruptible([&](const CancelToken* cancel) { s.occluded(r.batch(), StridedView<bool>(out.data(), r.n), cancel); });
             return out;
           },
           nb::arg("origins"), nb::arg("directions"), nb::arg("tnear") = 0.0f, nb::arg("tfar") = kInf,

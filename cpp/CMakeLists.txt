@@ -4,6 +4,7 @@ add_library(gfxcore SHARED
   src/core/cpu.cpp
   src/core/build_info.cpp
   src/core/thread_pool.cpp
+  src/core/threads.cpp
   src/math/transform.cpp
   src/math/project.cpp
   src/raster/clip.cpp

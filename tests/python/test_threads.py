@@ -209,3 +209,116 @@ assert abs(h.t[0] - 1) < 1e-6
 del s
 print("ok")
 """)
+
+
+# Ctrl-C during a long call: SIGINT from a timer thread 0.3 s in. The call must raise
+# KeyboardInterrupt soon after (not when its work is done, seconds later), and the object
+# must give the reference result in the next call.
+INTERRUPT = """
+import os, signal, threading, time
+import numpy as np
+import gfxcore as gc
+rng = np.random.default_rng(5)
+
+def interrupted(call, after=0.3):
+    timer = threading.Timer(after, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    t0 = time.perf_counter()
+    try:
+        call()
+    except KeyboardInterrupt:
+        return time.perf_counter() - t0
+    finally:
+        timer.join()
+    raise AssertionError("the call was not interrupted")
+
+def scaled(run, n0, target=3.0, cap=None):
+    # The size n for which run(n) takes about `target` seconds, and that estimate.
+    t0 = time.perf_counter()
+    run(n0)
+    per = (time.perf_counter() - t0) / n0
+    n = int(target / per)
+    if cap is not None:
+        n = min(n, cap)
+    return n, n * per
+
+# Many large overlapping triangles: every ray and every tile has a lot of work.
+T = 3000
+clutter = rng.uniform(-1, 1, (3 * T, 3)).astype(np.float32)
+clutter_tris = np.arange(3 * T, dtype=np.int32).reshape(-1, 3)
+"""
+
+
+@pytest.mark.parametrize("query", ["intersect", "occluded"])
+def test_ctrl_c_interrupts_a_long_scene_query(query):
+    run_attack(INTERRUPT + f"""
+s = gc.Scene(threads=2)
+s.add_mesh(clutter, clutter_tris)
+s.commit()
+def rays(n):
+    o = np.tile(np.array([[0, 0, 3]], np.float32), (n, 1))
+    d = np.concatenate([rng.uniform(-0.3, 0.3, (n, 2)), -np.ones((n, 1))], 1).astype(np.float32)
+    return o, d
+o_ref, d_ref = rays(1000)
+ref = s.{query}(o_ref, d_ref)
+n, full = scaled(lambda k: s.{query}(*rays(k)), 2000, cap=20_000_000)
+o, d = rays(n)
+took = interrupted(lambda: s.{query}(o, d))
+assert full > 2.0 and took < 0.3 + 0.5, (full, took)
+again = s.{query}(o_ref, d_ref)
+if "{query}" == "intersect":
+    assert np.array_equal(again.t, ref.t) and np.array_equal(again.prim_id, ref.prim_id)
+else:
+    assert np.array_equal(again, ref)
+print(full, took)
+print("ok")
+""")
+
+
+def test_ctrl_c_interrupts_a_long_draw():
+    run_attack(INTERRUPT + """
+r = gc.Rasterizer(1024, 1024, threads=2)
+clip = np.concatenate([clutter, np.ones((len(clutter), 1), np.float32)], 1)
+clip[:, :2] *= 1.5
+attrs = rng.uniform(0, 1, (len(clip), 3)).astype(np.float32)
+def draw(k):
+    r.clear()
+    tris = np.tile(clutter_tris, (max(1, k // T), 1))[:k] if k > T else clutter_tris[:k]
+    r.draw(clip, np.ascontiguousarray(tris), attributes=attrs, cull="none", depth_test="off")
+draw(T)
+ref = (r.triangle_id.copy(), r.attributes.copy())
+n, full = scaled(draw, T, cap=T * 400)
+tris = np.ascontiguousarray(np.tile(clutter_tris, (n // T, 1)))
+def big():
+    r.clear()
+    r.draw(clip, tris, attributes=attrs, cull="none", depth_test="off")
+took = interrupted(big)
+assert full > 2.0 and took < 0.3 + 0.5, (full, took)
+draw(T)
+assert np.array_equal(r.triangle_id, ref[0]) and np.array_equal(r.attributes, ref[1])
+print(full, took)
+print("ok")
+""")
+
+
+@pytest.mark.parametrize("mode", ["raytrace", "hybrid"])
+def test_ctrl_c_interrupts_a_render_without_progress_callback(mode):
+    run_attack(INTERRUPT + f"""
+scene = gc.RenderScene()
+m = scene.add_mesh(clutter, clutter_tris)
+scene.add_instance(m, gc.translate(0, 0, -3))
+scene.add_light("directional", direction=(0, -1, -1), intensity=2.0)
+camera = gc.Camera.look_at(eye=(0, 0, 0), target=(0, 0, -3), yfov=60)
+renderer = gc.Renderer(scene, threads=2)
+ref = renderer.render(camera, width=32, height=32, mode="{mode}").color.copy()
+t0 = time.perf_counter()
+renderer.render(camera, width=256, height=256, mode="{mode}")
+t256 = time.perf_counter() - t0
+side = int(min(4096, 256 * (3.0 / t256) ** 0.5))
+full = t256 * (side / 256) ** 2
+took = interrupted(lambda: renderer.render(camera, width=side, height=side, mode="{mode}"))
+assert full > 2.0 and took < 0.3 + 0.5, (side, full, took)
+assert np.array_equal(renderer.render(camera, width=32, height=32, mode="{mode}").color, ref)
+print(side, full, took)
+print("ok")
+""")

@@ -101,6 +101,11 @@ struct DrawCall {
   // except for textured pixels whose quad neighbour a later draw covered (the texture
   // derivatives see the neighbour as it was when the pixel was shaded).
   const ShadeParams* shade = nullptr;
+  // Optional: checked between batches of setup and before each tile. Cancelled before the
+  // tile pass, the draw changes nothing; during it, the tiles already drawn keep this
+  // draw's pixels (and draw_count counts it), the others do not: clear() before relying
+  // on the buffers.
+  const CancelToken* cancel = nullptr;
 };
 
 // What a draw did, for statistics and benchmarks.
@@ -182,7 +187,7 @@ class GFXCORE_API Rasterizer {
   // draws since clear, shade parameters that do not fit the draw's attributes, a shaded
   // and an unshaded draw since clear, a shaded draw whose background, exposure, tone map
   // or transfer differ from the first shaded draw's since clear) or std::out_of_range (an
-  // index >= the vertex count); nothing is drawn then.
+  // index >= the vertex count); nothing is drawn then. Throws Cancelled (DrawCall::cancel).
   DrawStats draw(const DrawCall& call);
 
   int width() const;
@@ -196,7 +201,9 @@ class GFXCORE_API Rasterizer {
   const std::int32_t* triangle_id() const;  // (H, W), -1 where nothing was drawn
   const float* barycentrics() const;    // (H, W, 2)
   // (H, W, attribute_channels()); shared so that a view can keep an old buffer alive.
-  std::shared_ptr<const float[]> attributes() const;
+  // `channels`, when given, receives attribute_channels() as of the same moment (another
+  // thread's draw or clear may change it between two calls).
+  std::shared_ptr<const float[]> attributes(std::size_t* channels = nullptr) const;
   // While a copy of this token lives, clear() writes the buffers at once (see clear()).
   std::shared_ptr<const void> view_token() const;
 

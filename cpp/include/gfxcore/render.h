@@ -16,7 +16,9 @@
 //   irradiance falls off as 1 / d^2; a directional light's is in lux. Colors are linear.
 // - Cameras: camera_to_world places the camera; perspective (vertical field of view) or
 //   orthographic (half extents xmag, ymag). aspect 0 means "the image's aspect ratio".
-// Thread safety: a RenderScene is not synchronized; render() only reads it.
+// Thread safety (gfxcore/threads.h): a RenderScene is plain data, not synchronized: it must
+// not be mutated while another thread reads it (copies it into a Renderer, say). In Python
+// its mutators hold the GIL, and gfxcore.Renderer copies it under the GIL.
 #pragma once
 
 #include <gfxcore/export.h>
@@ -180,6 +182,9 @@ struct RenderOptions {
   Transfer transfer = Transfer::srgb;
   // Called on the calling thread with the fraction done (0..1), between bands of rows.
   std::function<void(double)> progress;
+  // Optional: checked by the draws, the ray queries and the shading between chunks of
+  // work; render() then throws Cancelled (the renderer stays usable).
+  const CancelToken* cancel = nullptr;
 };
 
 struct RenderStats {

@@ -156,10 +156,13 @@ class GFXCORE_API Scene {
   void commit();
 
   // Closest hit per ray into `hits` (resized to rays.size()). Throws
-  // std::invalid_argument when the scene has uncommitted changes or view sizes differ.
-  void intersect(const RayBatch& rays, Hits& hits) const;
-  // Any hit in [tnear, tfar] per ray (early exit); out.size() == rays.size().
-  void occluded(const RayBatch& rays, StridedView<bool> out) const;
+  // std::invalid_argument when the scene has uncommitted changes or view sizes differ, and
+  // Cancelled when `cancel` is cancelled (checked every 64 rays; `hits` is then partly
+  // written).
+  void intersect(const RayBatch& rays, Hits& hits, const CancelToken* cancel = nullptr) const;
+  // Any hit in [tnear, tfar] per ray (early exit); out.size() == rays.size(). Cancelled
+  // as intersect.
+  void occluded(const RayBatch& rays, StridedView<bool> out, const CancelToken* cancel = nullptr) const;
 
   SceneStats stats() const;
   Backend backend() const;

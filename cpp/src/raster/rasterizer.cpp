@@ -235,10 +235,11 @@ const std::int32_t* Rasterizer::draw_id() const { return m_impl->handed_out(m_im
 const std::int32_t* Rasterizer::triangle_id() const { return m_impl->handed_out(m_impl->triangle_id); }
 const float* Rasterizer::barycentrics() const { return m_impl->handed_out(m_impl->barycentrics); }
 std::shared_ptr<const void> Rasterizer::view_token() const { return m_impl->views; }
-std::shared_ptr<const float[]> Rasterizer::attributes() const {
+std::shared_ptr<const float[]> Rasterizer::attributes(std::size_t* channels) const {
   Impl& s = *m_impl;
   std::lock_guard<std::mutex> lock(s.mutex);
   s.zero_stale_attributes();
+  if (channels) *channels = s.attribute_channels;
   return s.attributes;
 }
 const float* Rasterizer::hdr() const {
@@ -555,6 +556,7 @@ void Rasterizer::Impl::setup(const DrawCall& c) {
     if (!ch.pieces) ch.pieces = std::make_unique<raster::PieceBatch>();
     const std::size_t begin = k * per, end = std::min(m, begin + per);
     for (std::size_t b0 = begin; b0 < end; b0 += kBatch) {
+      check_cancel(c.cancel, "draw");
       const std::size_t b1 = std::min(end, b0 + kBatch);
       if (c.triangles.packed()) std::memcpy(&indices[b0], c.triangles.data() + b0, (b1 - b0) * sizeof(Triangle));
       else
@@ -697,6 +699,7 @@ std::uint64_t Rasterizer::Impl::tile_pass(const DrawCall& c, std::int32_t draw,
   const raster::VisibilityView frame{depth.data(), triangle_id.data(), draw_id.data(), barycentrics.data(),
                                      std::size_t(width), 0, 0};
   tbb::parallel_for(0, tiles_x * tiles_y, [&](int tile) {
+    check_cancel(c.cancel, "draw");  // a tile is drawn whole or not at all
     std::size_t pieces = 0;
     for (const Chunk& ch : chunks)
       if (!ch.bins.empty()) pieces += ch.bins[std::size_t(tile)].size();
@@ -831,6 +834,7 @@ DrawStats Rasterizer::draw(const DrawCall& call) {
     if (!call.triangles.empty())
       for (LocalTile& t : s.local_tiles) t.attribute_rows(call.attribute_count);
   }
+  check_cancel(call.cancel, "draw");
   DrawStats stats;
   stats.triangles_in = call.triangles.size();
   const std::int32_t draw = s.draws++;

@@ -268,7 +268,7 @@ class RendererImpl {
   float shade(const FrameContext& f, const Path& path, const HitRecord& h, V3& emitted, ShadowRay* shadows,
               Path* children) const;
   void transmit_shadows(const FrameContext& f, std::vector<ShadowRay>& rays, RenderStats& st) const;
-  void occlude(const Scene& s, std::vector<ShadowRay>& rays, RenderStats& st) const;
+  void occlude(const Scene& s, std::vector<ShadowRay>& rays, RenderStats& st, const CancelToken* cancel) const;
 };
 
 struct RendererImpl::FrameContext {
@@ -614,7 +614,7 @@ void RendererImpl::transmit_shadows(const FrameContext& f, std::vector<ShadowRay
     }
     batch.tnear = RayBatch::uniform(zero, n);
     batch.tfar = StridedView<const float>(&work[0].tfar, n, sizeof(ShadowRay));
-    clear_accel->intersect(batch, hits);
+    clear_accel->intersect(batch, hits, f.options->cancel);
     st.trace_seconds += now() - tt;
     st.shadow_rays += n;
     // done: 0 continue, 1 visible, 2 blocked
@@ -659,7 +659,8 @@ void RendererImpl::transmit_shadows(const FrameContext& f, std::vector<ShadowRay
 }
 
 // Any-hit shadow rays against `s`: blocked rays get pixel -1.
-void RendererImpl::occlude(const Scene& s, std::vector<ShadowRay>& rays, RenderStats& st) const {
+void RendererImpl::occlude(const Scene& s, std::vector<ShadowRay>& rays, RenderStats& st,
+                           const CancelToken* cancel) const {
   const std::size_t n = rays.size();
   if (n == 0) return;
   const double tt = now();
@@ -672,7 +673,7 @@ void RendererImpl::occlude(const Scene& s, std::vector<ShadowRay>& rays, RenderS
   static const float zero = 0.0f;
   batch.tnear = RayBatch::uniform(zero, n);
   batch.tfar = StridedView<const float>(&rays[0].tfar, n, sizeof(ShadowRay));
-  s.occluded(batch, {blocked.get(), n});
+  s.occluded(batch, {blocked.get(), n}, cancel);
   st.trace_seconds += now() - tt;
   st.shadow_rays += n;
   for (std::size_t i = 0; i < n; ++i)
@@ -797,6 +798,7 @@ Frame RendererImpl::render_samples(const Camera& camera, const RenderOptions& op
       call.triangles = {reinterpret_cast<const Triangle*>(mesh.triangles.data()), mesh.triangles.size()};
       // A negative determinant turns the winding (glTF): cull the other side.
       call.cull = m.double_sided ? CullMode::none : info.det_sign < 0 ? CullMode::front : CullMode::back;
+      call.cancel = options.cancel;
       raster->draw(call);
     }
     st.triangles_drawn = triangles;
@@ -818,6 +820,7 @@ Frame RendererImpl::render_samples(const Camera& camera, const RenderOptions& op
   Hits hits;
 
   for (int y0 = 0; y0 < H; y0 += band_rows) {
+    check_cancel(options.cancel, "render");
     const int y1 = std::min(H, y0 + band_rows);
     const double ts = now();
     paths.clear();
@@ -863,7 +866,7 @@ Frame RendererImpl::render_samples(const Camera& camera, const RenderOptions& op
         }
         batch.tnear = StridedView<const float>(&paths[0].tnear, n, sizeof(Path));
         batch.tfar = StridedView<const float>(&paths[0].tfar, n, sizeof(Path));
-        accel.intersect(batch, hits);
+        accel.intersect(batch, hits, options.cancel);
         st.trace_seconds += now() - tt;
         records.resize(n);
         for (std::size_t i = 0; i < n; ++i) {
@@ -882,6 +885,7 @@ Frame RendererImpl::render_samples(const Camera& camera, const RenderOptions& op
       children.resize(n * 3);
       pool.execute([&] {
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const tbb::blocked_range<std::size_t>& r) {
+          check_cancel(options.cancel, "render");
           for (std::size_t i = r.begin(); i < r.end(); ++i) {
             const HitRecord& h = records[i];
             if (h.inst < 0) {
@@ -926,9 +930,9 @@ Frame RendererImpl::render_samples(const Camera& camera, const RenderOptions& op
           }
         } else {
           if (!clear_accel) {
-            occlude(accel, shadows, st);
+            occlude(accel, shadows, st, options.cancel);
           } else {
-            if (opaque_accel) occlude(*opaque_accel, shadows, st);
+            if (opaque_accel) occlude(*opaque_accel, shadows, st, options.cancel);
             transmit_shadows(f, shadows, st);
           }
           for (const ShadowRay& s : shadows) {

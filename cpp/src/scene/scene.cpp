@@ -425,7 +425,7 @@ void Scene::commit() {
   s.dirty = false;
 }
 
-void Scene::intersect(const RayBatch& rays, Hits& hits) const {
+void Scene::intersect(const RayBatch& rays, Hits& hits, const CancelToken* cancel) const {
   const SceneImpl& s = *m_impl;
   std::shared_lock<detail::SharedExclusive> lock(s.lock);
   s.check_query(rays, rays.size(), "intersect");
@@ -436,6 +436,7 @@ void Scene::intersect(const RayBatch& rays, Hits& hits) const {
     detail::Hit hit[kChunk];
     bool valid[kChunk];
     for (std::size_t begin = range.begin(); begin < range.end(); begin += kChunk) {
+      check_cancel(cancel, "intersect");
       const std::size_t m = std::min(kChunk, range.end() - begin);
       SceneImpl::prepare(rays, begin, m, ray, valid);
       std::size_t packed = 0;  // valid rays, compacted
@@ -460,7 +461,7 @@ void Scene::intersect(const RayBatch& rays, Hits& hits) const {
       [&] { tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4 * kChunk), body); });
 }
 
-void Scene::occluded(const RayBatch& rays, StridedView<bool> out) const {
+void Scene::occluded(const RayBatch& rays, StridedView<bool> out, const CancelToken* cancel) const {
   const SceneImpl& s = *m_impl;
   std::shared_lock<detail::SharedExclusive> lock(s.lock);
   s.check_query(rays, out.size(), "occluded");
@@ -468,6 +469,7 @@ void Scene::occluded(const RayBatch& rays, StridedView<bool> out) const {
     detail::Ray ray[kChunk], live[kChunk];
     bool valid[kChunk], hit[kChunk];
     for (std::size_t begin = range.begin(); begin < range.end(); begin += kChunk) {
+      check_cancel(cancel, "occluded");
       const std::size_t m = std::min(kChunk, range.end() - begin);
       SceneImpl::prepare(rays, begin, m, ray, valid);
       std::size_t packed = 0;
