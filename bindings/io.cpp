@@ -3,6 +3,7 @@
 #include "arrays.h"
 
 #include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
 
 #include <gfxcore/io.h>
 #include <gfxcore/render.h>
@@ -78,10 +79,12 @@ NB_MODULE(_files, m) {
         "the folder missing or not writable, the path a folder), without writing.");
   m.def(
       "load_gltf",
-      [](const std::string& path) {
+      [](const std::string& path, const std::vector<std::string>& allow_paths) {
+        io::LoadOptions options;
+        options.allow_paths = allow_paths;
         try {
           nb::gil_scoped_release release;
-          return io::load_gltf(path);
+          return io::load_gltf(path, options);
         } catch (const io::FileError& e) {
           PyErr_SetString(PyExc_OSError, e.what());
         } catch (const std::runtime_error& e) {
@@ -91,9 +94,10 @@ NB_MODULE(_files, m) {
         }
         throw nb::python_error();
       },
-      nb::arg("path"),
+      nb::arg("path"), nb::arg("allow_paths") = std::vector<std::string>(),
       // The RenderScene type lives in gfxcore._core (gfxcore.load_gltf carries the precise type).
-      nb::sig("def load_gltf(path: str) -> object"),
-      "Loads a glTF 2.0 file into a gfxcore.RenderScene (the GIL is released). Raises OSError when a file "
-      "cannot be read and ValueError naming the file and the problem for malformed or unsupported content.");
+      nb::sig("def load_gltf(path: str, allow_paths: list[str] = []) -> object"),
+      "Loads a glTF 2.0 file into a gfxcore.RenderScene (the GIL is released). Files it references must lie "
+      "in the model's folder or one of allow_paths. Raises OSError when a file cannot or may not be read and "
+      "ValueError naming the file and the problem for malformed or unsupported content.");
 }

@@ -108,14 +108,19 @@ def check_image_output(path: "str | _os.PathLike[str]") -> None:
     _check(_os.fspath(path))
 
 
-def load_gltf(path: "str | _os.PathLike[str]") -> RenderScene:
+def load_gltf(
+    path: "str | _os.PathLike[str]", allow_paths: "_typing.Iterable[str | _os.PathLike[str]]" = ()
+) -> RenderScene:
     """Loads a glTF 2.0 file (.gltf with its .bin and images, embedded data URIs, or .glb)
     into a RenderScene: meshes, metallic-roughness materials, textures, the node hierarchy as
-    instances, KHR_lights_punctual lights and cameras. Raises OSError for a missing file and
-    ValueError naming the file and the problem for a malformed or unsupported one."""
+    instances, KHR_lights_punctual lights and cameras. Buffer and image files must lie inside
+    the model's folder (after percent-decoding, normalization and symlink resolution) or one
+    of `allow_paths` (existing folders). Raises OSError for a file that is missing, outside
+    those folders, not a regular file or too large, and ValueError naming the file and the
+    problem for a malformed or unsupported one."""
     from ._files import load_gltf as _load
 
-    return _typing.cast(RenderScene, _load(_os.fspath(path)))
+    return _typing.cast(RenderScene, _load(_os.fspath(path), [_os.fspath(p) for p in allow_paths]))
 
 
 def default_scene() -> tuple[RenderScene, Camera]:

@@ -345,9 +345,10 @@ class GltfMalformed : public ::testing::Test {
   }
   void write_raw(const std::string& name, const std::string& text) { std::ofstream(m_dir / name) << text; }
 
-  static void expect_error(const std::string& path, const std::string& fragment, bool file_error = false) {
+  static void expect_error(const std::string& path, const std::string& fragment, bool file_error = false,
+                           const io::LoadOptions& options = {}) {
     try {
-      io::load_gltf(path);
+      io::load_gltf(path, options);
       ADD_FAILURE() << path << " loaded";
     } catch (const io::FileError& e) {
       EXPECT_TRUE(file_error) << e.what();
@@ -412,6 +413,41 @@ TEST_F(GltfMalformed, BadJson) {
 }
 
 TEST_F(GltfMalformed, MissingBin) { expect_error(write("nobin.gltf", "", "missing.bin"), "missing.bin", true); }
+
+// Issue 22: a model in m_dir/in names m_dir/tri.bin, beside its folder, in every spelling.
+TEST_F(GltfMalformed, ReferencedFilesStayInTheModelsFolder) {
+  fs::create_directories(m_dir / "in" / "sub");
+  const std::string outside = (m_dir / "tri.bin").string();
+  for (const std::string uri : {"../tri.bin", "..%2Ftri.bin", "sub/../../tri.bin", outside.c_str()}) {
+    const std::string p = write("in/escape.gltf", "", uri);
+    expect_error(p, "outside the model's folder", true);
+    try {
+      io::load_gltf(p);
+    } catch (const io::FileError& e) {
+      if (uri != outside) {
+        EXPECT_EQ(std::string(e.what()).find(outside), std::string::npos) << e.what();
+      }
+    }
+    io::LoadOptions allow;
+    allow.allow_paths = {m_dir.string()};
+    EXPECT_EQ(io::load_gltf(p, allow).meshes.size(), 1u) << uri;
+  }
+  io::LoadOptions missing;
+  missing.allow_paths = {(m_dir / "nowhere").string()};
+  EXPECT_THROW(io::load_gltf(write("in/ok.gltf", "", "../tri.bin"), missing), std::invalid_argument);
+}
+
+TEST_F(GltfMalformed, OnlyRegularFilesWithinTheByteLimit) {
+  fs::create_directories(m_dir / "folder.bin");
+  expect_error(write("dir.gltf", "", "folder.bin"), "folder.bin': is a directory", true);
+  expect_error(m_dir.string(), "is a directory", true);
+  io::LoadOptions small;
+  const std::string p = write("small.gltf");
+  small.max_file_bytes = fs::file_size(p) + 43;  // the model and 43 of tri.bin's 44 bytes
+  expect_error(p, "tri.bin': is larger than the limit", true, small);
+  small.max_file_bytes = fs::file_size(p) - 1;
+  expect_error(p, "is larger than the limit", true, small);
+}
 
 TEST_F(GltfMalformed, AccessorPastTheBufferViewEnd) {
   expect_error(write("long.gltf", "", "tri.bin", 4), "run past the end of buffer view 0");

@@ -4,8 +4,10 @@ numpy.frombuffer), the sample models' documented content, 16-bit images, and err
 import base64
 import json
 import math
+import os
 import struct
 import threading
+import urllib.parse
 import zlib
 from pathlib import Path
 
@@ -265,3 +267,118 @@ def test_concurrent_loads():
     for t in threads:
         t.join()
     assert results == [1, 1, 1, 1]
+
+
+# ---- issue 22: a model reads only files in its folder (or allowed ones), regular files only ----
+
+SECRET_SIZE = 1237  # an odd size, so that an error message giving it away is recognisable
+
+
+@pytest.fixture
+def attack(tmp_path):
+    """tmp/secret.bin (a valid triangle buffer followed by padding) above tmp/model/, where
+    the crafted models go; tmp/model_evil/ is a sibling whose name starts like the folder."""
+    pos = np.array([[7, 7, 7], [8, 7, 7], [7, 8, 7]], np.float32).tobytes()
+    uv = np.zeros((3, 2), np.float32).tobytes()
+    secret = tmp_path / "secret.bin"
+    secret.write_bytes(pos + uv + b"\0" * (SECRET_SIZE - 60))
+    model = tmp_path / "model"
+    (model / "sub").mkdir(parents=True)
+    (tmp_path / "model_evil").mkdir()
+    (tmp_path / "model_evil" / "x.bin").write_bytes(secret.read_bytes())
+    png16(tmp_path / "secret.png", np.full((2, 2, 3), 5000, np.uint16))
+    return tmp_path, model
+
+
+def buffer_model(model, uri, byte_length=60, name="m"):
+    """The one-triangle model whose buffer URI is `uri` (in model/, its own .bin unused)."""
+    p = triangle_gltf(model, name)
+    doc = json.loads(p.read_text())
+    doc["buffers"][0] = {"uri": uri, "byteLength": byte_length}
+    p.write_text(json.dumps(doc))
+    return p
+
+
+@pytest.mark.parametrize("uri", ["../secret.bin", "..%2Fsecret.bin", "%2e%2e/secret.bin", "sub/../../secret.bin",
+                                 "..%2F..%2F..%2F..%2F..%2F..%2F..%2F..%2Fetc%2Fpasswd", "../model_evil/x.bin",
+                                 "ABSOLUTE", "sub%00/../../secret.bin"])
+def test_buffer_uris_cannot_leave_the_folder(attack, uri):
+    root, model = attack
+    if uri == "ABSOLUTE":
+        uri = str(root / "secret.bin")
+    with pytest.raises(OSError) as e:
+        gc.load_gltf(str(buffer_model(model, uri)))
+    msg = str(e.value)
+    # the URI as tinygltf decodes it, control bytes shown percent-encoded
+    assert "m.gltf" in msg and urllib.parse.unquote(uri).replace("\0", "%00") in msg
+    if not uri.startswith("/"):  # the resolved path outside is not named, nor content read
+        assert f"'{root / 'secret.bin'}'" not in msg and "'/etc/passwd'" not in msg and "root:" not in msg
+
+
+def test_a_wrong_byte_length_does_not_tell_the_size_of_an_outside_file(attack):
+    root, model = attack
+    for length in (1, SECRET_SIZE + 1):
+        with pytest.raises(OSError) as e:
+            gc.load_gltf(str(buffer_model(model, "../secret.bin", byte_length=length)))
+        assert str(SECRET_SIZE) not in str(e.value)
+
+
+def test_a_symlink_out_of_the_folder_is_refused(attack):
+    root, model = attack
+    (model / "link.bin").symlink_to(root / "secret.bin")
+    with pytest.raises(OSError, match="link.bin.*outside"):
+        gc.load_gltf(str(buffer_model(model, "link.bin", byte_length=SECRET_SIZE)))
+
+
+def test_no_fallback_to_the_current_directory(attack, monkeypatch):
+    root, model = attack
+    monkeypatch.chdir(root)  # tinygltf's default callbacks find ./secret.bin here
+    with pytest.raises(OSError, match="secret.bin"):
+        gc.load_gltf(str(buffer_model(model, "secret.bin", byte_length=SECRET_SIZE)))
+    # a model given by a relative path still finds its own files
+    assert len(gc.load_gltf(str(triangle_gltf(model, "rel").relative_to(root))).meshes) == 1
+
+
+def test_an_image_outside_the_folder_is_not_loaded(attack):
+    root, model = attack
+    with pytest.raises(OSError, match=r"\.\./secret\.png.*outside"):
+        gc.load_gltf(str(triangle_gltf(model, "img", image_uri="../secret.png")))
+    with pytest.raises(OSError, match="outside"):
+        gc.load_gltf(str(triangle_gltf(model, "img2", image_uri=str(root / "secret.png"))))
+
+
+def test_allow_paths_opens_exactly_the_listed_folders(attack):
+    root, model = attack
+    p = buffer_model(model, "../secret.bin", byte_length=SECRET_SIZE)
+    s = gc.load_gltf(p, allow_paths=[root])
+    expected = np.frombuffer((root / "secret.bin").read_bytes()[:36], np.float32).reshape(3, 3)
+    np.testing.assert_array_equal(s.meshes[0]["positions"], expected)
+    with pytest.raises(OSError, match="outside the model's folder and the allowed folders"):
+        gc.load_gltf(p, allow_paths=[root / "model_evil"])
+    s = gc.load_gltf(buffer_model(model, "../model_evil/x.bin", byte_length=SECRET_SIZE), allow_paths=[root / "model_evil"])
+    np.testing.assert_array_equal(s.meshes[0]["positions"], expected)
+    img = triangle_gltf(model, "img", image_uri="../secret.png")
+    assert len(gc.load_gltf(img, allow_paths=[str(root)]).textures) == 2
+    with pytest.raises(ValueError, match="no_such_folder"):
+        gc.load_gltf(p, allow_paths=[root / "no_such_folder"])
+
+
+def test_only_regular_files_are_read(attack):
+    root, model = attack
+    os.mkfifo(model / "fifo.bin")
+    for uri in ("fifo.bin", "sub"):
+        with pytest.raises(OSError, match=f"{uri}.*(not a regular file|directory)"):
+            gc.load_gltf(str(buffer_model(model, uri)))
+    with pytest.raises(OSError, match="zero.*not a regular file"):
+        gc.load_gltf(str(buffer_model(model, "/dev/zero")), allow_paths=["/dev"])
+    for target in ("/dev/zero", str(model / "fifo.bin"), str(model)):
+        with pytest.raises(OSError, match="not a regular file|directory"):
+            gc.load_gltf(target)
+
+
+def test_a_huge_sparse_buffer_file_is_refused_from_its_size(attack):
+    root, model = attack
+    with open(model / "huge.bin", "wb") as f:
+        f.truncate(1 << 40)  # 1 TiB, no disk used: read whole, it would exhaust memory
+    with pytest.raises(OSError, match="huge.bin.*larger than the limit"):
+        gc.load_gltf(str(buffer_model(model, "huge.bin")))

@@ -47,11 +47,25 @@ GFXCORE_API void write_image(const std::string& path, const void* pixels, int wi
 // check to run before the work that produces the pixels.
 GFXCORE_API void check_image_output(const std::string& path);
 
-// A file that could not be read (missing, unreadable, empty: the file itself or one it
-// references, a glTF buffer or image) or written. Other bad data throws plain
-// std::runtime_error.
+// A file that could not be read (missing, unreadable, empty) or may not be (see LoadOptions):
+// the file itself or one it references (a glTF buffer or image), or one that could not be
+// written. Other bad data throws plain std::runtime_error.
 struct FileError : std::runtime_error {
   using std::runtime_error::runtime_error;
+};
+
+// What a model loader may read, and how much (load_gltf; the coming mesh loaders take it too).
+// Files: a model reads only files inside its own folder or an allowed one, decided after
+// percent-decoding its URIs, normalizing them and resolving symlinks (an absolute URI or a
+// "../" that leaves these folders is refused, and nothing is looked up relative to the
+// current directory). Only regular files are read, and their size is checked before reading.
+struct LoadOptions {
+  // Folders, besides the model's own, whose files (and those of their subfolders) a model
+  // may reference. Each must be an existing folder, else std::invalid_argument.
+  std::vector<std::string> allow_paths;
+  // The bytes of all files read together: the model file and every buffer and image file it
+  // references. A file that would go past this is refused before it is read.
+  std::uint64_t max_file_bytes = std::uint64_t(1) << 32;
 };
 
 // Loads a glTF 2.0 file (.gltf with external or data: URI buffers and images, or .glb) into
@@ -71,12 +85,14 @@ struct FileError : std::runtime_error {
 // - Materials: metallic-roughness with every texture slot, alpha mode, double-sidedness,
 //   KHR_materials_unlit / _transmission / _ior / _emissive_strength. One Texture per
 //   (image, sampler, color space); 16-bit images become float textures.
-// Errors name the file and what is wrong: FileError when a file cannot be read, otherwise
+// - Files and limits: see LoadOptions.
+// Errors name the file and what is wrong: FileError when a file cannot be read or may not be
+// (outside the allowed folders, not a regular file, too large; named by its URI), otherwise
 // std::runtime_error (malformed JSON, an accessor out of its buffer, an index past the
 // vertex count, an attribute count mismatch, an unsupported extension in
 // extensionsRequired, an undecodable image). Malformed input never reads out of bounds.
 // Thread safety: calls may run concurrently. Cost: linear in the file size, plus decoding
 // and mip generation of the used images.
-GFXCORE_API RenderScene load_gltf(const std::string& path);
+GFXCORE_API RenderScene load_gltf(const std::string& path, const LoadOptions& options = {});
 
 }  // namespace gfxcore::io
