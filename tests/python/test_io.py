@@ -183,3 +183,33 @@ def test_writes_from_many_threads_to_one_path_leave_one_whole_image(tmp_path):
     back = gc.read_image(path)
     assert any(np.array_equal(back, img) for img in images)
     assert [p.name for p in tmp_path.iterdir()] == ["same.png"]
+
+
+def png_header(width, height, depth, kind=6):
+    """A PNG with a valid IHDR claiming width x height and an empty IDAT (57 bytes)."""
+    import struct
+    import zlib
+
+    def chunk(tag, body):
+        return struct.pack(">I", len(body)) + tag + body + struct.pack(">I", zlib.crc32(tag + body) & 0xFFFFFFFF)
+
+    ihdr = struct.pack(">IIBBBBB", width, height, depth, kind, 0, 0, 0)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", b"") + chunk(b"IEND", b"")
+
+
+# Issue 22: read_image opens regular files only, and checks the header's claims before allocating.
+def test_read_image_refuses_what_is_not_a_regular_file(tmp_path):
+    import os
+
+    os.mkfifo(tmp_path / "fifo.png")
+    for target in ("/dev/zero", str(tmp_path / "fifo.png"), str(tmp_path)):
+        with pytest.raises(OSError, match="not a regular file|directory"):
+            gc.read_image(target)
+
+
+@pytest.mark.parametrize("claim", [(40000, 2, 8), (2, 40000, 8), (32000, 20000, 8), (20000, 20000, 16)])
+def test_read_image_refuses_a_huge_claimed_size_before_allocating(tmp_path, claim):
+    p = tmp_path / "claim.png"
+    p.write_bytes(png_header(*claim))
+    with pytest.raises(OSError, match=r"claim\.png.*(larger than|more than)"):
+        gc.read_image(p)

@@ -1,6 +1,7 @@
 // Image files through OpenImageIO (gfxcore/io.h).
 #include <gfxcore/io.h>
 
+#include "file_access.h"
 #include "image_decode.h"
 
 #include <OpenImageIO/filesystem.h>
@@ -9,12 +10,14 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -36,18 +39,33 @@ OIIO::ImageSpec read_config() {
   return config;
 }
 
-Image read_pixels(OIIO::ImageInput& in, const std::string& path) {
+// The header's claims against the limits of image_decode.h, before any pixel is allocated.
+void check_spec(const OIIO::ImageSpec& spec, std::uint64_t bytes, const std::string& path, const char* what) {
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) fail(path, what, "empty image");
+  const std::string size = std::to_string(spec.width) + "x" + std::to_string(spec.height) + "x" +
+                           std::to_string(spec.nchannels);
+  if (spec.width > kMaxImageSize || spec.height > kMaxImageSize || spec.depth > 1)
+    fail(path, what, "image of " + size + " is larger than " + std::to_string(kMaxImageSize) + " pixels on a side");
+  if (spec.nchannels > kMaxImageChannels)
+    fail(path, what, "image of " + size + " has more than " + std::to_string(kMaxImageChannels) + " channels");
+  if (bytes > kMaxImageBytes)
+    fail(path, what, "image of " + size + " would decode to more than " + std::to_string(kMaxImageBytes) + " bytes");
+}
+
+Image read_pixels(OIIO::ImageInput& in, const std::string& path, const char* what) {
   const OIIO::ImageSpec& spec = in.spec();
+  const bool u8 = spec.format == OIIO::TypeDesc::UINT8;
+  const std::uint64_t bytes = std::uint64_t(std::max(spec.width, 0)) * std::uint64_t(std::max(spec.height, 0)) *
+                              std::uint64_t(std::max(spec.nchannels, 0)) * (u8 ? 1 : 4);
+  check_spec(spec, bytes, path, what);
   Image img;
   img.width = spec.width;
   img.height = spec.height;
   img.channels = spec.nchannels;
-  if (img.width <= 0 || img.height <= 0 || img.channels <= 0) fail(path, "cannot read", "empty image");
-  const bool u8 = spec.format == OIIO::TypeDesc::UINT8;
   img.type = u8 ? PixelType::u8 : PixelType::f32;
   const OIIO::TypeDesc out = u8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT;
-  img.bytes.resize(std::size_t(img.width) * img.height * img.channels * (u8 ? 1 : 4));
-  if (!in.read_image(0, 0, 0, img.channels, out, img.bytes.data())) fail(path, "cannot read", in.geterror());
+  img.bytes.resize(std::size_t(bytes));
+  if (!in.read_image(0, 0, 0, img.channels, out, img.bytes.data())) fail(path, what, in.geterror());
   in.close();
   return img;
 }
@@ -102,10 +120,14 @@ std::string png_structure_error(const std::uint8_t* data, std::size_t size) {
 }  // namespace
 
 Image read_image(const std::string& path) {
+  // A FIFO or a device (/dev/zero) would block or stream forever inside OpenImageIO.
+  std::uint64_t size = 0;
+  const std::string why = files::regular_file_problem(path, std::numeric_limits<std::uint64_t>::max(), size);
+  if (!why.empty()) fail(path, "cannot read", why);
   const OIIO::ImageSpec config = read_config();
   auto in = OIIO::ImageInput::open(path, &config);
   if (!in) fail(path, "cannot read", OIIO::geterror());
-  return read_pixels(*in, path);
+  return read_pixels(*in, path, "cannot read");
 }
 
 Image decode_image(const std::string& label, const std::uint8_t* data, std::size_t size) {
@@ -124,11 +146,7 @@ Image decode_image(const std::string& label, const std::uint8_t* data, std::size
   if (!in) fail(label, "cannot decode", OIIO::geterror());
   OIIO::ImageSpec opened;
   if (!in->open(name, opened, config)) fail(label, "cannot decode", in->geterror());
-  const OIIO::ImageSpec& spec = in->spec();
-  if (spec.width > kMaxImageSize || spec.height > kMaxImageSize || spec.depth > 1)
-    fail(label, "cannot decode", "image of " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
-                                     " pixels is larger than " + std::to_string(kMaxImageSize) + " on a side");
-  return read_pixels(*in, label);
+  return read_pixels(*in, label, "cannot decode");
 }
 
 namespace {

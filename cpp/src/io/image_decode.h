@@ -9,9 +9,12 @@
 
 namespace gfxcore::io {
 
-// Largest width or height accepted from a file (the Texture limit), checked from the header
-// before any pixel is decoded.
+// What an image file may claim, checked from its header before any pixel is allocated or
+// decoded (read_image and the glTF loader): the Texture limit on a side, more channels than
+// any colour or AOV layout needs, and decoded pixels of at most 2 GiB.
 constexpr int kMaxImageSize = 1 << 15;
+constexpr int kMaxImageChannels = 16;
+constexpr std::uint64_t kMaxImageBytes = std::uint64_t(1) << 31;
 
 // Same pixel rules as read_image. `label` names the image in errors (file and image);
 // the format is recognised from the data's signature. Throws std::runtime_error.
