@@ -449,6 +449,41 @@ TEST_F(GltfMalformed, OnlyRegularFilesWithinTheByteLimit) {
   expect_error(p, "is larger than the limit", true, small);
 }
 
+// Issue 22: tinygltf's recursive JSON parser overflowed the stack on deep nesting.
+TEST_F(GltfMalformed, DeepJsonIsRefusedBeforeParsing) {
+  const std::string deep = std::string(100000, '[') + std::string(100000, ']');
+  expect_error(write("deep.gltf", R"(, "extras": )" + deep), "nested deeper than 64 levels");
+  // brackets inside a string are text, not nesting
+  EXPECT_EQ(io::load_gltf(write("deep_string.gltf", R"(, "extras": ")" + std::string(100000, '[') + R"(")")).meshes.size(),
+            1u);
+}
+
+// Issue 22: a BIN chunk declared past the end of the file made bytes past it vertex data.
+TEST_F(GltfMalformed, GlbChunksStayInsideTheFile) {
+  std::ifstream in(sample("Box/glTF-Binary/Box.glb"), std::ios::binary);
+  std::vector<char> glb((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(glb.size(), 28u);
+  std::uint32_t json = 0, bin = 0;
+  std::memcpy(&json, glb.data() + 12, 4);
+  std::memcpy(&bin, glb.data() + 20 + json, 4);
+  bin += 4;
+  std::memcpy(glb.data() + 20 + json, &bin, 4);
+  std::ofstream(m_dir / "past.glb", std::ios::binary).write(glb.data(), std::streamsize(glb.size()));
+  expect_error((m_dir / "past.glb").string(), "past the end of the file");
+}
+
+TEST_F(GltfMalformed, DecodeBudgetFollowsLoadOptions) {
+  const std::string p = write("budget.gltf");
+  io::LoadOptions tight;
+  tight.decode_bytes_base = 3 * 3 * 8 - 1;  // one byte short of the positions as doubles
+  tight.decode_bytes_per_input_byte = 0;
+  expect_error(p, "POSITION (accessor 0): decoding would pass the decode budget of 71 bytes", false, tight);
+  tight.decode_bytes_per_input_byte = 1000;  // 1000 times the model and tri.bin is plenty
+  EXPECT_EQ(io::load_gltf(p, tight).meshes.size(), 1u);
+  tight.max_decode_bytes = 71;  // the cap wins over the growth
+  expect_error(p, "decode budget of 71 bytes", false, tight);
+}
+
 TEST_F(GltfMalformed, AccessorPastTheBufferViewEnd) {
   expect_error(write("long.gltf", "", "tri.bin", 4), "run past the end of buffer view 0");
 }

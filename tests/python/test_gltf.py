@@ -382,3 +382,89 @@ def test_a_huge_sparse_buffer_file_is_refused_from_its_size(attack):
         f.truncate(1 << 40)  # 1 TiB, no disk used: read whole, it would exhaust memory
     with pytest.raises(OSError, match="huge.bin.*larger than the limit"):
         gc.load_gltf(str(buffer_model(model, "huge.bin")))
+
+
+# ---- issue 22: parser limits and the decode budget ----
+
+
+def glb_bytes(doc, binary):
+    """A GLB of a JSON document and a BIN chunk (both padded to 4 bytes)."""
+    text = json.dumps(doc).encode()
+    text += b" " * (-len(text) % 4)
+    binary += b"\0" * (-len(binary) % 4)
+    chunks = struct.pack("<I4s", len(text), b"JSON") + text + struct.pack("<I4s", len(binary), b"BIN\0") + binary
+    return struct.pack("<4sII", b"glTF", 2, 12 + len(chunks)) + chunks
+
+
+def triangle_doc_and_bin():
+    pos = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32)
+    doc = {"asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+           "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}], "buffers": [{"byteLength": 36}],
+           "bufferViews": [{"buffer": 0, "byteLength": 36}],
+           "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"}]}
+    return doc, pos
+
+
+def nested(depth):
+    return "[" * depth + "]" * depth
+
+
+def test_deeply_nested_json_is_refused_before_parsing(tmp_path):
+    doc, pos = triangle_doc_and_bin()
+    p = tmp_path / "deep.gltf"
+    for depth, ok in ((20000, False), (62, True)):  # the document's own two levels plus extras
+        text = json.dumps(doc)[:-1] + ', "extras": ' + nested(depth) + "}"
+        text = text.replace('{"byteLength": 36}', '{"byteLength": 36, "uri": "data:application/octet-stream;base64,'
+                            + base64.b64encode(pos.tobytes()).decode() + '"}')
+        p.write_text(text)
+        if ok:
+            assert len(gc.load_gltf(p).meshes) == 1
+        else:
+            with pytest.raises(ValueError, match="deep.gltf.*nested deeper than 64"):
+                gc.load_gltf(p)
+    # in a GLB's JSON chunk, and inside a string nesting is text, not structure
+    doc["extras"] = {"deep": "[" * 20000}
+    (tmp_path / "s.glb").write_bytes(glb_bytes(doc, pos.tobytes()))
+    assert len(gc.load_gltf(tmp_path / "s.glb").meshes) == 1
+    raw = glb_bytes(doc, pos.tobytes()).replace(b'"' + b"[" * 20000 + b'"', b" " + b"[" * 10000 + b"]" * 10000 + b" ")
+    (tmp_path / "d.glb").write_bytes(raw)
+    with pytest.raises(ValueError, match="nested deeper"):
+        gc.load_gltf(tmp_path / "d.glb")
+
+
+def test_glb_chunks_may_not_run_past_the_file(tmp_path):
+    doc, pos = triangle_doc_and_bin()
+    good = glb_bytes(doc, pos.tobytes())
+    (tmp_path / "ok.glb").write_bytes(good)
+    np.testing.assert_array_equal(gc.load_gltf(tmp_path / "ok.glb").meshes[0]["positions"], pos)
+    bin_at = 12 + 8 + struct.unpack_from("<I", good, 12)[0]
+    for name, at, value in (("bin", bin_at, 36 + 8), ("json", 12, len(good)), ("length", 8, len(good) + 8)):
+        raw = bytearray(good)
+        struct.pack_into("<I", raw, at, value)
+        (tmp_path / f"{name}.glb").write_bytes(bytes(raw))
+        with pytest.raises(ValueError, match=f"{name}.glb.*(past the end|the file has)"):
+            gc.load_gltf(tmp_path / f"{name}.glb")
+
+
+def tiny_bomb(meshes=0, instances=0):
+    """Under 1 KB: meshes (or GPU instances) that all reference one accessor of 2^26 zeros."""
+    doc = {"asset": {"version": "2.0"}, "accessors": [{"componentType": 5126, "count": 1 << 26, "type": "VEC3"}],
+           "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]} for _ in range(max(meshes, 1))]}
+    doc["nodes"] = [{"mesh": i} for i in range(meshes)]
+    if instances:
+        doc["accessors"].append({"componentType": 5126, "count": 3, "type": "VEC3"})
+        doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 1
+        doc["extensionsUsed"] = ["EXT_mesh_gpu_instancing"]
+        doc["nodes"] = [{"mesh": 0, "extensions": {"EXT_mesh_gpu_instancing": {"attributes": {"TRANSLATION": 0}}}}
+                        for _ in range(instances)]
+    doc["scenes"] = [{"nodes": list(range(len(doc["nodes"])))}]
+    return json.dumps(doc)
+
+
+@pytest.mark.parametrize("kind", ["meshes", "instances"])
+def test_a_tiny_file_cannot_make_the_loader_allocate_gigabytes(tmp_path, kind):
+    p = tmp_path / "bomb.gltf"
+    p.write_text(tiny_bomb(meshes=5) if kind == "meshes" else tiny_bomb(instances=5))
+    assert p.stat().st_size < 1024
+    with pytest.raises(ValueError, match="bomb.gltf.*decode budget"):
+        gc.load_gltf(p)

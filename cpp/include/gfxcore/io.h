@@ -66,6 +66,14 @@ struct LoadOptions {
   // The bytes of all files read together: the model file and every buffer and image file it
   // references. A file that would go past this is refused before it is read.
   std::uint64_t max_file_bytes = std::uint64_t(1) << 32;
+  // Decode budget: what accessors, images, textures and instances may expand to together
+  // (charged before each allocation, 8 bytes per accessor component as decoded):
+  // decode_bytes_base + decode_bytes_per_input_byte * (bytes of the files read), at most
+  // max_decode_bytes. A small file naming a huge accessor (or one accessor from many
+  // meshes) is refused instead of allocating gigabytes.
+  std::uint64_t decode_bytes_base = std::uint64_t(512) << 20;
+  std::uint64_t decode_bytes_per_input_byte = 256;
+  std::uint64_t max_decode_bytes = std::uint64_t(8) << 30;
 };
 
 // Loads a glTF 2.0 file (.gltf with external or data: URI buffers and images, or .glb) into

@@ -8,6 +8,7 @@
 
 #include "file_access.h"
 #include "gltf_accessor.h"
+#include "gltf_container.h"
 #include "image_decode.h"
 
 #include <gfxcore/shading.h>
@@ -242,8 +243,8 @@ std::vector<std::array<std::uint32_t, 3>> triangulate(const std::vector<std::uin
 
 class Loader {
  public:
-  Loader(const tinygltf::Model& model, std::string file, const FileAccess& files)
-      : m_model(model), m_file(std::move(file)), m_files(files) {}
+  Loader(const tinygltf::Model& model, std::string file, const FileAccess& files, std::uint64_t budget)
+      : m_model(model), m_file(std::move(file)), m_files(files), m_budget(budget, m_file) {}
 
   RenderScene run(const std::string& tinygltf_warnings);
 
@@ -264,6 +265,7 @@ class Loader {
   const tinygltf::Model& m_model;
   std::string m_file;
   const FileAccess& m_files;
+  gltf::Budget m_budget;
   RenderScene m_scene;
   std::vector<std::optional<std::vector<std::uint32_t>>> m_meshes;  // glTF mesh -> our meshes
   std::vector<std::optional<Image>> m_images;
@@ -403,6 +405,10 @@ std::int32_t Loader::texture(int index, bool srgb, const std::string& where) {
   const Image& img = image(t.source);
   const std::size_t pixels = std::size_t(img.width) * std::size_t(img.height);
   int channels = img.channels;
+  // the RGB(A) copy, then the float texture with its mip pyramid (under twice the base level)
+  const std::uint64_t out_channels = std::uint64_t(img.channels <= 2 ? img.channels + 2 : img.channels);
+  const std::uint64_t sample = img.type == PixelType::u8 ? 1 : 4;
+  m_budget.charge(pixels, out_channels * (sample + 2 * sizeof(float)), where + ": image " + std::to_string(t.source));
   std::shared_ptr<const Texture> tex;
   try {
     if (img.type == PixelType::u8) {
@@ -451,7 +457,8 @@ const Image& Loader::image(int index) {
     fail(m_file, where + ": no image data");
   }
   try {
-    slot = decode_image(where, bytes.data, bytes.size);
+    slot = decode_image(where, bytes.data, bytes.size, m_budget.left());
+    m_budget.charge(slot->bytes.size(), 1, where);
   } catch (const std::runtime_error& e) {
     fail(m_file, e.what());
   }
@@ -482,13 +489,14 @@ const std::vector<std::uint32_t>& Loader::mesh(int index) {
 template <class T, class F>
 void attribute(const tinygltf::Model& model, const tinygltf::Primitive& p, const char* name,
                std::initializer_list<int> types, std::size_t vertices, const std::string& file,
-               const std::string& where, std::vector<T>& out, F&& convert) {
+               const std::string& where, gltf::Budget& budget, std::vector<T>& out, F&& convert) {
   const auto it = p.attributes.find(name);
   if (it == p.attributes.end()) return;
-  const gltf::AccessorData d = gltf::read_accessor(model, it->second, types, file, where + " " + name);
+  const gltf::AccessorData d = gltf::read_accessor(model, it->second, types, file, where + " " + name, budget);
   if (d.count != vertices)
     fail(file, where + ": " + name + " has " + std::to_string(d.count) + " elements, POSITION has " +
                    std::to_string(vertices));
+  budget.charge(d.count, sizeof(T), where + " " + name);
   out.resize(d.count);
   for (std::size_t i = 0; i < d.count; ++i) out[i] = convert(&d.values[i * std::size_t(d.components)], d.components);
 }
@@ -507,9 +515,10 @@ std::optional<Mesh> Loader::primitive(const tinygltf::Primitive& p, const std::s
   Mesh m;
   using gltf::read_accessor;
   const gltf::AccessorData pos =
-      read_accessor(m_model, p.attributes.at("POSITION"), {TINYGLTF_TYPE_VEC3}, m_file, where + " POSITION");
+      read_accessor(m_model, p.attributes.at("POSITION"), {TINYGLTF_TYPE_VEC3}, m_file, where + " POSITION", m_budget);
   const std::size_t n = pos.count;
   if (n > std::size_t(UINT32_MAX)) fail(m_file, where + ": too many vertices");
+  m_budget.charge(n, sizeof(Point3f), where + " POSITION");
   m.positions.resize(n);
   for (std::size_t i = 0; i < n; ++i)
     m.positions[i] = {float(pos.values[3 * i]), float(pos.values[3 * i + 1]), float(pos.values[3 * i + 2])};
@@ -518,23 +527,26 @@ std::optional<Mesh> Loader::primitive(const tinygltf::Primitive& p, const std::s
     return std::array<float, 4>{float(v[0]), float(v[1]), float(v[2]), c == 4 ? float(v[3]) : 1.0f};
   };
   auto v2 = [](const double* v, int) { return Vec2f{float(v[0]), float(v[1])}; };
-  attribute(m_model, p, "NORMAL", {TINYGLTF_TYPE_VEC3}, n, m_file, where, m.normals, v3);
-  attribute(m_model, p, "TANGENT", {TINYGLTF_TYPE_VEC4}, n, m_file, where, m.tangents, v4);
-  attribute(m_model, p, "TEXCOORD_0", {TINYGLTF_TYPE_VEC2}, n, m_file, where, m.uv0, v2);
-  attribute(m_model, p, "TEXCOORD_1", {TINYGLTF_TYPE_VEC2}, n, m_file, where, m.uv1, v2);
-  attribute(m_model, p, "COLOR_0", {TINYGLTF_TYPE_VEC3, TINYGLTF_TYPE_VEC4}, n, m_file, where, m.colors, v4);
+  attribute(m_model, p, "NORMAL", {TINYGLTF_TYPE_VEC3}, n, m_file, where, m_budget, m.normals, v3);
+  attribute(m_model, p, "TANGENT", {TINYGLTF_TYPE_VEC4}, n, m_file, where, m_budget, m.tangents, v4);
+  attribute(m_model, p, "TEXCOORD_0", {TINYGLTF_TYPE_VEC2}, n, m_file, where, m_budget, m.uv0, v2);
+  attribute(m_model, p, "TEXCOORD_1", {TINYGLTF_TYPE_VEC2}, n, m_file, where, m_budget, m.uv1, v2);
+  attribute(m_model, p, "COLOR_0", {TINYGLTF_TYPE_VEC3, TINYGLTF_TYPE_VEC4}, n, m_file, where, m_budget, m.colors, v4);
 
   std::vector<std::uint32_t> indices;
   if (p.indices >= 0) {
-    indices = gltf::read_indices(m_model, p.indices, m_file, where + " indices");
+    indices = gltf::read_indices(m_model, p.indices, m_file, where + " indices", m_budget);
     for (std::size_t i = 0; i < indices.size(); ++i)
       if (indices[i] >= n)
         fail(m_file, where + ": index " + std::to_string(indices[i]) + " at position " + std::to_string(i) +
                          " >= vertex count " + std::to_string(n));
   } else {
+    m_budget.charge(n, sizeof(std::uint32_t), where + " indices");
     indices.resize(n);
     for (std::size_t i = 0; i < n; ++i) indices[i] = std::uint32_t(i);
   }
+  // a strip or a fan has at most one triangle per index
+  m_budget.charge(indices.size(), mode == TINYGLTF_MODE_TRIANGLES ? 4 : 12, where + " triangles");
   m.triangles = triangulate(indices, mode);
   if (m.triangles.empty()) {
     m_scene.warnings.push_back(where + ": no triangles; skipped");
@@ -603,11 +615,12 @@ void Loader::add_instances(const tinygltf::Node& node, const Mat4& world, const 
       if (!attrs.IsObject() || !attrs.Has(name) || !attrs.Get(name).IsNumber()) continue;
       const int types = std::string(name) == "ROTATION" ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_VEC3;
       gltf::AccessorData d = gltf::read_accessor(m_model, attrs.Get(name).GetNumberAsInt(), {types}, m_file,
-                                                 where + " EXT_mesh_gpu_instancing " + name);
+                                                 where + " EXT_mesh_gpu_instancing " + name, m_budget);
       if (!data.empty() && d.count != count) fail(m_file, where + ": EXT_mesh_gpu_instancing attribute counts differ");
       count = d.count;
       data.emplace(name, std::move(d));
     }
+    m_budget.charge(count, sizeof(Mat4), where + " EXT_mesh_gpu_instancing");
     for (std::size_t i = 0; i < count; ++i) {
       double t[3] = {0, 0, 0}, q[4] = {0, 0, 0, 1}, s[3] = {1, 1, 1};
       if (data.count("TRANSLATION")) std::copy_n(&data["TRANSLATION"].values[3 * i], 3, t);
@@ -619,6 +632,7 @@ void Loader::add_instances(const tinygltf::Node& node, const Mat4& world, const 
   } else {
     placements.push_back(world);
   }
+  m_budget.charge(placements.size(), meshes.size() * sizeof(Instance) + node.name.size(), where + " instances");
   for (const Mat4& p : placements) {
     // A zero scale hides a node (animations use it); such a placement draws nothing.
     const double det = p(0, 0) * (p(1, 1) * p(2, 2) - p(1, 2) * p(2, 1)) -
@@ -725,9 +739,19 @@ RenderScene load_gltf(const std::string& path, const LoadOptions& options) {
   tinygltf::Model model;
   std::string err, warn;
   const bool binary = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
+  std::size_t length = bytes.size();
+  const char* json = reinterpret_cast<const char*>(bytes.data());
+  std::size_t json_size = bytes.size();
+  if (binary) {
+    const gltf::GlbLayout glb = gltf::check_glb(bytes.data(), bytes.size(), path);
+    length = glb.length;  // tinygltf sees the declared bytes only
+    json += glb.json_offset;
+    json_size = glb.json_size;
+  }
+  if (const std::string why = gltf::json_problem(json, json_size); !why.empty()) fail(path, why);
   bool ok = false;
   try {
-    ok = binary ? reader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), base)
+    ok = binary ? reader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(length), base)
                 : reader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()),
                                              unsigned(bytes.size()), base);
   } catch (const std::exception& e) {  // tinygltf may throw (e.g. std::out_of_range) on odd input
@@ -750,7 +774,13 @@ RenderScene load_gltf(const std::string& path, const LoadOptions& options) {
     if (file) throw FileError("load_gltf: '" + path + "': a referenced file could not be read");
     fail(path, why.empty() ? std::string("tinygltf could not parse the file") : why);
   }
-  return Loader(model, path, access).run(warn);
+  // The decode budget grows with what was read: the model and every file it references.
+  const std::uint64_t input = bytes.size() + (options.max_file_bytes - bytes.size() - access.budget);
+  const std::uint64_t per_byte = options.decode_bytes_per_input_byte;
+  const std::uint64_t scaled = per_byte != 0 && input > (UINT64_MAX - options.decode_bytes_base) / per_byte
+                                   ? UINT64_MAX
+                                   : options.decode_bytes_base + input * per_byte;
+  return Loader(model, path, access, std::min(scaled, options.max_decode_bytes)).run(warn);
 }
 
 }  // namespace gfxcore::io

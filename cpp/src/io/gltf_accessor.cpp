@@ -9,10 +9,6 @@
 namespace gfxcore::io::gltf {
 namespace {
 
-// Accessors without a buffer view are zeros of any count; this bounds what one may
-// allocate (a buffer-backed accessor is bounded by its buffer).
-constexpr std::size_t kMaxZeroElements = std::size_t(1) << 26;
-
 int component_size(int type) {
   switch (type) {
     case TINYGLTF_COMPONENT_TYPE_BYTE:
@@ -98,7 +94,7 @@ std::string accessor_label(int index, const tinygltf::Accessor& a, const std::st
 }
 
 void apply_sparse(const tinygltf::Model& model, const tinygltf::Accessor& a, const std::string& label,
-                  const std::string& file, AccessorData& out) {
+                  const std::string& file, AccessorData& out, Budget& budget) {
   const auto& s = a.sparse;
   if (s.count < 1 || std::size_t(s.count) > out.count)
     fail(file, label + ": sparse count " + std::to_string(s.count) + " not in 1.." + std::to_string(out.count));
@@ -115,6 +111,7 @@ void apply_sparse(const tinygltf::Model& model, const tinygltf::Accessor& a, con
     fail(file, label + ": sparse indices run past their buffer view");
   if (!fits(std::size_t(s.values.byteOffset), n, element, element, vv.size))
     fail(file, label + ": sparse values run past their buffer view");
+  budget.charge(n, (1 + std::uint64_t(out.components)) * sizeof(double), label + " sparse");
   std::vector<double> index(n), values(n * out.components);
   decode(iv.data + s.indices.byteOffset, std::size_t(isize), n, 1, s.indices.componentType, false, index.data());
   decode(vv.data + s.values.byteOffset, element, n, out.components, a.componentType, out.normalized, values.data());
@@ -131,6 +128,13 @@ void apply_sparse(const tinygltf::Model& model, const tinygltf::Accessor& a, con
 
 void fail(const std::string& file, const std::string& what) {
   throw std::runtime_error("load_gltf: '" + file + "': " + what);
+}
+
+void Budget::charge(std::uint64_t count, std::uint64_t each, const std::string& what) {
+  if (each != 0 && count > m_left / each)
+    fail(m_file, what + ": decoding would pass the decode budget of " + std::to_string(m_total) +
+                     " bytes (LoadOptions: decode_bytes_base, decode_bytes_per_input_byte, max_decode_bytes)");
+  m_left -= count * each;
 }
 
 ByteRange buffer_view_bytes(const tinygltf::Model& model, int view, const std::string& file, const std::string& what) {
@@ -150,7 +154,7 @@ ByteRange buffer_view_bytes(const tinygltf::Model& model, int view, const std::s
 }
 
 AccessorData read_accessor(const tinygltf::Model& model, int index, std::initializer_list<int> types,
-                           const std::string& file, const std::string& what) {
+                           const std::string& file, const std::string& what, Budget& budget) {
   if (index < 0 || std::size_t(index) >= model.accessors.size())
     fail(file, what + ": accessor " + std::to_string(index) + " out of range (" +
                    std::to_string(model.accessors.size()) + " accessors)");
@@ -166,8 +170,9 @@ AccessorData read_accessor(const tinygltf::Model& model, int index, std::initial
   out.component_type = a.componentType;
   out.normalized = a.normalized && a.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT;
   const std::size_t element = std::size_t(csize) * out.components;
-  if (a.bufferView < 0) {
-    if (a.count > kMaxZeroElements) fail(file, label + ": count " + std::to_string(a.count) + " without a buffer view");
+  const std::uint64_t value_bytes = std::uint64_t(out.components) * sizeof(double);
+  if (a.bufferView < 0) {  // zeros of any count: bounded by the budget alone
+    budget.charge(a.count, value_bytes, label);
     out.values.assign(a.count * out.components, 0.0);
   } else {
     const ByteRange bytes = buffer_view_bytes(model, a.bufferView, file, label);
@@ -180,21 +185,23 @@ AccessorData read_accessor(const tinygltf::Model& model, int index, std::initial
                      " bytes (stride " + std::to_string(stride) + ") from byte " + std::to_string(a.byteOffset) +
                      " run past the end of buffer view " + std::to_string(a.bufferView) + " (" +
                      std::to_string(bytes.size) + " bytes)");
+    budget.charge(a.count, value_bytes, label);
     out.values.resize(a.count * out.components);
     decode(bytes.data + a.byteOffset, stride, a.count, out.components, a.componentType, out.normalized,
            out.values.data());
   }
-  if (a.sparse.isSparse) apply_sparse(model, a, label, file, out);
+  if (a.sparse.isSparse) apply_sparse(model, a, label, file, out, budget);
   return out;
 }
 
 std::vector<std::uint32_t> read_indices(const tinygltf::Model& model, int index, const std::string& file,
-                                        const std::string& what) {
-  const AccessorData d = read_accessor(model, index, {TINYGLTF_TYPE_SCALAR}, file, what);
+                                        const std::string& what, Budget& budget) {
+  const AccessorData d = read_accessor(model, index, {TINYGLTF_TYPE_SCALAR}, file, what, budget);
   if (d.normalized || (d.component_type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
                        d.component_type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
                        d.component_type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT))
     fail(file, what + ": indices must be unsigned byte, short or int, not normalized");
+  budget.charge(d.count, sizeof(std::uint32_t), what);
   std::vector<std::uint32_t> out(d.count);
   for (std::size_t i = 0; i < d.count; ++i) out[i] = std::uint32_t(d.values[i]);
   return out;

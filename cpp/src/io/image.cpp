@@ -40,7 +40,8 @@ OIIO::ImageSpec read_config() {
 }
 
 // The header's claims against the limits of image_decode.h, before any pixel is allocated.
-void check_spec(const OIIO::ImageSpec& spec, std::uint64_t bytes, const std::string& path, const char* what) {
+void check_spec(const OIIO::ImageSpec& spec, std::uint64_t bytes, std::uint64_t max_bytes, const std::string& path,
+                const char* what) {
   if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) fail(path, what, "empty image");
   const std::string size = std::to_string(spec.width) + "x" + std::to_string(spec.height) + "x" +
                            std::to_string(spec.nchannels);
@@ -48,16 +49,17 @@ void check_spec(const OIIO::ImageSpec& spec, std::uint64_t bytes, const std::str
     fail(path, what, "image of " + size + " is larger than " + std::to_string(kMaxImageSize) + " pixels on a side");
   if (spec.nchannels > kMaxImageChannels)
     fail(path, what, "image of " + size + " has more than " + std::to_string(kMaxImageChannels) + " channels");
-  if (bytes > kMaxImageBytes)
-    fail(path, what, "image of " + size + " would decode to more than " + std::to_string(kMaxImageBytes) + " bytes");
+  if (bytes > std::min(max_bytes, kMaxImageBytes))
+    fail(path, what, "image of " + size + " would decode to more than " + std::to_string(std::min(max_bytes, kMaxImageBytes)) +
+                         " bytes");
 }
 
-Image read_pixels(OIIO::ImageInput& in, const std::string& path, const char* what) {
+Image read_pixels(OIIO::ImageInput& in, const std::string& path, const char* what, std::uint64_t max_bytes) {
   const OIIO::ImageSpec& spec = in.spec();
   const bool u8 = spec.format == OIIO::TypeDesc::UINT8;
   const std::uint64_t bytes = std::uint64_t(std::max(spec.width, 0)) * std::uint64_t(std::max(spec.height, 0)) *
                               std::uint64_t(std::max(spec.nchannels, 0)) * (u8 ? 1 : 4);
-  check_spec(spec, bytes, path, what);
+  check_spec(spec, bytes, max_bytes, path, what);
   Image img;
   img.width = spec.width;
   img.height = spec.height;
@@ -127,10 +129,10 @@ Image read_image(const std::string& path) {
   const OIIO::ImageSpec config = read_config();
   auto in = OIIO::ImageInput::open(path, &config);
   if (!in) fail(path, "cannot read", OIIO::geterror());
-  return read_pixels(*in, path, "cannot read");
+  return read_pixels(*in, path, "cannot read", kMaxImageBytes);
 }
 
-Image decode_image(const std::string& label, const std::uint8_t* data, std::size_t size) {
+Image decode_image(const std::string& label, const std::uint8_t* data, std::size_t size, std::uint64_t max_bytes) {
   const char* ext = extension_of(data, size);
   if (ext == nullptr) fail(label, "cannot decode", "not a PNG, JPEG, WebP, BMP or GIF image");
   if (std::strcmp(ext, ".png") == 0)
@@ -146,7 +148,7 @@ Image decode_image(const std::string& label, const std::uint8_t* data, std::size
   if (!in) fail(label, "cannot decode", OIIO::geterror());
   OIIO::ImageSpec opened;
   if (!in->open(name, opened, config)) fail(label, "cannot decode", in->geterror());
-  return read_pixels(*in, label, "cannot decode");
+  return read_pixels(*in, label, "cannot decode", max_bytes);
 }
 
 namespace {

@@ -17,7 +17,8 @@ constexpr int kMaxImageChannels = 16;
 constexpr std::uint64_t kMaxImageBytes = std::uint64_t(1) << 31;
 
 // Same pixel rules as read_image. `label` names the image in errors (file and image);
-// the format is recognised from the data's signature. Throws std::runtime_error.
-Image decode_image(const std::string& label, const std::uint8_t* data, std::size_t size);
+// the format is recognised from the data's signature; the decoded pixels may take at most
+// `max_bytes` (and kMaxImageBytes), checked from the header. Throws std::runtime_error.
+Image decode_image(const std::string& label, const std::uint8_t* data, std::size_t size, std::uint64_t max_bytes);
 
 }  // namespace gfxcore::io
