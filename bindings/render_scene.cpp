@@ -141,11 +141,6 @@ std::array<float, N> floats(nb::handle obj, const char* fn, const char* arg) {
   return r;
 }
 
-void check_unit(float v, const char* arg) {
-  if (!(v >= 0.0f && v <= 1.0f))
-    throw std::invalid_argument(std::string("add_material(): ") + arg + " must be in [0, 1], got " + std::to_string(v));
-}
-
 nb::dict material_dict(const SurfaceMaterial& m) {
   nb::dict d;
   d["name"] = m.name;
@@ -318,18 +313,8 @@ void bind_render_scene(nb::module_& m) {
             mat.unlit = unlit;
             mat.transmission = transmission;
             mat.ior = ior;
-            check_unit(metallic, "metallic");
-            check_unit(roughness, "roughness");
-            check_unit(transmission, "transmission");
-            check_unit(occlusion_strength, "occlusion_strength");
-            for (float c : mat.base_color) check_unit(c, "base_color");
-            for (float e : mat.emissive)
-              if (!(e >= 0.0f) || !std::isfinite(e))
-                throw std::invalid_argument("add_material(): emissive must be finite and >= 0");
-            if (!(ior >= 1.0f) || !std::isfinite(ior))
-              throw std::invalid_argument("add_material(): ior must be finite and >= 1, got " + std::to_string(ior));
-            if (!std::isfinite(normal_scale) || !std::isfinite(alpha_cutoff))
-              throw std::invalid_argument("add_material(): normal_scale and alpha_cutoff must be finite");
+            if (const std::string why = material_problem(mat); !why.empty())
+              throw std::invalid_argument("add_material(): " + why);
             s.materials.push_back(std::move(mat));
             return static_cast<std::uint32_t>(s.materials.size() - 1);
           },

@@ -515,6 +515,20 @@ TEST_F(GltfMalformed, NodeCycle) {
   expect_error((m_dir / "cycle.gltf").string(), "not a tree");
 }
 
+// Issue 22: the loader took the ior add_material refuses.
+TEST_F(GltfMalformed, MaterialFactorsFollowTheApiRules) {
+  for (const char* ior : {"-5", "0"}) {
+    const std::string p = write("ior.gltf", std::string(R"(, "materials": [{"extensions": {
+      "KHR_materials_transmission": {"transmissionFactor": 1}, "KHR_materials_ior": {"ior": )") + ior + "}}}]");
+    expect_error(p, "material 0: ior must be finite and >= 1");
+  }
+  SurfaceMaterial m;
+  m.ior = 0;
+  EXPECT_NE(material_problem(m).find("ior"), std::string::npos);
+  m.ior = 1;
+  EXPECT_EQ(material_problem(m), "");
+}
+
 TEST_F(GltfMalformed, CountMismatch) {
   const std::string p = write("count.gltf");
   std::ifstream in(p);

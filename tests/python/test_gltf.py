@@ -468,3 +468,31 @@ def test_a_tiny_file_cannot_make_the_loader_allocate_gigabytes(tmp_path, kind):
     assert p.stat().st_size < 1024
     with pytest.raises(ValueError, match="bomb.gltf.*decode budget"):
         gc.load_gltf(p)
+
+
+# ---- issue 22: what the API refuses, the loader refuses too ----
+
+
+def with_material(tmp_path, name, extensions):
+    doc, pos = triangle_doc_and_bin()
+    doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(pos.tobytes()).decode()
+    doc["materials"] = [{"name": "glass", "extensions": extensions}]
+    doc["meshes"][0]["primitives"][0]["material"] = 0
+    doc["extensionsUsed"] = list(extensions)
+    p = tmp_path / f"{name}.gltf"
+    p.write_text(json.dumps(doc))
+    return p
+
+
+@pytest.mark.parametrize("ior", [-5.0, 0.0, 0.5])
+def test_an_ior_the_api_refuses_is_refused_by_the_loader(tmp_path, ior):
+    ext = {"KHR_materials_transmission": {"transmissionFactor": 1.0}, "KHR_materials_ior": {"ior": ior}}
+    with pytest.raises(ValueError, match=r"glass.*ior must be finite and >= 1"):
+        gc.load_gltf(with_material(tmp_path, "ior", ext))
+    with pytest.raises(ValueError, match="ior must be finite and >= 1"):
+        gc.RenderScene().add_material(transmission=1.0, ior=ior)
+    ext["KHR_materials_ior"]["ior"] = 1.33
+    assert gc.load_gltf(with_material(tmp_path, "water", ext)).materials[0]["ior"] == pytest.approx(1.33)
+    ext = {"KHR_materials_transmission": {"transmissionFactor": 1.5}}
+    with pytest.raises(ValueError, match=r"transmission must be in \[0, 1\]"):
+        gc.load_gltf(with_material(tmp_path, "trans", ext))

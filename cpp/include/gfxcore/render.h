@@ -68,6 +68,12 @@ struct SurfaceMaterial {
   float ior = 1.5f;               // KHR_materials_ior
 };
 
+// The ranges of a material's factors, glTF's and the same for every way in (loaders,
+// add_material, validate): base color, metallic, roughness, transmission and occlusion
+// strength in [0, 1]; emissive finite and >= 0; ior finite and >= 1; normal scale and alpha
+// cutoff finite. Returns the first factor out of range with its value, or "" when none is.
+GFXCORE_API std::string material_problem(const SurfaceMaterial& m);
+
 struct SceneTexture {
   std::string name;
   std::shared_ptr<const Texture> texture;

@@ -341,6 +341,7 @@ SurfaceMaterial Loader::material(int index) {
     const float k = float(number(*e, "emissiveStrength", 1.0));
     for (float& c : m.emissive) c *= k;
   }
+  if (const std::string why = material_problem(m); !why.empty()) fail(m_file, where + ": " + why);
   return m;
 }
 

@@ -75,10 +75,8 @@ void check_material(std::size_t i, const SurfaceMaterial& m, std::size_t texture
   check_ref(i, m.emissive_texture, "emissive", textures);
   check_ref(i, m.normal_texture, "normal", textures);
   check_ref(i, m.occlusion_texture, "occlusion", textures);
-  const bool ok = finite(m.base_color) && finite(m.emissive) && finite(m.metallic) && finite(m.roughness) &&
-                  finite(m.normal_scale) && finite(m.occlusion_strength) && finite(m.alpha_cutoff) &&
-                  finite(m.transmission) && finite(m.ior);
-  if (!ok) invalid("material " + std::to_string(i) + " '" + m.name + "': non-finite factor");
+  if (const std::string why = material_problem(m); !why.empty())
+    invalid("material " + std::to_string(i) + " '" + m.name + "': " + why);
 }
 
 void check_camera(std::size_t i, const Camera& c) {
@@ -96,6 +94,25 @@ void check_camera(std::size_t i, const Camera& c) {
 }
 
 }  // namespace
+
+std::string material_problem(const SurfaceMaterial& m) {
+  auto unit = [](float v) { return v >= 0.0f && v <= 1.0f; };
+  auto named = [](const char* name, const char* rule, float v) {
+    return std::string(name) + " must be " + rule + ", got " + std::to_string(v);
+  };
+  for (float c : m.base_color)
+    if (!unit(c)) return named("base_color", "in [0, 1]", c);
+  if (!unit(m.metallic)) return named("metallic", "in [0, 1]", m.metallic);
+  if (!unit(m.roughness)) return named("roughness", "in [0, 1]", m.roughness);
+  if (!unit(m.transmission)) return named("transmission", "in [0, 1]", m.transmission);
+  if (!unit(m.occlusion_strength)) return named("occlusion_strength", "in [0, 1]", m.occlusion_strength);
+  for (float e : m.emissive)
+    if (!(e >= 0.0f) || !std::isfinite(e)) return named("emissive", "finite and >= 0", e);
+  if (!(m.ior >= 1.0f) || !std::isfinite(m.ior)) return named("ior", "finite and >= 1", m.ior);
+  if (!std::isfinite(m.normal_scale)) return named("normal_scale", "finite", m.normal_scale);
+  if (!std::isfinite(m.alpha_cutoff)) return named("alpha_cutoff", "finite", m.alpha_cutoff);
+  return "";
+}
 
 std::array<Point3f, 2> RenderScene::bounds() const {
   constexpr double kInf = std::numeric_limits<double>::infinity();
