@@ -515,6 +515,12 @@ TEST_F(GltfMalformed, NodeCycle) {
   expect_error((m_dir / "cycle.gltf").string(), "not a tree");
 }
 
+// Issue 22: without a scene every node was a child, so the cycle loaded as an empty scene.
+TEST_F(GltfMalformed, NodeCycleWithoutARoot) {
+  write_raw("noroot.gltf", R"({"asset": {"version": "2.0"}, "nodes": [{"children": [1]}, {"children": [0]}]})");
+  expect_error((m_dir / "noroot.gltf").string(), "no root node");
+}
+
 // Issue 22: the loader took the ior add_material refuses.
 TEST_F(GltfMalformed, MaterialFactorsFollowTheApiRules) {
   for (const char* ior : {"-5", "0"}) {

@@ -496,3 +496,41 @@ def test_an_ior_the_api_refuses_is_refused_by_the_loader(tmp_path, ior):
     ext = {"KHR_materials_transmission": {"transmissionFactor": 1.5}}
     with pytest.raises(ValueError, match=r"transmission must be in \[0, 1\]"):
         gc.load_gltf(with_material(tmp_path, "trans", ext))
+
+
+def test_a_sparse_byte_offset_past_an_int_is_refused(tmp_path):
+    doc, pos = triangle_doc_and_bin()
+    raw = pos.tobytes() + np.array([1], np.uint32).tobytes() + np.array([7, 8, 9], np.float32).tobytes()
+    doc["buffers"][0] = {"byteLength": len(raw),
+                         "uri": "data:application/octet-stream;base64," + base64.b64encode(raw).decode()}
+    doc["bufferViews"].append({"buffer": 0, "byteOffset": 36, "byteLength": 16})
+    sparse = {"count": 1, "indices": {"bufferView": 1, "componentType": 5125},
+              "values": {"bufferView": 1, "byteOffset": 4}}
+    doc["accessors"][0]["sparse"] = sparse
+    p = tmp_path / "sparse.gltf"
+    p.write_text(json.dumps(doc))
+    np.testing.assert_array_equal(gc.load_gltf(p).meshes[0]["positions"][1], [7, 8, 9])  # the control
+    for where in ("indices", "values"):
+        for offset in (2**40, 2**32, -1, 2**31):
+            sparse[where]["byteOffset"] = offset
+            p.write_text(json.dumps(doc))
+            with pytest.raises(ValueError, match=f"sparse.gltf.*sparse {where} byteOffset"):
+                gc.load_gltf(p)
+        sparse[where]["byteOffset"] = 0 if where == "indices" else 4
+    # a key spelt with an escape is the same key to the JSON parser
+    p.write_text(json.dumps(doc).replace('"values": {"bufferView": 1, "byteOffset": 4}',
+                                         '"values": {"bufferView": 1, "byte\\u004fffset": 1099511627776}'))
+    with pytest.raises(ValueError, match="byteOffset"):
+        gc.load_gltf(p)
+
+
+def test_a_node_cycle_without_a_root_is_an_error(tmp_path):
+    p = tmp_path / "cycle.gltf"
+    p.write_text(json.dumps({"asset": {"version": "2.0"}, "nodes": [{"children": [1]}, {"children": [0]}]}))
+    with pytest.raises(ValueError, match="cycle.gltf.*no root node.*cycle"):
+        gc.load_gltf(p)
+    # a root, and beside it a cycle no root reaches
+    p.write_text(json.dumps({"asset": {"version": "2.0"},
+                             "nodes": [{}, {"children": [2]}, {"children": [1]}]}))
+    with pytest.raises(ValueError, match="node 1 is on a cycle"):
+        gc.load_gltf(p)

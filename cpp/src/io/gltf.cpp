@@ -577,8 +577,13 @@ void Loader::walk_scene() {
         if (c >= 0 && std::size_t(c) < child.size()) child[std::size_t(c)] = true;
     for (std::size_t i = 0; i < child.size(); ++i)
       if (!child[i]) roots.push_back(int(i));
+    if (roots.empty() && !m_model.nodes.empty())
+      fail(m_file, "no scene and no root node: every node is a child (the node hierarchy has a cycle)");
   }
   for (int r : roots) visit(r, Mat4::identity());
+  if (m_model.scenes.empty())  // then every node belongs to the scene: one no root reaches lies on a cycle
+    for (std::size_t i = 0; i < m_visited.size(); ++i)
+      if (!m_visited[i]) fail(m_file, "node " + std::to_string(i) + " is on a cycle no root node reaches");
 }
 
 // Depth first with an explicit stack (a deep chain of nodes cannot overflow the call stack).
