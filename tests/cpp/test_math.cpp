@@ -220,6 +220,9 @@ TEST(Transforms, InvalidArguments) {
   ScreenPoint s{};
   EXPECT_THROW(project({&p, 1}, Mat4::identity(), 0, 10, {&s, 1}), std::invalid_argument);
   EXPECT_THROW(project({&p, 1}, Mat4::identity(), 10, 10, {&s, 0}), std::invalid_argument);
+  Mat4 non_finite = Mat4::identity();
+  non_finite(3, 0) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(project({&p, 1}, non_finite, 10, 10, {&s, 1}), std::invalid_argument);  // issue 22
 }
 
 // The AVX2 and scalar kernels agree bit for bit, on every lane position and tail length,

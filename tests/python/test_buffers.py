@@ -121,7 +121,8 @@ def test_nan_and_inf_do_not_crash(isa):
     assert np.isfinite(out[5]).all()
     nan_mvp = MVP.copy()
     nan_mvp[0, 0] = math.nan
-    assert np.isnan(gc.project(pts, nan_mvp, 64, 64)[5, 0])
+    with pytest.raises(ValueError, match="mvp must be finite"):  # issue 22: it gave NaN points silently
+        gc.project(pts, nan_mvp, 64, 64)
 
 
 def test_points_behind_the_eye_are_nan_rows(isa):

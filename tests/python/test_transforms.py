@@ -145,6 +145,16 @@ def test_invalid_arguments_raise_value_error(call):
         call()
 
 
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_project_refuses_a_non_finite_mvp(isa, bad):  # issue 22: NaN gave NaN points silently
+    mvp = np.eye(4)
+    mvp[2, 1] = bad
+    with pytest.raises(ValueError, match=r"mvp must be finite.*\(2, 1\)"):
+        gc.project(np.zeros((3, 3), np.float32), mvp, 8, 8)
+    with pytest.raises(ValueError, match="mvp must be finite"):
+        gc.project(np.zeros((0, 3), np.float32), mvp, 8, 8)
+
+
 def test_project_matches_numpy_oracle(isa):
     rng = np.random.default_rng(5)
     pts = rng.uniform(-2, 2, size=(10_007, 3)).astype(np.float32)

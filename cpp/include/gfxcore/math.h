@@ -93,7 +93,7 @@ struct ScreenPoint {
 // relative precision. A point whose clip w is <= 0 (on or behind the eye plane) or
 // NaN is never divided; all three outputs are NaN. Points outside the frustum are
 // still transformed (this is not a clipper).
-// Preconditions: width, height > 0, out.size() == points.size(); `out` may be the
+// Preconditions: width, height > 0, a finite mvp, out.size() == points.size(); `out` may be the
 // same memory as `points` (in place) but must not otherwise overlap it.
 // Throws std::invalid_argument. Runs the active ISA's kernel (gfxcore/cpu.h); the
 // result is bit-identical for every ISA. Single-threaded: callers split big batches.
