@@ -13,6 +13,11 @@ namespace nb = nanobind;
 namespace gfxcore::py {
 
 void bind_core(nb::module_& m) {
+  // A misspelt GFXCORE_ISA would silently run scalar kernels: refuse to import instead.
+  if (const std::string why = isa_environment_problem(); !why.empty()) {
+    PyErr_SetString(PyExc_ImportError, why.c_str());
+    throw nb::python_error();
+  }
   // The largest `threads` that Rasterizer, Scene, Renderer and render accept (0: every core).
   m.attr("MAX_THREADS") = kMaxThreads;
   m.def("supported_isa", [] { return std::string(isa_name(supported_isa())); },

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
 
@@ -17,6 +18,21 @@ TEST(Cpu, ParseAndName) {
   EXPECT_STREQ(isa_name(Isa::avx512), "avx512");
   EXPECT_THROW(parse_isa("avx512f"), std::invalid_argument);
   EXPECT_THROW(parse_isa(nullptr), std::invalid_argument);
+}
+
+// Issue 22: an unknown GFXCORE_ISA was read as scalar without a word.
+TEST(Cpu, EnvironmentProblemNamesTheValue) {
+  const char* before = std::getenv("GFXCORE_ISA");
+  const std::string saved = before ? before : "";
+  ::setenv("GFXCORE_ISA", "avx3", 1);
+  const std::string why = isa_environment_problem();
+  EXPECT_NE(why.find("GFXCORE_ISA"), std::string::npos) << why;
+  EXPECT_NE(why.find("'avx3'"), std::string::npos) << why;
+  ::setenv("GFXCORE_ISA", "avx2", 1);
+  EXPECT_EQ(isa_environment_problem(), "");
+  ::unsetenv("GFXCORE_ISA");
+  EXPECT_EQ(isa_environment_problem(), "");
+  if (before) ::setenv("GFXCORE_ISA", saved.c_str(), 1);
 }
 
 TEST(Cpu, CapNeverExceedsSupport) {

@@ -36,6 +36,15 @@ def test_environment_variable_caps_the_isa(value):
     assert out.stdout.strip() == order[min(cap, order.index(gc.supported_isa()))]
 
 
+@pytest.mark.parametrize("value", ["avx3", "AVX2", "scalar "])
+def test_an_unknown_environment_value_refuses_to_import(value):  # issue 22: it silently ran scalar
+    env = {**os.environ, "GFXCORE_ISA": value}
+    out = subprocess.run([sys.executable, "-c", "import gfxcore"], env=env, capture_output=True, text=True)
+    assert out.returncode != 0
+    assert "ImportError" in out.stderr and "GFXCORE_ISA" in out.stderr and repr(value)[1:-1] in out.stderr
+    assert "scalar" in out.stderr  # the message names the accepted values
+
+
 # A VEX or EVEX instruction (AVX and later) on vector registers.
 AVX = r"v[a-z0-9]+\s.*%[xyz]mm"
 # What only AVX-512 has: zmm registers, opmask registers and their instructions, and the

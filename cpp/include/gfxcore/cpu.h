@@ -14,6 +14,8 @@
 
 #include <gfxcore/export.h>
 
+#include <string>
+
 namespace gfxcore {
 
 enum class Isa : int {
@@ -33,5 +35,9 @@ GFXCORE_API void set_max_isa(Isa cap) noexcept;
 GFXCORE_API const char* isa_name(Isa isa) noexcept;
 // Inverse of isa_name; throws std::invalid_argument naming the accepted values.
 GFXCORE_API Isa parse_isa(const char* name);
+// What is wrong with the environment variable GFXCORE_ISA ("" when it is unset, empty or
+// a valid name). An unknown value caps the ISA at scalar, the safe reading, and the Python
+// module refuses to import with this message: a misspelt cap must not pass unnoticed.
+GFXCORE_API std::string isa_environment_problem();
 
 }  // namespace gfxcore

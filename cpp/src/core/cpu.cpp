@@ -66,7 +66,7 @@ Isa initial_cap() noexcept {
   try {
     return parse_isa(env);
   } catch (const std::invalid_argument&) {
-    // An unknown value must not make the library unusable; the safe reading is scalar.
+    // Kernels must run on any CPU whatever the value; isa_environment_problem reports it.
     return Isa::scalar;
   }
 }
@@ -77,6 +77,17 @@ std::atomic<int>& cap_storage() noexcept {
 }
 
 }  // namespace
+
+std::string isa_environment_problem() {
+  const char* env = std::getenv("GFXCORE_ISA");
+  if (env == nullptr || *env == '\0') return "";
+  try {
+    parse_isa(env);
+  } catch (const std::invalid_argument& e) {
+    return std::string("the environment variable GFXCORE_ISA: ") + e.what();
+  }
+  return "";
+}
 
 Isa supported_isa() noexcept {
   static const Isa supported = detect();
