@@ -26,8 +26,10 @@ struct Image {
 
 // Reads the first subimage of any format OpenImageIO reads (PNG, JPEG, EXR, HDR, TIFF, ...).
 // 8-bit files give u8 pixels (values as stored, e.g. sRGB-encoded); every other bit depth
-// gives f32 (integers normalized to [0, 1], floating point as stored). Throws
-// std::runtime_error naming the file and OpenImageIO's reason.
+// gives f32 (integers normalized to [0, 1], floating point as stored). Only a regular file
+// is opened (not a FIFO, directory or device); before any pixel is allocated, the header
+// may claim at most 32768 pixels a side, 16 channels and 2 GiB of decoded pixels. Throws
+// std::runtime_error naming the file and the reason (OpenImageIO's or the limit).
 GFXCORE_API Image read_image(const std::string& path);
 
 // Writes pixels; the format follows the file extension. f32 pixels go to 8-bit formats
@@ -93,12 +95,18 @@ struct LoadOptions {
 // - Materials: metallic-roughness with every texture slot, alpha mode, double-sidedness,
 //   KHR_materials_unlit / _transmission / _ior / _emissive_strength. One Texture per
 //   (image, sampler, color space); 16-bit images become float textures.
-// - Files and limits: see LoadOptions.
+// - Files and limits: see LoadOptions. Before tinygltf parses, JSON (a .gltf, a GLB's JSON
+//   chunk) may nest at most 64 levels (its parser recurses per level), a GLB's header and
+//   every chunk must lie inside the file, and a sparse byteOffset must fit an int (tinygltf
+//   2.7 wraps larger ones). Images in a model follow read_image's header limits and the
+//   decode budget. Without a scene, a node hierarchy with no root (a cycle) is an error.
 // Errors name the file and what is wrong: FileError when a file cannot be read or may not be
 // (outside the allowed folders, not a regular file, too large; named by its URI), otherwise
 // std::runtime_error (malformed JSON, an accessor out of its buffer, an index past the
 // vertex count, an attribute count mismatch, an unsupported extension in
-// extensionsRequired, an undecodable image). Malformed input never reads out of bounds.
+// extensionsRequired, an undecodable image, a material factor out of material_problem's
+// ranges, a limit above or the decode budget passed); std::invalid_argument for an
+// allow_paths entry that is not a folder. Malformed input never reads out of bounds.
 // Thread safety: calls may run concurrently. Cost: linear in the file size, plus decoding
 // and mip generation of the used images.
 GFXCORE_API RenderScene load_gltf(const std::string& path, const LoadOptions& options = {});
