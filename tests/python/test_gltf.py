@@ -534,3 +534,14 @@ def test_a_node_cycle_without_a_root_is_an_error(tmp_path):
                              "nodes": [{}, {"children": [2]}, {"children": [1]}]}))
     with pytest.raises(ValueError, match="node 1 is on a cycle"):
         gc.load_gltf(p)
+
+
+def test_a_buffer_file_larger_than_its_byte_length_is_refused_before_reading(attack):
+    root, model = attack
+    (model / "big.bin").write_bytes(b"\0" * (1 << 20))  # 1 MiB: well inside the 4 GiB total
+    for uri in ("big.bin", "b%69g.bin"):  # the limit follows the URI as tinygltf decodes it
+        with pytest.raises(OSError, match=f"big.bin': is larger than the limit of {60 + 4096} bytes"):
+            gc.load_gltf(str(buffer_model(model, uri)))
+    (model / "padded.bin").write_bytes(b"\0" * (60 + 4096))  # within the padding: tinygltf's exact check
+    with pytest.raises(OSError, match="padded.bin': its size is not the byteLength"):
+        gc.load_gltf(str(buffer_model(model, "padded.bin")))

@@ -62,6 +62,7 @@ struct FileAccess {
   std::string prefix;    // the base folder as tinygltf joins it to a URI (JoinPath)
   std::uint64_t budget;  // bytes the referenced files may still have
   std::map<std::string, std::string> uri_of;   // resolved path -> decoded URI
+  std::map<std::string, std::uint64_t> declared;  // decoded buffer URI -> its largest byteLength
   std::map<std::string, std::string> refused;  // decoded URI -> why (the first reason)
   std::string last_refused, last_read;         // decoded URIs
 
@@ -72,6 +73,13 @@ struct FileAccess {
   std::string uri(const std::string& resolved) const {
     const auto it = uri_of.find(resolved);
     return it == uri_of.end() ? resolved : it->second;
+  }
+  // A buffer file may not exceed its byteLength (plus the padding some exporters add), an
+  // image file the budget: refused from its size, before a byte is read.
+  std::uint64_t limit(const std::string& resolved) const {
+    constexpr std::uint64_t kPadding = 4096;
+    const auto it = declared.find(uri(resolved));
+    return it == declared.end() ? budget : std::min(budget, it->second + kPadding);
   }
 };
 
@@ -107,14 +115,14 @@ bool file_exists(const std::string& resolved, void* user) {
   if (resolved.empty()) return false;
   FileAccess& a = *static_cast<FileAccess*>(user);
   std::uint64_t size = 0;
-  const std::string why = files::regular_file_problem(resolved, a.budget, size);
+  const std::string why = files::regular_file_problem(resolved, a.limit(resolved), size);
   if (!why.empty()) a.refuse(a.uri(resolved), why);
   return why.empty();
 }
 
 bool read_whole_file(std::vector<unsigned char>* out, std::string* err, const std::string& resolved, void* user) {
   FileAccess& a = *static_cast<FileAccess*>(user);
-  const std::string why = files::read_regular_file(resolved, a.budget, *out);
+  const std::string why = files::read_regular_file(resolved, a.limit(resolved), *out);
   if (!why.empty()) {
     a.refuse(a.uri(resolved), why);
     if (err) *err = why;
@@ -128,7 +136,7 @@ bool read_whole_file(std::vector<unsigned char>* out, std::string* err, const st
 bool file_size(std::size_t* size, std::string* err, const std::string& resolved, void* user) {
   FileAccess& a = *static_cast<FileAccess*>(user);
   std::uint64_t bytes = 0;
-  const std::string why = files::regular_file_problem(resolved, a.budget, bytes);
+  const std::string why = files::regular_file_problem(resolved, a.limit(resolved), bytes);
   if (!why.empty()) {
     a.refuse(a.uri(resolved), why);
     if (err) *err = why;
@@ -754,7 +762,13 @@ RenderScene load_gltf(const std::string& path, const LoadOptions& options) {
     json += glb.json_offset;
     json_size = glb.json_size;
   }
-  if (const std::string why = gltf::json_problem(json, json_size); !why.empty()) fail(path, why);
+  const gltf::JsonScan scan = gltf::scan_json(json, json_size);
+  if (!scan.problem.empty()) fail(path, scan.problem);
+  for (const gltf::DeclaredBuffer& b : scan.buffers)
+    if (!b.uri.empty() && b.byte_length >= 0 && b.byte_length < 9e18) {
+      std::uint64_t& declared = access.declared[files::percent_decoded(b.uri)];
+      declared = std::max(declared, std::uint64_t(b.byte_length));
+    }
   bool ok = false;
   try {
     ok = binary ? reader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(length), base)

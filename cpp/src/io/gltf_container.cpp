@@ -4,6 +4,7 @@
 #include "gltf_accessor.h"
 
 #include <climits>
+#include <cstdlib>
 #include <cstring>
 #include <vector>
 
@@ -44,9 +45,15 @@ bool in_sparse_offset(const std::vector<Frame>& stack, const std::string& key) {
          stack[n - 2].key == "sparse";
 }
 
+// An element of the top-level "buffers" array is open innermost.
+bool in_buffer(const std::vector<Frame>& stack) {
+  return stack.size() == 3 && stack[0].object && !stack[1].object && stack[1].key == "buffers" && stack[2].object;
+}
+
 }  // namespace
 
-std::string json_problem(const char* text, std::size_t size) {
+JsonScan scan_json(const char* text, std::size_t size) {
+  JsonScan scan;
   std::vector<Frame> stack;
   std::string key;  // the key the next value belongs to, in an object
   bool expect_key = false;
@@ -55,11 +62,15 @@ std::string json_problem(const char* text, std::size_t size) {
     if (c == '"') {
       std::string s = scan_string(text, size, at);
       if (expect_key) key = std::move(s), expect_key = false;
+      else if (in_buffer(stack) && key == "uri") scan.buffers.back().uri = std::move(s);
     } else if (c == '{' || c == '[') {
-      if (stack.size() >= std::size_t(kMaxJsonDepth))
-        return "JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels (at byte " + std::to_string(at) +
-               ")";
+      if (stack.size() >= std::size_t(kMaxJsonDepth)) {
+        scan.problem = "JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels (at byte " +
+                       std::to_string(at) + ")";
+        return scan;
+      }
       stack.push_back({c == '{', key});
+      if (in_buffer(stack)) scan.buffers.emplace_back();
       key.clear();
       expect_key = c == '{';
     } else if (c == '}' || c == ']') {
@@ -71,17 +82,17 @@ std::string json_problem(const char* text, std::size_t size) {
     } else if (c == '-' || (c >= '0' && c <= '9')) {
       const std::size_t from = at;
       while (at + 1 < size && std::strchr("+-.eE0123456789", text[at + 1]) != nullptr && text[at + 1] != '\0') ++at;
-      if (in_sparse_offset(stack, key)) {
-        const std::string number(text + from, at + 1 - from);
-        char* end = nullptr;
-        const double v = std::strtod(number.c_str(), &end);
-        if (!(v >= 0 && v <= INT_MAX && v == double(long(v))))
-          return "sparse " + stack.back().key + " byteOffset " + number + " is not an integer in 0.." +
-                 std::to_string(INT_MAX);
+      const std::string number(text + from, at + 1 - from);
+      const double v = std::strtod(number.c_str(), nullptr);
+      if (in_buffer(stack) && key == "byteLength") scan.buffers.back().byte_length = v;
+      if (in_sparse_offset(stack, key) && !(v >= 0 && v <= INT_MAX && v == double(long(v)))) {
+        scan.problem = "sparse " + stack.back().key + " byteOffset " + number + " is not an integer in 0.." +
+                       std::to_string(INT_MAX);
+        return scan;
       }
     }
   }
-  return "";
+  return scan;
 }
 
 GlbLayout check_glb(const unsigned char* bytes, std::size_t size, const std::string& file) {

@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace gfxcore::io::gltf {
 
@@ -15,10 +16,22 @@ namespace gfxcore::io::gltf {
 // extras may need more). Fixed: it protects the stack of the parser, not a tunable.
 constexpr int kMaxJsonDepth = 64;
 
+// A buffer as the JSON declares it: its uri (JSON escapes decoded for ASCII; "" without
+// one) and byteLength (-1 when absent or not a number).
+struct DeclaredBuffer {
+  std::string uri;
+  double byte_length = -1;
+};
+
 // What is wrong with JSON text for tinygltf (nesting deeper than kMaxJsonDepth, a sparse
-// byteOffset that is not an integer in 0..2^31-1), or "". Malformed JSON is left for the
-// parser to report.
-std::string json_problem(const char* text, std::size_t size);
+// byteOffset that is not an integer in 0..2^31-1; "" when nothing), and the buffers it
+// declares, so that a buffer file's size can be checked before tinygltf reads it.
+// Malformed JSON is left for the parser to report.
+struct JsonScan {
+  std::string problem;
+  std::vector<DeclaredBuffer> buffers;
+};
+JsonScan scan_json(const char* text, std::size_t size);
 
 // The JSON chunk of a GLB after its header and chunk table were checked against the file
 // size (a BIN chunk may not run past the end); `length` is the GLB's declared length.
