@@ -62,7 +62,7 @@ endif()
 
 # Image and glTF files: a library of its own, so that only programs that read or write images load
 # OpenImageIO (which maps a few hundred shared libraries at start-up).
-add_library(gfxcore_io SHARED src/io/image.cpp src/io/gltf.cpp src/io/gltf_accessor.cpp src/io/gltf_container.cpp src/io/file_access.cpp)
+add_library(gfxcore_io SHARED src/io/image.cpp src/io/gltf.cpp src/io/gltf_accessor.cpp src/io/gltf_container.cpp src/io/gltf_files.cpp src/io/file_access.cpp)
 add_library(gfxcore::io ALIAS gfxcore_io)
 set_target_properties(gfxcore_io PROPERTIES EXPORT_NAME io)
 target_link_libraries(gfxcore_io PUBLIC gfxcore PRIVATE PkgConfig::OIIO TinyGLTF::TinyGLTF)

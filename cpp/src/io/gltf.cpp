@@ -9,6 +9,7 @@
 #include "file_access.h"
 #include "gltf_accessor.h"
 #include "gltf_container.h"
+#include "gltf_files.h"
 #include "image_decode.h"
 
 #include <gfxcore/shading.h>
@@ -26,7 +27,6 @@
 #include <optional>
 #include <system_error>
 #include <tuple>
-#include <type_traits>
 #include <utility>
 
 namespace gfxcore::io {
@@ -50,122 +50,6 @@ bool keep_encoded(tinygltf::Image* image, const int, std::string*, std::string*,
   if (bytes != nullptr && size > 0) image->image.assign(bytes, bytes + size);
   image->as_is = true;
   return true;
-}
-
-// ---- files: tinygltf's file system callbacks, confined ----
-
-// What tinygltf may read for one load: each path it asks for is confined (file_access.h)
-// and read as a regular file within the byte budget. Refusals are kept by decoded URI, so
-// that errors name the URI, never a resolved path outside or its size.
-struct FileAccess {
-  const files::Confinement& confinement;
-  std::string prefix;    // the base folder as tinygltf joins it to a URI (JoinPath)
-  std::uint64_t budget;  // bytes the referenced files may still have
-  std::map<std::string, std::string> uri_of;   // resolved path -> decoded URI
-  std::map<std::string, std::uint64_t> declared;  // decoded buffer URI -> its largest byteLength
-  std::map<std::string, std::string> refused;  // decoded URI -> why (the first reason)
-  std::string last_refused, last_read;         // decoded URIs
-
-  void refuse(const std::string& uri, const std::string& why) {
-    refused.emplace(uri, why);
-    last_refused = uri;
-  }
-  std::string uri(const std::string& resolved) const {
-    const auto it = uri_of.find(resolved);
-    return it == uri_of.end() ? resolved : it->second;
-  }
-  // A buffer file may not exceed its byteLength (plus the padding some exporters add), an
-  // image file the budget: refused from its size, before a byte is read.
-  std::uint64_t limit(const std::string& resolved) const {
-    constexpr std::uint64_t kPadding = 4096;
-    const auto it = declared.find(uri(resolved));
-    return it == declared.end() ? budget : std::min(budget, it->second + kPadding);
-  }
-};
-
-// A decoded URI for a message: control bytes (a %00 in the file) percent-encoded again.
-std::string printable(const std::string& uri) {
-  std::string out;
-  for (const char c : uri) {
-    const auto b = static_cast<unsigned char>(c);
-    if (b >= 0x20 && b != 0x7f) {
-      out += c;
-    } else {
-      const char hex[] = "0123456789ABCDEF";
-      out += {'%', hex[b >> 4], hex[b & 15]};
-    }
-  }
-  return out;
-}
-
-// tinygltf tries the base folder joined with the URI, then the current directory: the
-// latter (a path without our prefix) is never looked up.
-std::string expand_path(const std::string& joined, void* user) {
-  FileAccess& a = *static_cast<FileAccess*>(user);
-  if (joined.compare(0, a.prefix.size(), a.prefix) != 0) return "";
-  const std::string uri = joined.substr(a.prefix.size());
-  std::string why;
-  std::string resolved = a.confinement.resolve(uri, why);
-  if (resolved.empty()) a.refuse(uri, why);
-  else a.uri_of[resolved] = uri;
-  return resolved;
-}
-
-bool file_exists(const std::string& resolved, void* user) {
-  if (resolved.empty()) return false;
-  FileAccess& a = *static_cast<FileAccess*>(user);
-  std::uint64_t size = 0;
-  const std::string why = files::regular_file_problem(resolved, a.limit(resolved), size);
-  if (!why.empty()) a.refuse(a.uri(resolved), why);
-  return why.empty();
-}
-
-bool read_whole_file(std::vector<unsigned char>* out, std::string* err, const std::string& resolved, void* user) {
-  FileAccess& a = *static_cast<FileAccess*>(user);
-  const std::string why = files::read_regular_file(resolved, a.limit(resolved), *out);
-  if (!why.empty()) {
-    a.refuse(a.uri(resolved), why);
-    if (err) *err = why;
-    return false;
-  }
-  a.budget -= out->size();
-  a.last_read = a.uri(resolved);
-  return true;
-}
-
-bool file_size(std::size_t* size, std::string* err, const std::string& resolved, void* user) {
-  FileAccess& a = *static_cast<FileAccess*>(user);
-  std::uint64_t bytes = 0;
-  const std::string why = files::regular_file_problem(resolved, a.limit(resolved), bytes);
-  if (!why.empty()) {
-    a.refuse(a.uri(resolved), why);
-    if (err) *err = why;
-    return false;
-  }
-  *size = std::size_t(bytes);
-  return true;
-}
-
-bool write_whole_file(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
-  if (err) *err = "gfxcore writes no file through tinygltf";
-  return false;
-}
-
-// tinygltf 2.8 added GetFileSizeInBytes (and a bool SetFsCallbacks that wants every
-// callback set); 2.7 has neither.
-template <class Fs, class = void>
-struct has_file_size : std::false_type {};
-template <class Fs>
-struct has_file_size<Fs, std::void_t<decltype(&Fs::GetFileSizeInBytes)>> : std::true_type {};
-
-template <class Reader, class Fs>
-void install_file_access(Reader& reader, Fs fs, const std::string& file) {
-  if constexpr (has_file_size<Fs>::value) fs.GetFileSizeInBytes = &file_size;
-  if constexpr (std::is_same_v<decltype(reader.SetFsCallbacks(fs)), bool>) {
-    if (!reader.SetFsCallbacks(fs)) gltf::fail(file, "tinygltf refused gfxcore's file callbacks");
-  } else {
-    reader.SetFsCallbacks(fs);
-  }
 }
 
 // ---- small helpers over tinygltf values ----
@@ -251,7 +135,7 @@ std::vector<std::array<std::uint32_t, 3>> triangulate(const std::vector<std::uin
 
 class Loader {
  public:
-  Loader(const tinygltf::Model& model, std::string file, const FileAccess& files, std::uint64_t budget)
+  Loader(const tinygltf::Model& model, std::string file, const gltf::FileAccess& files, std::uint64_t budget)
       : m_model(model), m_file(std::move(file)), m_files(files), m_budget(budget, m_file) {}
 
   RenderScene run(const std::string& tinygltf_warnings);
@@ -272,7 +156,7 @@ class Loader {
 
   const tinygltf::Model& m_model;
   std::string m_file;
-  const FileAccess& m_files;
+  const gltf::FileAccess& m_files;
   gltf::Budget m_budget;
   RenderScene m_scene;
   std::vector<std::optional<std::vector<std::uint32_t>>> m_meshes;  // glTF mesh -> our meshes
@@ -460,7 +344,7 @@ const Image& Loader::image(int index) {
   } else if (!g.uri.empty() && g.uri.rfind("data:", 0) != 0) {
     const std::string uri = files::percent_decoded(g.uri);
     const auto it = m_files.refused.find(uri);
-    throw FileError("load_gltf: '" + m_file + "': " + where + ": file '" + printable(uri) + "': " +
+    throw FileError("load_gltf: '" + m_file + "': " + where + ": file '" + gltf::printable(uri) + "': " +
                     (it != m_files.refused.end() ? it->second : std::string("could not be read")));
   } else {
     fail(m_file, where + ": no image data");
@@ -739,16 +623,10 @@ RenderScene load_gltf(const std::string& path, const LoadOptions& options) {
     throw FileError("load_gltf: '" + path + "': " + why);
   const files::Confinement confinement(path, options.allow_paths);
   const std::string& base = confinement.base();
-  FileAccess access{confinement, base.back() == '/' ? base : base + '/', options.max_file_bytes - bytes.size(), {},
+  gltf::FileAccess access{confinement, base.back() == '/' ? base : base + '/', options.max_file_bytes - bytes.size(), {},
                     {}, {}, {}};
-  tinygltf::FsCallbacks fs{};
-  fs.FileExists = &file_exists;
-  fs.ExpandFilePath = &expand_path;
-  fs.ReadWholeFile = &read_whole_file;
-  fs.WriteWholeFile = &write_whole_file;
-  fs.user_data = &access;
   tinygltf::TinyGLTF reader;
-  install_file_access(reader, fs, path);
+  gltf::install_file_access(reader, access, path);
   reader.SetImageLoader(&keep_encoded, nullptr);
   tinygltf::Model model;
   std::string err, warn;
@@ -782,14 +660,14 @@ RenderScene load_gltf(const std::string& path, const LoadOptions& options) {
     // the error names the URI instead.
     const std::string why = trimmed(err.empty() ? warn : err);
     if (why.find("File size mismatch") != std::string::npos)
-      throw FileError("load_gltf: '" + path + "': file '" + printable(access.last_read) +
+      throw FileError("load_gltf: '" + path + "': file '" + gltf::printable(access.last_read) +
                       "': its size is not the byteLength of its buffer");
     const bool file = why.find("File not found") != std::string::npos ||
                       why.find("File read error") != std::string::npos ||
                       why.find("File is empty") != std::string::npos || why.find("File size") != std::string::npos ||
                       why.find("Getting file size failed") != std::string::npos;
     if (file && !access.last_refused.empty())
-      throw FileError("load_gltf: '" + path + "': file '" + printable(access.last_refused) + "': " +
+      throw FileError("load_gltf: '" + path + "': file '" + gltf::printable(access.last_refused) + "': " +
                       access.refused.at(access.last_refused));
     if (file) throw FileError("load_gltf: '" + path + "': a referenced file could not be read");
     fail(path, why.empty() ? std::string("tinygltf could not parse the file") : why);
