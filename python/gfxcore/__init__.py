@@ -120,6 +120,9 @@ def load_gltf(
     problem for a malformed or unsupported one."""
     from ._files import load_gltf as _load
 
+    # One path given alone would be iterated character by character, allowing "/".
+    if isinstance(allow_paths, (str, bytes, _os.PathLike)):
+        raise TypeError("load_gltf(): allow_paths must be a list of folders, not one path")
     return _typing.cast(RenderScene, _load(_os.fspath(path), [_os.fspath(p) for p in allow_paths]))
 
 

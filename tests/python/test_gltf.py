@@ -361,6 +361,8 @@ def test_allow_paths_opens_exactly_the_listed_folders(attack):
     assert len(gc.load_gltf(img, allow_paths=[str(root)]).textures) == 2
     with pytest.raises(ValueError, match="no_such_folder"):
         gc.load_gltf(p, allow_paths=[root / "no_such_folder"])
+    with pytest.raises(TypeError, match="list of folders"):  # not its characters, "/" among them
+        gc.load_gltf(p, allow_paths=str(root))
 
 
 def test_only_regular_files_are_read(attack):
