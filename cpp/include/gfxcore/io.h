@@ -66,7 +66,8 @@ struct LoadOptions {
   // may reference. Each must be an existing folder, else std::invalid_argument.
   std::vector<std::string> allow_paths;
   // The bytes of all files read together: the model file and every buffer and image file it
-  // references. A file that would go past this is refused before it is read.
+  // references. A file that would go past this, or a buffer file larger than its byteLength
+  // plus 4 KiB of padding, is refused from its size before it is read.
   std::uint64_t max_file_bytes = std::uint64_t(1) << 32;
   // Decode budget: what accessors, images, textures and instances may expand to together
   // (charged before each allocation, 8 bytes per accessor component as decoded):
