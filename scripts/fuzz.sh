@@ -5,6 +5,7 @@
 # stats. Exits non-zero when a target finds a crash (reproducer in build/fuzz/artifacts/),
 # unless FUZZ_ALLOW_CRASH=1. Idempotent; Debian 12 (clang 14) and 13 (clang 19).
 # Usage: scripts/fuzz.sh [SECONDS] [TARGET...]   (targets: gltf image; default both)
+# FUZZ_ARGS adds libFuzzer flags (e.g. FUZZ_ARGS=-detect_leaks=0 to look past a known leak).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
@@ -19,10 +20,11 @@ export DEBIAN_FRONTEND=noninteractive
 bash scripts/install-deps.sh
 # clang, then the compiler-rt (libFuzzer, sanitizers) of clang's own major version, whose
 # package name carries it (libclang-rt-14-dev on Debian 12, libclang-rt-19-dev on 13).
+# nlohmann-json3-dev: tinygltf's JSON parser, compiled into the instrumented tinygltf.
 installed() { [ "$(dpkg-query -W -f='${db:Status-Status}' "$1" 2>/dev/null || true)" = installed ]; }
-if ! installed clang; then
+if ! installed clang || ! installed nlohmann-json3-dev; then
   $SUDO apt-get update -qq
-  $SUDO apt-get install -y -qq --no-install-recommends clang >/dev/null
+  $SUDO apt-get install -y -qq --no-install-recommends clang nlohmann-json3-dev >/dev/null
 fi
 major=$(clang --version | sed -n 's/.*clang version \([0-9]*\).*/\1/p' | head -n1)
 if ! installed "libclang-rt-${major}-dev"; then
@@ -33,7 +35,7 @@ echo "fuzz: clang ${major} ($(clang --version | head -n1))"
 
 build=build/fuzz
 cmake -S . -B "$build" -G Ninja \
-  -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+  -DCMAKE_CXX_COMPILER=clang++ \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DGFXCORE_SANITIZE=fuzzer-no-link,address,undefined \
   -DGFXCORE_BUILD_FUZZERS=ON -DGFXCORE_BUILD_TESTS=OFF \
@@ -57,7 +59,7 @@ for t in "${targets[@]}"; do
   "$build/tests/fuzz/fuzz_$t" "$corpus" "tests/fuzz/corpus/$t" "${dict[@]}" \
     -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
     -jobs=1 -workers=1 -print_final_stats=1 \
-    -artifact_prefix="$build/artifacts/$t-" 2>"$build/fuzz_$t.log"
+    -artifact_prefix="$build/artifacts/$t-" ${FUZZ_ARGS:-} 2>"$build/fuzz_$t.log"
   rc=$?
   set -e
   # libFuzzer's closing figures: its last status line and the final stats.
