@@ -49,7 +49,8 @@ export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/.ci/lsan.supp}
 status=0
 for t in "${targets[@]}"; do
-  # The live corpus grows in build/fuzz; the committed seeds stay read-only.
+  # The live corpus grows in build/fuzz; the committed seeds stay read-only. One process, one
+  # thread (libFuzzer's default: -jobs would fork workers that log to ./fuzz-N.log).
   corpus="$build/corpus/$t"
   mkdir -p "$corpus"
   dict=()
@@ -58,7 +59,7 @@ for t in "${targets[@]}"; do
   set +e
   "$build/tests/fuzz/fuzz_$t" "$corpus" "tests/fuzz/corpus/$t" "${dict[@]}" \
     -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
-    -jobs=1 -workers=1 -print_final_stats=1 \
+    -print_final_stats=1 \
     -artifact_prefix="$build/artifacts/$t-" ${FUZZ_ARGS:-} 2>"$build/fuzz_$t.log"
   rc=$?
   set -e
