@@ -439,8 +439,8 @@ TEST_F(GltfMalformed, ReferencedFilesStayInTheModelsFolder) {
 
 TEST_F(GltfMalformed, OnlyRegularFilesWithinTheByteLimit) {
   fs::create_directories(m_dir / "folder.bin");
-  expect_error(write("dir.gltf", "", "folder.bin"), "folder.bin': is a directory", true);
-  expect_error(m_dir.string(), "is a directory", true);
+  expect_error(write("dir.gltf", "", "folder.bin"), "folder.bin': it is a folder", true);
+  expect_error(m_dir.string(), "it is a folder", true);
   io::LoadOptions small;
   const std::string p = write("small.gltf");
   small.max_file_bytes = fs::file_size(p) + 43;  // the model and 43 of tri.bin's 44 bytes

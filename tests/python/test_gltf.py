@@ -369,12 +369,12 @@ def test_only_regular_files_are_read(attack):
     root, model = attack
     os.mkfifo(model / "fifo.bin")
     for uri in ("fifo.bin", "sub"):
-        with pytest.raises(OSError, match=f"{uri}.*(not a regular file|directory)"):
+        with pytest.raises(OSError, match=f"{uri}.*(not a regular file|it is a folder)"):
             gc.load_gltf(str(buffer_model(model, uri)))
     with pytest.raises(OSError, match="zero.*not a regular file"):
         gc.load_gltf(str(buffer_model(model, "/dev/zero")), allow_paths=["/dev"])
     for target in ("/dev/zero", str(model / "fifo.bin"), str(model)):
-        with pytest.raises(OSError, match="not a regular file|directory"):
+        with pytest.raises(OSError, match="not a regular file|it is a folder"):
             gc.load_gltf(target)
 
 

@@ -203,11 +203,11 @@ def test_read_image_refuses_what_is_not_a_regular_file(tmp_path):
 
     os.mkfifo(tmp_path / "fifo.png")
     for target in ("/dev/zero", str(tmp_path / "fifo.png"), str(tmp_path)):
-        with pytest.raises(OSError, match="not a regular file|directory"):
+        with pytest.raises(OSError, match="not a regular file|it is a folder"):
             gc.read_image(target)
 
 
-@pytest.mark.parametrize("claim", [(40000, 2, 8), (2, 40000, 8), (32000, 20000, 8), (20000, 20000, 16)])
+@pytest.mark.parametrize("claim", [(70000, 2, 8), (2, 70000, 8), (32000, 20000, 8), (20000, 20000, 16)])
 def test_read_image_refuses_a_huge_claimed_size_before_allocating(tmp_path, claim):
     p = tmp_path / "claim.png"
     p.write_bytes(png_header(*claim))

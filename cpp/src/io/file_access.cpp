@@ -15,7 +15,7 @@ namespace {
 
 // What fstat says against being read as a regular file of at most max_bytes bytes.
 std::string stat_problem(const struct stat& st, std::uint64_t max_bytes) {
-  if (!S_ISREG(st.st_mode)) return S_ISDIR(st.st_mode) ? "is a directory, not a file" : "is not a regular file";
+  if (!S_ISREG(st.st_mode)) return S_ISDIR(st.st_mode) ? "it is a folder" : "it is not a regular file";
   if (st.st_size == 0) return "is empty";
   if (std::uint64_t(st.st_size) > max_bytes)
     return "is larger than the limit of " + std::to_string(max_bytes) + " bytes";

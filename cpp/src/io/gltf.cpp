@@ -620,7 +620,7 @@ RenderScene load_gltf(const std::string& path, const LoadOptions& options) {
   // tinygltf takes the model's size as an unsigned int.
   const std::uint64_t model_limit = std::min<std::uint64_t>(options.max_file_bytes, UINT_MAX);
   if (const std::string why = files::read_regular_file(path, model_limit, bytes); !why.empty())
-    throw FileError("load_gltf: '" + path + "': " + why);
+    throw FileError("load_gltf: cannot open '" + path + "': " + why);
   const files::Confinement confinement(path, options.allow_paths);
   const std::string& base = confinement.base();
   gltf::FileAccess access{confinement, base.back() == '/' ? base : base + '/', options.max_file_bytes - bytes.size(), {},

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -119,20 +120,18 @@ std::string png_structure_error(const std::uint8_t* data, std::size_t size) {
   }
 }
 
-}  // namespace
-
-Image read_image(const std::string& path) {
-  // A FIFO or a device (/dev/zero) would block or stream forever inside OpenImageIO.
-  std::uint64_t size = 0;
-  const std::string why = files::regular_file_problem(path, std::numeric_limits<std::uint64_t>::max(), size);
-  if (!why.empty()) fail(path, "cannot read", why);
-  const OIIO::ImageSpec config = read_config();
-  auto in = OIIO::ImageInput::open(path, &config);
-  if (!in) fail(path, "cannot read", OIIO::geterror());
-  return read_pixels(*in, path, "cannot read", kMaxImageBytes);
+// OpenImageIO's readers may throw past their error reporting (its GIF probe of an unknown
+// signature: std::length_error); such logic errors become the runtime_error of a bad file.
+template <class F>
+Image guarded(const std::string& path, const char* what, F&& read) {
+  try {
+    return read();
+  } catch (const std::logic_error& e) {
+    fail(path, what, std::string("OpenImageIO failed: ") + e.what());
+  }
 }
 
-Image decode_image(const std::string& label, const std::uint8_t* data, std::size_t size, std::uint64_t max_bytes) {
+Image decode_checked(const std::string& label, const std::uint8_t* data, std::size_t size, std::uint64_t max_bytes) {
   const char* ext = extension_of(data, size);
   if (ext == nullptr) fail(label, "cannot decode", "not a PNG, JPEG, WebP, BMP or GIF image");
   if (std::strcmp(ext, ".png") == 0)
@@ -149,6 +148,35 @@ Image decode_image(const std::string& label, const std::uint8_t* data, std::size
   OIIO::ImageSpec opened;
   if (!in->open(name, opened, config)) fail(label, "cannot decode", in->geterror());
   return read_pixels(*in, label, "cannot decode", max_bytes);
+}
+
+}  // namespace
+
+Image read_image(const std::string& path) {
+  // A FIFO or a device (/dev/zero) would block or stream forever inside OpenImageIO.
+  std::uint64_t size = 0;
+  const std::string why = files::regular_file_problem(path, std::numeric_limits<std::uint64_t>::max(), size);
+  if (!why.empty()) fail(path, "cannot read", why);
+  // PNGs are decoded from memory after the chunk check, so libpng never longjmps over
+  // OpenImageIO's objects (see png_structure_error).
+  char magic[8] = {};
+  std::ifstream(path, std::ios::binary).read(magic, sizeof magic);
+  if (std::memcmp(magic, "\x89PNG\r\n\x1a\n", 8) == 0) {
+    std::vector<unsigned char> bytes;
+    if (const std::string problem = files::read_regular_file(path, kMaxImageBytes, bytes); !problem.empty())
+      fail(path, "cannot read", problem);
+    return guarded(path, "cannot read", [&] { return decode_checked(path, bytes.data(), bytes.size(), kMaxImageBytes); });
+  }
+  return guarded(path, "cannot read", [&] {
+    const OIIO::ImageSpec config = read_config();
+    auto in = OIIO::ImageInput::open(path, &config);
+    if (!in) fail(path, "cannot read", OIIO::geterror());
+    return read_pixels(*in, path, "cannot read", kMaxImageBytes);
+  });
+}
+
+Image decode_image(const std::string& label, const std::uint8_t* data, std::size_t size, std::uint64_t max_bytes) {
+  return guarded(label, "cannot decode", [&] { return decode_checked(label, data, size, max_bytes); });
 }
 
 namespace {

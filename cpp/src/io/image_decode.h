@@ -10,9 +10,10 @@
 namespace gfxcore::io {
 
 // What an image file may claim, checked from its header before any pixel is allocated or
-// decoded (read_image and the glTF loader): the Texture limit on a side, more channels than
-// any colour or AOV layout needs, and decoded pixels of at most 2 GiB.
-constexpr int kMaxImageSize = 1 << 15;
+// decoded (read_image and the glTF loader): 2^16 on a side (JPEG's own limit, 65500, fits;
+// a Texture takes up to 2^15), more channels than any colour or AOV layout needs, and
+// decoded pixels of at most 2 GiB.
+constexpr int kMaxImageSize = 1 << 16;
 constexpr int kMaxImageChannels = 16;
 constexpr std::uint64_t kMaxImageBytes = std::uint64_t(1) << 31;
 
