@@ -12,31 +12,92 @@
 // - Screen space: origin at the top-left corner, x right, y down, in pixels; pixel
 //   (i, j) covers [i, i + 1) x [j, j + 1) and its center is (i + 0.5, j + 0.5).
 // - Angles are in degrees at the API.
+// - Point and vector operations are inline and do exactly the float operations written
+//   (left to right, no hidden normalization), so hot loops may use them freely.
 // Thread safety: everything here is a pure function of its arguments.
 #pragma once
 
 #include <gfxcore/export.h>
 #include <gfxcore/view.h>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
 
 namespace gfxcore {
 
+inline constexpr double kPi = 3.141592653589793238462643383279502884;
+
 // A position and a direction are distinct types: a translation moves a point and
-// leaves a vector alone (w = 1 versus w = 0 in homogeneous coordinates).
+// leaves a vector alone (w = 1 versus w = 0 in homogeneous coordinates). Both stay
+// aggregates ({x, y, z}) so that arrays of them are plain float triples.
 template <class T>
 struct Point3 {
   T x{}, y{}, z{};
+  constexpr T operator[](int i) const { return i == 0 ? x : i == 1 ? y : z; }
+  constexpr T& operator[](int i) { return i == 0 ? x : i == 1 ? y : z; }
 };
 template <class T>
 struct Vector3 {
   T x{}, y{}, z{};
+  constexpr T operator[](int i) const { return i == 0 ? x : i == 1 ? y : z; }
+  constexpr T& operator[](int i) { return i == 0 ? x : i == 1 ? y : z; }
 };
 using Point3f = Point3<float>;
 using Point3d = Point3<double>;
 using Vector3f = Vector3<float>;
 using Vector3d = Vector3<double>;
+
+// Vector algebra. Vector * Vector is component-wise: the renderers use Vector3f for RGB
+// triples (colors, path throughput) as well.
+template <class T>
+constexpr Vector3<T> operator+(Vector3<T> a, Vector3<T> b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+template <class T>
+constexpr Vector3<T> operator-(Vector3<T> a, Vector3<T> b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+template <class T>
+constexpr Vector3<T> operator-(Vector3<T> a) { return {-a.x, -a.y, -a.z}; }
+template <class T>
+constexpr Vector3<T> operator*(Vector3<T> a, Vector3<T> b) { return {a.x * b.x, a.y * b.y, a.z * b.z}; }
+template <class T>
+constexpr Vector3<T> operator*(Vector3<T> a, T s) { return {a.x * s, a.y * s, a.z * s}; }
+template <class T>
+constexpr Vector3<T> operator*(T s, Vector3<T> a) { return a * s; }
+template <class T>
+constexpr Vector3<T>& operator+=(Vector3<T>& a, Vector3<T> b) { return a = a + b; }
+template <class T>
+constexpr T dot(Vector3<T> a, Vector3<T> b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+template <class T>
+constexpr Vector3<T> cross(Vector3<T> a, Vector3<T> b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+template <class T>
+T length(Vector3<T> a) { return std::sqrt(dot(a, a)); }
+// a / |a| (as a times 1 / |a|), or `fallback` for a zero or non-finite a.
+template <class T>
+Vector3<T> normalize(Vector3<T> a, Vector3<T> fallback = {0, 0, 1}) {
+  const T l = length(a);
+  return l > T(0) && std::isfinite(l) ? a * (T(1) / l) : fallback;
+}
+template <class T>
+constexpr T max_component(Vector3<T> a) { return std::max(a.x, std::max(a.y, a.z)); }
+
+// Point algebra: a point moves by a vector, two points differ by one. Scaling and adding
+// points is allowed for weighted sums whose weights add up to 1 (barycentric interpolation).
+template <class T>
+constexpr Point3<T> operator+(Point3<T> p, Vector3<T> v) { return {p.x + v.x, p.y + v.y, p.z + v.z}; }
+template <class T>
+constexpr Point3<T> operator-(Point3<T> p, Vector3<T> v) { return {p.x - v.x, p.y - v.y, p.z - v.z}; }
+template <class T>
+constexpr Vector3<T> operator-(Point3<T> a, Point3<T> b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+template <class T>
+constexpr Point3<T> operator+(Point3<T> a, Point3<T> b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+template <class T>
+constexpr Point3<T> operator*(Point3<T> p, T s) { return {p.x * s, p.y * s, p.z * s}; }
+template <class T>
+constexpr Vector3<T> as_vector(Point3<T> p) { return {p.x, p.y, p.z}; }  // p - origin
+template <class T>
+constexpr Point3<T> as_point(Vector3<T> v) { return {v.x, v.y, v.z}; }   // origin + v
 
 // 4x4 double matrix, row-major (see the conventions above).
 struct Mat4 {
@@ -52,6 +113,40 @@ struct Mat4 {
 };
 
 GFXCORE_API Mat4 operator*(const Mat4& a, const Mat4& b);
+
+// Determinant of the upper-left 3x3 part (the linear part of an affine matrix): its sign
+// says whether the transform mirrors (negative: the winding turns).
+constexpr double affine_determinant(const Mat4& m) {
+  return m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1)) + m(0, 1) * (m(1, 2) * m(2, 0) - m(1, 0) * m(2, 2)) +
+         m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
+}
+
+// An affine transform in float: the rows (3x3 | t) of a Mat4 (last row 0 0 0 1), each
+// entry rounded to float once. Applying it costs 9 (vector) or 12 (point) float
+// operations, evaluated left to right, as the trace kernels do lane by lane.
+struct Affine3f {
+  float m[12];
+
+  static constexpr Affine3f from(const Mat4& a) {
+    Affine3f r{};
+    for (int row = 0; row < 3; ++row)
+      for (int c = 0; c < 4; ++c) r.m[row * 4 + c] = static_cast<float>(a(row, c));
+    return r;
+  }
+  constexpr Point3f point(Point3f p) const {
+    return {m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3], m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7],
+            m[8] * p.x + m[9] * p.y + m[10] * p.z + m[11]};
+  }
+  constexpr Vector3f vector(Vector3f v) const {
+    return {m[0] * v.x + m[1] * v.y + m[2] * v.z, m[4] * v.x + m[5] * v.y + m[6] * v.z,
+            m[8] * v.x + m[9] * v.y + m[10] * v.z};
+  }
+  // Times the transpose of the 3x3 part: normals, with the inverse transform's Affine3f.
+  constexpr Vector3f transposed(Vector3f v) const {
+    return {m[0] * v.x + m[4] * v.y + m[8] * v.z, m[1] * v.x + m[5] * v.y + m[9] * v.z,
+            m[2] * v.x + m[6] * v.y + m[10] * v.z};
+  }
+};
 
 // Perspective projection from a vertical field of view (degrees, in (0, 180)), the
 // aspect ratio width / height (> 0) and the near and far distances (0 < near < far;

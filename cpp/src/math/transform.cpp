@@ -14,7 +14,6 @@
 namespace gfxcore {
 namespace {
 
-constexpr double kPi = 3.141592653589793238462643383279502884;
 
 [[noreturn]] void fail(const std::string& what) { throw std::invalid_argument(what); }
 
@@ -196,14 +195,16 @@ Mat4 inverse_affine(const Mat4& m) {
   // The 3x3 part by its adjugate; the translation follows.
   const double a = m(0, 0), b = m(0, 1), c = m(0, 2), d = m(1, 0), e = m(1, 1), f = m(1, 2), g = m(2, 0),
                h = m(2, 1), k = m(2, 2);
-  const double A = e * k - f * h, B = f * g - d * k, C = d * h - e * g;
+  // Cofactors as negated differences: x - y and -(y - x) differ in the sign of a zero, and
+  // the scene's instance normals (bit for bit those of the mesh) depend on these zeros.
+  const double A = e * k - f * h, B = -(d * k - f * g), C = d * h - e * g;
   const double det = a * A + b * B + c * C;
   if (det == 0.0 || !std::isfinite(det)) throw std::invalid_argument("inverse_affine: the matrix is singular");
   const double id = 1.0 / det;
   Mat4 inv = Mat4::identity();
-  inv(0, 0) = A * id, inv(0, 1) = (c * h - b * k) * id, inv(0, 2) = (b * f - c * e) * id;
-  inv(1, 0) = B * id, inv(1, 1) = (a * k - c * g) * id, inv(1, 2) = (c * d - a * f) * id;
-  inv(2, 0) = C * id, inv(2, 1) = (b * g - a * h) * id, inv(2, 2) = (a * e - b * d) * id;
+  inv(0, 0) = A * id, inv(0, 1) = -(b * k - c * h) * id, inv(0, 2) = (b * f - c * e) * id;
+  inv(1, 0) = B * id, inv(1, 1) = (a * k - c * g) * id, inv(1, 2) = -(a * f - c * d) * id;
+  inv(2, 0) = C * id, inv(2, 1) = -(a * h - b * g) * id, inv(2, 2) = (a * e - b * d) * id;
   for (int r = 0; r < 3; ++r) inv(r, 3) = -(inv(r, 0) * m(0, 3) + inv(r, 1) * m(1, 3) + inv(r, 2) * m(2, 3));
   return inv;
 }

@@ -56,37 +56,23 @@ std::vector<float> copy_finite_points(StridedView<const Point3f> p, std::size_t 
   return out;
 }
 
-Mat4 inverse_affine(const Mat4& m, const char* fn) {
+// gfxcore::inverse_affine, with the scene's messages and a relative test for singularity
+// (a determinant tiny against the matrix's scale would give a useless float inverse).
+Mat4 checked_inverse(const Mat4& m, const char* fn) {
   for (double v : m.m)
     if (!std::isfinite(v)) throw std::invalid_argument(std::string(fn) + ": the transform has a non-finite entry");
   if (m(3, 0) != 0 || m(3, 1) != 0 || m(3, 2) != 0 || m(3, 3) != 1)
     throw std::invalid_argument(std::string(fn) + ": the transform must be affine (last row 0 0 0 1), got (" +
                                 num(m(3, 0)) + ", " + num(m(3, 1)) + ", " + num(m(3, 2)) + ", " + num(m(3, 3)) + ")");
-  const double a = m(0, 0), b = m(0, 1), c = m(0, 2), d = m(1, 0), e = m(1, 1), f = m(1, 2), g = m(2, 0),
-               h = m(2, 1), k = m(2, 2);
-  const double A = e * k - f * h, B = -(d * k - f * g), C = d * h - e * g;
-  const double det = a * A + b * B + c * C;
+  const double det = affine_determinant(m);
   double scale = 0;
   for (int r = 0; r < 3; ++r)
     for (int col = 0; col < 3; ++col) scale = std::max(scale, std::fabs(m(r, col)));
   if (!(std::fabs(det) > 1e-12 * scale * scale * scale))
     throw std::invalid_argument(std::string(fn) + ": the transform is singular (determinant " + num(det) + ")");
-  Mat4 inv = Mat4::identity();
-  const double id = 1.0 / det;
-  inv(0, 0) = A * id, inv(0, 1) = -(b * k - c * h) * id, inv(0, 2) = (b * f - c * e) * id;
-  inv(1, 0) = B * id, inv(1, 1) = (a * k - c * g) * id, inv(1, 2) = -(a * f - c * d) * id;
-  inv(2, 0) = C * id, inv(2, 1) = -(a * h - b * g) * id, inv(2, 2) = (a * e - b * d) * id;
-  for (int r = 0; r < 3; ++r)
-    inv(r, 3) = -(inv(r, 0) * m(0, 3) + inv(r, 1) * m(1, 3) + inv(r, 2) * m(2, 3));
-  return inv;
+  return inverse_affine(m);
 }
 
-detail::Affine to_affine(const Mat4& m) {
-  detail::Affine a{};
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 4; ++c) a.m[r * 4 + c] = static_cast<float>(m(r, c));
-  return a;
-}
 
 }  // namespace
 
@@ -155,12 +141,6 @@ Aabb GeometryData::prim_bounds(std::size_t prim) const {
   return b;
 }
 
-void Affine::apply_point(const float p[3], float out[3]) const {
-  for (int r = 0; r < 3; ++r) out[r] = m[4 * r] * p[0] + m[4 * r + 1] * p[1] + m[4 * r + 2] * p[2] + m[4 * r + 3];
-}
-void Affine::apply_vector(const float v[3], float out[3]) const {
-  for (int r = 0; r < 3; ++r) out[r] = m[4 * r] * v[0] + m[4 * r + 1] * v[1] + m[4 * r + 2] * v[2];
-}
 
 namespace {
 int dominant_axis(const float d[3]) {  // as make_watertight_ray picks kz
@@ -288,8 +268,8 @@ class SceneImpl {
       if (data.geoms[g]->instances.empty()) data.traced.push_back({-1, g, true, {}, {}});
     for (std::uint32_t i = 0; i < data.insts.size(); ++i) {
       const auto& inst = data.insts[i];
-      data.traced.push_back({std::int32_t(i), inst.geom, false, to_affine(inst.to_object),
-                             to_affine(inst.to_world)});
+      data.traced.push_back({std::int32_t(i), inst.geom, false, Affine3f::from(inst.to_object),
+                             Affine3f::from(inst.to_world)});
     }
   }
 
@@ -368,7 +348,7 @@ std::uint32_t Scene::add_spheres(StridedView<const Point3f> centers, StridedView
 std::uint32_t Scene::add_instance(std::uint32_t geom_id, const Mat4& object_to_world) {
   std::unique_lock<detail::SharedExclusive> lock(m_impl->lock);
   GeometryData& g = m_impl->geometry(geom_id, "add_instance");
-  const Mat4 inv = inverse_affine(object_to_world, "add_instance");
+  const Mat4 inv = checked_inverse(object_to_world, "add_instance");
   const auto id = static_cast<std::uint32_t>(m_impl->data.insts.size());
   m_impl->data.insts.push_back({geom_id, object_to_world, inv});
   g.instances.push_back(id);
@@ -383,7 +363,7 @@ void Scene::set_transform(std::uint32_t inst_id, const Mat4& object_to_world) {
   if (inst_id >= insts.size())
     throw std::out_of_range("set_transform: inst_id " + std::to_string(inst_id) + " out of range (the scene has " +
                             std::to_string(insts.size()) + " instances)");
-  insts[inst_id].to_object = inverse_affine(object_to_world, "set_transform");
+  insts[inst_id].to_object = checked_inverse(object_to_world, "set_transform");
   insts[inst_id].to_world = object_to_world;
   m_impl->data.top_dirty = true;
   m_impl->dirty = true;

@@ -34,13 +34,6 @@ struct GeometryData {
   Aabb prim_bounds(std::size_t prim) const;
 };
 
-// Row-major 3x4 affine matrix in float (the last row 0 0 0 1 is implied).
-struct Affine {
-  float m[12];
-  void apply_point(const float p[3], float out[3]) const;
-  void apply_vector(const float v[3], float out[3]) const;
-};
-
 struct InstanceData {
   std::uint32_t geom = 0;
   Mat4 to_world;   // double, as given
@@ -52,8 +45,8 @@ struct TracedInstance {
   std::int32_t inst_id = -1;  // -1: in place
   std::uint32_t geom = 0;
   bool identity = true;       // in place: rays are used untransformed
-  Affine to_object{};         // float, rounded from the double inverse
-  Affine to_world{};
+  Affine3f to_object{};       // float, rounded from the double inverse
+  Affine3f to_world{};
 };
 
 struct SceneData {

@@ -345,8 +345,10 @@ bool trace_ray(const detail::TraceScene& s, const detail::Ray& ray, detail::Hit&
       float o[3], d[3];
       const float *po = ray.o, *pd = ray.d;
       if (!ti.identity) {
-        ti.to_object.apply_point(ray.o, o);
-        ti.to_object.apply_vector(ray.d, d);
+        const Point3f ob = ti.to_object.point({ray.o[0], ray.o[1], ray.o[2]});
+        const Vector3f db = ti.to_object.vector({ray.d[0], ray.d[1], ray.d[2]});
+        o[0] = ob.x, o[1] = ob.y, o[2] = ob.z;
+        d[0] = db.x, d[1] = db.y, d[2] = db.z;
         if (d[0] == 0 && d[1] == 0 && d[2] == 0) continue;
         po = o, pd = d;
       }

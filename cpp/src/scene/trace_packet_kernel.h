@@ -327,11 +327,11 @@ void packet_geometry(const detail::TraceGeometry& g, std::int32_t geom, std::int
   }
 }
 
-// The rays of one traced instance in its object space (Affine::apply_point /
-// apply_vector, the same operations lane by lane); lanes whose direction becomes zero
-// are dropped from `lanes`, as the single-ray kernel skips them.
+// The rays of one traced instance in its object space (Affine3f::point / vector, the same
+// operations lane by lane); lanes whose direction becomes zero are dropped from `lanes`, as
+// the single-ray kernel skips them.
 template <int W>
-void packet_to_object(const detail::Affine& a, const Packet<W>& world, simd::vfloat<W> o[3], simd::vfloat<W> d[3],
+void packet_to_object(const Affine3f& a, const Packet<W>& world, simd::vfloat<W> o[3], simd::vfloat<W> d[3],
                       unsigned& lanes) {
   using vf = simd::vfloat<W>;
   auto m = [&a](int k) { return vf::broadcast(a.m[k]); };
