@@ -37,12 +37,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "ab_draws: unknown workload %s\n", name.c_str());
     return 2;
   }
-  using gfxcore::Material;
   std::unique_ptr<workloads::ShadedW2> shade;
   gfxcore::DrawCall c = workloads::draw_call(w);
   if (shaded) {
-    shade = std::make_unique<workloads::ShadedW2>(w, name == "W2_ggx" ? Material::Model::metal_rough
-                                                                       : Material::Model::lambert);
+    shade = std::make_unique<workloads::ShadedW2>(w, name == "W2_ggx" ? gfxcore::ShadingModel::metal_rough
+                                                                       : gfxcore::ShadingModel::lambert);
     shade->attach(c);
     c.shade = &shade->params;
   }

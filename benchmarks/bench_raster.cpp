@@ -55,7 +55,7 @@ void BM_raster(benchmark::State& state, std::string name, Isa isa) {
 // light: Lambert (W2_lambert, issue 3's "W2-shaded") or the seed's Cook-Torrance with a
 // point light (W2_ggx). Each iteration is clear + draw + shade, or (one_pass) clear + a
 // shaded draw (DrawCall::shade): the same output, shaded as the tiles are drawn.
-void BM_shaded(benchmark::State& state, Material::Model model, bool one_pass, Isa isa) {
+void BM_shaded(benchmark::State& state, ShadingModel model, bool one_pass, Isa isa) {
   if (supported_isa() < isa) {
     state.SkipWithError("ISA not supported on this CPU");
     return;
@@ -90,8 +90,8 @@ void register_all() {
   // The shading pass also has an AVX-512 variant (the rasterizer runs its AVX2 one there).
   for (Isa isa : {Isa::scalar, Isa::avx2, Isa::avx512})
     for (bool one_pass : {false, true})
-      for (auto model : {Material::Model::lambert, Material::Model::metal_rough}) {
-        const std::string id = std::string("BM_raster/") + (model == Material::Model::lambert ? "W2_lambert" : "W2_ggx") +
+      for (auto model : {ShadingModel::lambert, ShadingModel::metal_rough}) {
+        const std::string id = std::string("BM_raster/") + (model == ShadingModel::lambert ? "W2_lambert" : "W2_ggx") +
                                (one_pass ? "_one_pass/" : "/") + isa_name(isa);
         benchmark::RegisterBenchmark(id.c_str(), BM_shaded, model, one_pass, isa)
             ->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);

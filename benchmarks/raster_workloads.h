@@ -48,17 +48,18 @@ struct ShadedW2 {
   gfxcore::Light light;
   gfxcore::ShadeParams params;
 
-  ShadedW2(const Workload& w, gfxcore::Material::Model model) {
+  ShadedW2(const Workload& w, gfxcore::ShadingModel model) {
     using gfxcore::Light;
     attributes.reserve(w.positions.size() * 6);
     for (const gfxcore::ClipPoint& p : w.positions) attributes.insert(attributes.end(), {p.x, p.y, p.z, p.x, p.y, p.z});
-    light = model == gfxcore::Material::Model::lambert ? Light{Light::Type::directional, {-0.4f, -0.5f, -0.77f}, {1.0f, 1.0f, 1.0f}}
-                                                        : Light{Light::Type::point, {2.0f, 3.0f, 3.0f}, {3.0f, 3.0f, 3.0f}};
+    light = model == gfxcore::ShadingModel::lambert
+                ? Light::directional({-0.4f, -0.5f, -0.77f}, {1.0f, 1.0f, 1.0f})
+                : Light::point({2.0f, 3.0f, 3.0f}, {3.0f, 3.0f, 3.0f}, 1.0f, Light::Falloff::none);
     params.normal_channel = 0;
     params.position_channel = 3;
     params.eye = {0, 0, 1.44f};
-    params.material.model = model;
-    params.material.base_color = {0.8f, 0.6f, 0.4f};
+    params.model = model;
+    params.material.base_color = {0.8f, 0.6f, 0.4f, 1.0f};
     params.material.roughness = 0.5f;
     params.lights = &light;
     params.light_count = 1;

@@ -104,6 +104,7 @@ Vector3f vec3(nb::handle obj, const char* name) {
   return {float(v[0]), float(v[1]), float(v[2])};
 }
 
+// The shading pass's lights: unattenuated (Light::Falloff::none), radiance = color.
 std::vector<Light> parse_lights(nb::handle lights) {
   std::vector<Light> out;
   if (lights.is_none()) return out;
@@ -112,31 +113,30 @@ std::vector<Light> parse_lights(nb::handle lights) {
       throw std::invalid_argument("ShadeParams(): each light is a dict: {'type': 'point', 'position': ..., 'color': ...} or "
                                   "{'type': 'directional', 'direction': ..., 'color': ...}");
     nb::dict d = nb::borrow<nb::dict>(item);
-    Light L;
     const std::string type = d.contains("type") ? nb::cast<std::string>(d["type"]) : "";
+    const Vector3f v = d.contains("color") ? vec3(d["color"], "light color") : Vector3f{1, 1, 1};
+    const std::array<float, 3> color{v.x, v.y, v.z};
     if (type == "point") {
-      L.type = Light::Type::point;
       if (!d.contains("position")) throw std::invalid_argument("ShadeParams(): a point light needs 'position'");
-      L.vector = vec3(d["position"], "light position");
+      const Vector3f p = vec3(d["position"], "light position");
+      out.push_back(Light::point({p.x, p.y, p.z}, color, 1.0f, Light::Falloff::none));
     } else if (type == "directional") {
-      L.type = Light::Type::directional;
       if (!d.contains("direction")) throw std::invalid_argument("ShadeParams(): a directional light needs 'direction'");
-      L.vector = vec3(d["direction"], "light direction");
+      out.push_back(Light::directional(vec3(d["direction"], "light direction"), color));
     } else {
       throw std::invalid_argument("ShadeParams(): light type must be 'point' or 'directional', got '" + type + "'");
     }
-    L.color = d.contains("color") ? vec3(d["color"], "light color") : Vector3f{1, 1, 1};
-    out.push_back(L);
   }
   return out;
 }
 
 // gfxcore.ShadeParams: shade()'s parameters, for Rasterizer.shade and for draw(shade=...).
-// It holds its lights and keeps its textures alive; immutable once built (draws read it
-// with the GIL released).
+// It holds its lights and its texture table and keeps its textures alive; immutable once
+// built (draws read it with the GIL released).
 struct PyShadeParams {
   ShadeParams p;
   std::vector<Light> lights;
+  const Texture* table[2] = {nullptr, nullptr};
   nb::object textures[2];
 };
 
@@ -156,33 +156,34 @@ void init_shading(PyShadeParams* out, int normal, int position, nb::handle eye, 
   const Vector3f e = vec3(eye, "eye");
   p.eye = {e.x, e.y, e.z};
   sh.lights = parse_lights(lights);
-  p.material.base_color = vec3(base_color, "base_color");
-  p.material.metalness = metalness;
+  const Vector3f base = vec3(base_color, "base_color");
+  p.material.base_color = {base.x, base.y, base.z, 1.0f};
+  p.material.metallic = metalness;
   p.material.roughness = roughness;
   const nb::handle tex[2] = {base_tex, mr_tex};
   const char* tex_names[2] = {"base_color_texture", "metal_rough_texture"};
   for (int i = 0; i < 2; ++i)
     if (!tex[i].is_none() && !nb::isinstance<Texture>(tex[i]))
       throw nb::type_error(("ShadeParams(): " + std::string(tex_names[i]) + " must be a gfxcore.Texture or None").c_str());
-  p.material.base_color_texture = base_tex.is_none() ? nullptr : nb::cast<const Texture*>(base_tex);
-  p.material.metal_rough_texture = mr_tex.is_none() ? nullptr : nb::cast<const Texture*>(mr_tex);
-  if (model == "metal_rough") p.material.model = Material::Model::metal_rough;
-  else if (model == "lambert") p.material.model = Material::Model::lambert;
+  // A table of the two textures, which the material names by index.
+  for (int i = 0; i < 2; ++i) sh.table[i] = tex[i].is_none() ? nullptr : nb::cast<const Texture*>(tex[i]);
+  if (sh.table[0]) p.material.base_color_texture.texture = 0;
+  if (sh.table[1]) p.material.metallic_roughness_texture.texture = 1;
+  if (model == "metal_rough") p.model = ShadingModel::metal_rough;
+  else if (model == "lambert") p.model = ShadingModel::lambert;
   else bad_setting("model must be 'metal_rough' or 'lambert', got '" + model + "'");
   p.ambient = vec3(ambient, "ambient");
   p.background = vec3(background, "background");
   p.exposure = exposure;
-  if (tone_map == "reinhard") p.tone_map = ToneMap::reinhard;
-  else if (tone_map == "none") p.tone_map = ToneMap::none;
-  else bad_setting("tone_map must be 'reinhard' or 'none', got '" + tone_map + "'");
-  if (transfer == "srgb") p.transfer = Transfer::srgb;
-  else if (transfer == "gamma2.2") p.transfer = Transfer::gamma22;
-  else bad_setting("transfer must be 'srgb' or 'gamma2.2', got '" + transfer + "'");
+  p.tone_map = parse_tone_map(tone_map.c_str());
+  p.transfer = parse_transfer(transfer.c_str());
   for (int i = 0; i < 2; ++i)
     if (!tex[i].is_none()) sh.textures[i] = nb::borrow(tex[i]);
   PyShadeParams* built = new (out) PyShadeParams(std::move(sh));
   built->p.lights = built->lights.data();
   built->p.light_count = built->lights.size();
+  built->p.textures = built->table;
+  built->p.texture_count = 2;
 }
 
 void shade_params_py(Rasterizer& r, const PyShadeParams& params) {

@@ -109,12 +109,8 @@ void bind_render(nb::module_& m) {
             o.background = color_arg<3>(background, "background");
             o.ambient = color_arg<3>(ambient, "ambient");
             o.exposure = exposure;
-            if (tone_map == "reinhard") o.tone_map = ToneMap::reinhard;
-            else if (tone_map == "none") o.tone_map = ToneMap::none;
-            else throw std::invalid_argument("render(): tone_map must be 'reinhard' or 'none', got '" + tone_map + "'");
-            if (transfer == "srgb") o.transfer = Transfer::srgb;
-            else if (transfer == "gamma22") o.transfer = Transfer::gamma22;
-            else throw std::invalid_argument("render(): transfer must be 'srgb' or 'gamma22', got '" + transfer + "'");
+            o.tone_map = parse_tone_map(tone_map.c_str());
+            o.transfer = parse_transfer(transfer.c_str());
             if (!progress.is_none()) {
               if (!PyCallable_Check(progress.ptr())) {
                 PyErr_SetString(PyExc_TypeError, "render(): progress must be callable or None");
@@ -145,6 +141,7 @@ void bind_render(nb::module_& m) {
                   "tone_map: str = 'reinhard', transfer: str = 'srgb', "
                   "progress: collections.abc.Callable[[float], None] | None = None) -> Frame"),
           "Renders one frame (the GIL is released). supersample s: s x s samples per pixel, averaged. "
+          "tone_map 'reinhard' or 'none'; transfer 'srgb' or 'gamma2.2'. "
           "progress(fraction) is called between bands of rows. Ctrl-C interrupts it (KeyboardInterrupt).")
       .def_prop_ro("build_seconds", &Renderer::build_seconds)
       .def_prop_ro("triangle_count", &Renderer::triangle_count)

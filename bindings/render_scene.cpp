@@ -1,11 +1,12 @@
-// gfxcore.RenderScene and gfxcore.Camera (gfxcore/render.h): what the renderers draw.
+// gfxcore.RenderScene and gfxcore.Camera (gfxcore/scene_desc.h): what the renderers draw.
+// The checks are RenderScene's builder's; this file converts arguments.
 #include "arrays.h"
 
 #include <nanobind/stl/shared_ptr.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
-#include <gfxcore/render.h>
+#include <gfxcore/scene_desc.h>
 
 #include <cmath>
 #include <cstdint>
@@ -48,7 +49,6 @@ std::uint32_t add_mesh(RenderScene& s, nb::handle positions, nb::handle triangle
   mesh.name = name;
   auto p = as_input(positions, float32_rows("add_mesh", "positions", 3));
   const std::size_t n = p.shape(0);
-  if (n == 0) throw std::invalid_argument("add_mesh(): positions is empty");
   const auto* pp = static_cast<const Point3f*>(p.data());
   mesh.positions.assign(pp, pp + n);
   nb::ndarray<nb::ro> probe;
@@ -56,38 +56,26 @@ std::uint32_t add_mesh(RenderScene& s, nb::handle positions, nb::handle triangle
   auto t = as_input(triangles, {"add_mesh", "triangles", is_signed ? nb::dtype<std::int32_t>() : nb::dtype<std::uint32_t>(),
                                 "int32 or uint32", 2, 3});
   const std::size_t m = t.shape(0);
-  if (m == 0) throw std::invalid_argument("add_mesh(): triangles is empty");
   const auto* tp = static_cast<const std::array<std::uint32_t, 3>*>(t.data());
-  mesh.triangles.assign(tp, tp + m);  // int32 and uint32 share the bits; negatives fail below as huge
-  for (std::size_t i = 0; i < m; ++i)
-    for (int k = 0; k < 3; ++k)
-      if (mesh.triangles[i][k] >= n) {
-        const long long value = is_signed ? static_cast<long long>(static_cast<std::int32_t>(mesh.triangles[i][k]))
-                                          : static_cast<long long>(mesh.triangles[i][k]);
-        throw std::out_of_range("add_mesh(): triangles[" + std::to_string(i) + ", " + std::to_string(k) + "] = " +
-                                std::to_string(value) + " is not a vertex index (there are " + std::to_string(n) +
-                                " positions)");
-      }
+  mesh.triangles.assign(tp, tp + m);  // int32 and uint32 share the bits
+  if (is_signed)  // a negative int32 is no uint32 index (the C++ check would see it as huge)
+    for (std::size_t i = 0; i < m; ++i)
+      for (int k = 0; k < 3; ++k)
+        if (static_cast<std::int32_t>(mesh.triangles[i][k]) < 0)
+          throw std::out_of_range("add_mesh(): triangles[" + std::to_string(i) + ", " + std::to_string(k) + "] = " +
+                                  std::to_string(static_cast<std::int32_t>(mesh.triangles[i][k])) +
+                                  " is not a vertex index");
   copy_attribute(normals, "normals", 3, n, mesh.normals);
   copy_attribute(uv0, "uv0", 2, n, mesh.uv0);
   copy_attribute(uv1, "uv1", 2, n, mesh.uv1);
   copy_attribute(colors, "colors", 4, n, mesh.colors);
   copy_attribute(tangents, "tangents", 4, n, mesh.tangents);
-  if (material < -1 || material >= static_cast<std::int32_t>(s.materials.size()))
-    throw std::out_of_range("add_mesh(): material " + std::to_string(material) + " does not exist (the scene has " +
-                            std::to_string(s.materials.size()) + "; -1 is the default material)");
   mesh.material = material;
-  s.meshes.push_back(std::move(mesh));
-  try {
-    s.validate();
-  } catch (...) {
-    s.meshes.pop_back();
-    throw;
-  }
-  return static_cast<std::uint32_t>(s.meshes.size() - 1);
+  return s.add_mesh(std::move(mesh));
 }
 
-TextureRef texture_ref(const RenderScene& s, nb::handle obj, const char* arg) {
+// None, an index or an (index, texcoord) pair; RenderScene::add_material checks them.
+TextureRef texture_ref(nb::handle obj, const char* arg) {
   TextureRef r;
   if (obj.is_none()) return r;
   std::int64_t index = -1, texcoord = 0;
@@ -101,10 +89,10 @@ TextureRef texture_ref(const RenderScene& s, nb::handle obj, const char* arg) {
       throw nb::python_error();
     }
   }
-  if (index < 0 || index >= static_cast<std::int64_t>(s.textures.size()))
+  if (index < 0 || index > std::numeric_limits<std::int32_t>::max())
     throw std::out_of_range(std::string("add_material(): ") + arg + " = " + std::to_string(index) +
-                            " is not a texture of the scene (it has " + std::to_string(s.textures.size()) + ")");
-  if (texcoord != 0 && texcoord != 1)
+                            " is not a texture index");
+  if (texcoord < 0 || texcoord > 1)  // (RenderScene's check, before the narrowing to int32)
     throw std::invalid_argument(std::string("add_material(): ") + arg + " texcoord must be 0 or 1, got " +
                                 std::to_string(texcoord));
   r.texture = static_cast<std::int32_t>(index);
@@ -122,17 +110,6 @@ nb::object texture_ref_object(const TextureRef& r) {
   return nb::object(std::move(d));
 }
 
-AlphaMode parse_alpha_mode(const std::string& s) {
-  if (s == "opaque") return AlphaMode::opaque;
-  if (s == "mask") return AlphaMode::mask;
-  if (s == "blend") return AlphaMode::blend;
-  throw std::invalid_argument("add_material(): alpha_mode must be 'opaque', 'mask' or 'blend', got '" + s + "'");
-}
-
-const char* alpha_mode_name(AlphaMode m) {
-  return m == AlphaMode::opaque ? "opaque" : m == AlphaMode::mask ? "mask" : "blend";
-}
-
 template <std::size_t N>
 std::array<float, N> floats(nb::handle obj, const char* fn, const char* arg) {
   const auto d = as_doubles<N>(obj, fn, arg);
@@ -141,7 +118,7 @@ std::array<float, N> floats(nb::handle obj, const char* fn, const char* arg) {
   return r;
 }
 
-nb::dict material_dict(const SurfaceMaterial& m) {
+nb::dict material_dict(const Material& m) {
   nb::dict d;
   d["name"] = m.name;
   d["base_color"] = nb::make_tuple(m.base_color[0], m.base_color[1], m.base_color[2], m.base_color[3]);
@@ -164,9 +141,7 @@ nb::dict material_dict(const SurfaceMaterial& m) {
   return d;
 }
 
-const char* light_type_name(SceneLight::Type t) { return t == SceneLight::Type::point ? "point" : "directional"; }
-
-nb::dict light_dict(const SceneLight& l) {
+nb::dict light_dict(const Light& l) {
   nb::dict d;
   d["type"] = light_type_name(l.type);
   d["position"] = nb::make_tuple(l.position.x, l.position.y, l.position.z);
@@ -183,18 +158,6 @@ Mat4 camera_frame(std::array<double, 3> eye, std::array<double, 3> target, std::
   return inverse_affine(look_at({eye[0], eye[1], eye[2]}, {target[0], target[1], target[2]}, {up[0], up[1], up[2]}));
 }
 
-void check_camera(const Camera& c) {
-  if (c.type == Camera::Type::perspective && !(c.yfov_deg > 0.0 && c.yfov_deg < 180.0))
-    throw std::invalid_argument("Camera: yfov must be in (0, 180) degrees, got " + std::to_string(c.yfov_deg));
-  if (!(c.znear > 0.0) || !(c.zfar > c.znear))
-    throw std::invalid_argument("Camera: need 0 < znear < zfar, got znear " + std::to_string(c.znear) + ", zfar " +
-                                std::to_string(c.zfar));
-  if (!(c.aspect >= 0.0) || !std::isfinite(c.aspect))
-    throw std::invalid_argument("Camera: aspect must be >= 0 (0: the image's), got " + std::to_string(c.aspect));
-  if (c.type == Camera::Type::orthographic && !(c.xmag > 0.0 && c.ymag > 0.0 && std::isfinite(c.xmag * c.ymag)))
-    throw std::invalid_argument("Camera: xmag and ymag must be > 0");
-}
-
 }  // namespace
 
 void bind_render_scene(nb::module_& m) {
@@ -206,9 +169,7 @@ void bind_render_scene(nb::module_& m) {
           [](Camera* c, const std::string& type, nb::handle camera_to_world, double yfov, double xmag, double ymag,
              double aspect, double znear, double zfar, const std::string& name) {
             Camera cam;
-            if (type == "perspective") cam.type = Camera::Type::perspective;
-            else if (type == "orthographic") cam.type = Camera::Type::orthographic;
-            else throw std::invalid_argument("Camera(): type must be 'perspective' or 'orthographic', got '" + type + "'");
+            cam.type = parse_camera_type(type.c_str());
             if (!camera_to_world.is_none()) cam.camera_to_world = as_mat4(camera_to_world, "Camera", "camera_to_world");
             cam.yfov_deg = yfov;
             cam.xmag = xmag;
@@ -217,7 +178,7 @@ void bind_render_scene(nb::module_& m) {
             cam.znear = znear;
             cam.zfar = zfar;
             cam.name = name;
-            check_camera(cam);
+            cam.check();
             new (c) Camera(std::move(cam));
           },
           nb::arg("type") = "perspective", nb::arg("camera_to_world") = nb::none(), nb::arg("yfov") = 45.0,
@@ -236,7 +197,7 @@ void bind_render_scene(nb::module_& m) {
             cam.yfov_deg = yfov;
             cam.znear = znear;
             cam.zfar = zfar;
-            check_camera(cam);
+            cam.check();
             return cam;
           },
           nb::arg("eye"), nb::arg("target"), nb::arg("up") = nb::make_tuple(0.0, 1.0, 0.0), nb::arg("yfov") = 45.0,
@@ -245,9 +206,7 @@ void bind_render_scene(nb::module_& m) {
                   "up: numpy.typing.ArrayLike = (0.0, 1.0, 0.0), yfov: float = 45.0, znear: float = 0.01, "
                   "zfar: float = math.inf) -> Camera"),
           "A perspective camera at eye looking at target.")
-      .def_prop_ro("type", [](const Camera& c) {
-        return std::string(c.type == Camera::Type::perspective ? "perspective" : "orthographic");
-      })
+      .def_prop_ro("type", [](const Camera& c) { return std::string(camera_type_name(c.type)); })
       // A copy with its own owner: the getter's default reference_internal policy would throw.
       .def_prop_ro("camera_to_world", [](const Camera& c) { return to_numpy(c.camera_to_world); }, nb::rv_policy::move,
                    "(4, 4) float64 copy of the camera-to-world matrix.")
@@ -294,29 +253,26 @@ void bind_render_scene(nb::module_& m) {
              nb::handle emissive_texture, nb::handle normal_texture, float normal_scale, nb::handle occlusion_texture,
              float occlusion_strength, const std::string& alpha_mode, float alpha_cutoff, bool double_sided,
              bool unlit, float transmission, float ior) {
-            SurfaceMaterial mat;
+            Material mat;
             mat.name = name;
             mat.base_color = floats<4>(base_color, "add_material", "base_color");
-            mat.base_color_texture = texture_ref(s, base_color_texture, "base_color_texture");
+            mat.base_color_texture = texture_ref(base_color_texture, "base_color_texture");
             mat.metallic = metallic;
             mat.roughness = roughness;
-            mat.metallic_roughness_texture = texture_ref(s, metallic_roughness_texture, "metallic_roughness_texture");
+            mat.metallic_roughness_texture = texture_ref(metallic_roughness_texture, "metallic_roughness_texture");
             mat.emissive = floats<3>(emissive, "add_material", "emissive");
-            mat.emissive_texture = texture_ref(s, emissive_texture, "emissive_texture");
-            mat.normal_texture = texture_ref(s, normal_texture, "normal_texture");
+            mat.emissive_texture = texture_ref(emissive_texture, "emissive_texture");
+            mat.normal_texture = texture_ref(normal_texture, "normal_texture");
             mat.normal_scale = normal_scale;
-            mat.occlusion_texture = texture_ref(s, occlusion_texture, "occlusion_texture");
+            mat.occlusion_texture = texture_ref(occlusion_texture, "occlusion_texture");
             mat.occlusion_strength = occlusion_strength;
-            mat.alpha_mode = parse_alpha_mode(alpha_mode);
+            mat.alpha_mode = parse_alpha_mode(alpha_mode.c_str());
             mat.alpha_cutoff = alpha_cutoff;
             mat.double_sided = double_sided;
             mat.unlit = unlit;
             mat.transmission = transmission;
             mat.ior = ior;
-            if (const std::string why = material_problem(mat); !why.empty())
-              throw std::invalid_argument("add_material(): " + why);
-            s.materials.push_back(std::move(mat));
-            return static_cast<std::uint32_t>(s.materials.size() - 1);
+            return s.add_material(std::move(mat));
           },
           nb::kw_only(), nb::arg("name") = "", nb::arg("base_color") = nb::make_tuple(1.0, 1.0, 1.0, 1.0),
           nb::arg("base_color_texture") = nb::none(), nb::arg("metallic") = 0.0f, nb::arg("roughness") = 0.5f,
@@ -340,30 +296,18 @@ void bind_render_scene(nb::module_& m) {
       .def(
           "add_texture",
           [](RenderScene& s, std::shared_ptr<Texture> texture, bool nearest, const std::string& name) {
-            if (!texture) throw std::invalid_argument("add_texture(): texture is None");
-            s.textures.push_back(SceneTexture{name, std::move(texture), nearest});
-            return static_cast<std::uint32_t>(s.textures.size() - 1);
+            return s.add_texture(SceneTexture{name, std::move(texture), nearest});
           },
           nb::arg("texture"), nb::arg("nearest") = false, nb::arg("name") = "",
           "Adds a gfxcore.Texture (shared, not copied) and returns its index; nearest: magnify without filtering.")
       .def(
           "add_instance",
           [](RenderScene& s, std::uint32_t mesh, nb::handle transform, const std::string& name) {
-            if (mesh >= s.meshes.size())
-              throw std::out_of_range("add_instance(): mesh " + std::to_string(mesh) + " does not exist (the scene has " +
-                                      std::to_string(s.meshes.size()) + ")");
             Instance inst;
             inst.mesh = mesh;
             if (!transform.is_none()) inst.transform = as_mat4(transform, "add_instance", "transform");
             inst.name = name;
-            s.instances.push_back(std::move(inst));
-            try {
-              s.validate();
-            } catch (...) {
-              s.instances.pop_back();
-              throw;
-            }
-            return static_cast<std::uint32_t>(s.instances.size() - 1);
+            return s.add_instance(std::move(inst));
           },
           nb::arg("mesh"), nb::arg("transform") = nb::none(), nb::arg("name") = "",
           nb::sig("def add_instance(self, mesh: int, transform: numpy.typing.ArrayLike | None = None, name: str = '') -> int"),
@@ -372,30 +316,19 @@ void bind_render_scene(nb::module_& m) {
           "add_light",
           [](RenderScene& s, const std::string& type, nb::handle position, nb::handle direction, nb::handle color,
              float intensity, const std::string& name) {
-            SceneLight l;
-            if (type == "point") {
-              l.type = SceneLight::Type::point;
-              const auto p = floats<3>(position, "add_light", "position");
-              l.position = {p[0], p[1], p[2]};
-            } else if (type == "directional") {
-              l.type = SceneLight::Type::directional;
-              const auto d = floats<3>(direction, "add_light", "direction");
-              const float len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-              if (!(len > 0.0f) || !std::isfinite(len))
-                throw std::invalid_argument("add_light(): direction must be finite and non-zero");
-              l.direction = {d[0] / len, d[1] / len, d[2] / len};
-            } else {
-              throw std::invalid_argument("add_light(): type must be 'point' or 'directional', got '" + type + "'");
-            }
+            Light l;
+            l.type = parse_light_type(type.c_str());
+            const auto p = floats<3>(position, "add_light", "position");
+            l.position = {p[0], p[1], p[2]};
+            // Stored normalized, as the Python API has always returned it (C++ keeps it as given).
+            const auto d = floats<3>(direction, "add_light", "direction");
+            const float len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+            l.direction = len > 0.0f && std::isfinite(len) ? Vector3f{d[0] / len, d[1] / len, d[2] / len}
+                                                           : Vector3f{d[0], d[1], d[2]};
             l.color = floats<3>(color, "add_light", "color");
-            for (float c : l.color)
-              if (!(c >= 0.0f) || !std::isfinite(c)) throw std::invalid_argument("add_light(): color must be finite and >= 0");
-            if (!(intensity >= 0.0f) || !std::isfinite(intensity))
-              throw std::invalid_argument("add_light(): intensity must be finite and >= 0");
             l.intensity = intensity;
             l.name = name;
-            s.lights.push_back(std::move(l));
-            return static_cast<std::uint32_t>(s.lights.size() - 1);
+            return s.add_light(std::move(l));
           },
           nb::arg("type"), nb::arg("position") = nb::make_tuple(0.0, 0.0, 0.0),
           nb::arg("direction") = nb::make_tuple(0.0, 0.0, -1.0), nb::arg("color") = nb::make_tuple(1.0, 1.0, 1.0),
@@ -407,11 +340,7 @@ void bind_render_scene(nb::module_& m) {
           "or 'directional' travelling along direction (intensity in lux).")
       .def(
           "add_camera",
-          [](RenderScene& s, const Camera& c) {
-            check_camera(c);
-            s.cameras.push_back(c);
-            return static_cast<std::uint32_t>(s.cameras.size() - 1);
-          },
+          [](RenderScene& s, const Camera& c) { return s.add_camera(c); },
           nb::arg("camera"))
       .def(
           "append",
@@ -450,7 +379,7 @@ void bind_render_scene(nb::module_& m) {
       .def_prop_ro("materials",
                    [](const RenderScene& s) {
                      nb::list out;
-                     for (const SurfaceMaterial& mat : s.materials) out.append(material_dict(mat));
+                     for (const Material& mat : s.materials) out.append(material_dict(mat));
                      return out;
                    },
                    nb::sig("def materials(self) -> list[dict[str, typing.Any]]"))
@@ -483,7 +412,7 @@ void bind_render_scene(nb::module_& m) {
       .def_prop_ro("lights",
                    [](const RenderScene& s) {
                      nb::list out;
-                     for (const SceneLight& l : s.lights) out.append(light_dict(l));
+                     for (const Light& l : s.lights) out.append(light_dict(l));
                      return out;
                    },
                    nb::sig("def lights(self) -> list[dict[str, typing.Any]]"))

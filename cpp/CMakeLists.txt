@@ -12,6 +12,8 @@ add_library(gfxcore SHARED
   src/raster/setup.cpp
   src/shading/brdf.cpp
   src/shading/shade.cpp
+  src/shading/encode.cpp
+  src/shading/material.cpp
   src/texture/texture.cpp
   src/bvh/bvh.cpp
   src/bvh/build_binned.cpp
@@ -20,7 +22,7 @@ add_library(gfxcore SHARED
   src/bvh/wide_bvh.cpp
   src/scene/scene.cpp
   src/scene/native_backend.cpp
-  src/render/render_scene.cpp
+  src/scene_desc/render_scene.cpp
   src/render/renderer.cpp)
 add_library(gfxcore::gfxcore ALIAS gfxcore)
 gfxcore_add_isa_kernels(gfxcore src/math/project src/raster/setup src/raster/tile src/raster/vertex src/shading/brdf src/shading/shade

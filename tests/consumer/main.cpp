@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
   std::printf("io: %s round trip %s\n", png.c_str(), io_ok ? "exact" : "FAILED");
   // A red emissive quad in front of the camera: the center pixel sees it.
   RenderScene scene;
-  SurfaceMaterial red;
+  Material red;
   red.base_color = {0, 0, 0, 1};
   red.emissive = {1, 0, 0};
   scene.materials.push_back(red);

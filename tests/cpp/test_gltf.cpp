@@ -44,8 +44,8 @@ const Instance& instance_named(const RenderScene& s, const std::string& name) {
   return *it;
 }
 
-const SurfaceMaterial& material_named(const RenderScene& s, const std::string& name) {
-  const auto it = std::find_if(s.materials.begin(), s.materials.end(), [&](const SurfaceMaterial& m) { return m.name == name; });
+const Material& material_named(const RenderScene& s, const std::string& name) {
+  const auto it = std::find_if(s.materials.begin(), s.materials.end(), [&](const Material& m) { return m.name == name; });
   if (it == s.materials.end()) throw std::runtime_error("no material " + name);
   return *it;
 }
@@ -177,7 +177,7 @@ TEST(Gltf, TextureSettingsPerAxisWrap) {
       {"TextureRepeatMaterialT", Wrap::clamp, Wrap::repeat},  {"TextureClampMaterialT", Wrap::repeat, Wrap::clamp},
   };
   for (const auto& e : expected) {
-    const SurfaceMaterial& m = material_named(s, e.material);
+    const Material& m = material_named(s, e.material);
     ASSERT_TRUE(m.base_color_texture.valid()) << e.material;
     const Texture& t = *s.textures[std::size_t(m.base_color_texture.texture)].texture;
     EXPECT_EQ(t.wrap_u(), e.u) << e.material;
@@ -232,7 +232,7 @@ TEST(Gltf, MultiUv) {
   const RenderScene s = load("MultiUVTest/glTF-Binary/MultiUVTest.glb");
   ASSERT_EQ(s.meshes.size(), 1u);
   EXPECT_EQ(s.meshes[0].uv1.size(), s.meshes[0].positions.size());
-  const SurfaceMaterial& m = s.materials[0];
+  const Material& m = s.materials[0];
   EXPECT_EQ(m.base_color_texture.texcoord, 0);
   EXPECT_EQ(m.emissive_texture.texcoord, 1);
   EXPECT_TRUE(m.emissive_texture.valid());
@@ -253,7 +253,7 @@ TEST(Gltf, AlphaModes) {
   EXPECT_EQ(material_named(s, "MatOpaque").alpha_mode, AlphaMode::opaque);
   EXPECT_TRUE(material_named(s, "MatBlend").double_sided);
   // MatBed: normal + occlusion/metallic-roughness (one image, linear) + base color (sRGB).
-  const SurfaceMaterial& bed = material_named(s, "MatBed");
+  const Material& bed = material_named(s, "MatBed");
   EXPECT_TRUE(bed.normal_texture.valid());
   EXPECT_TRUE(bed.occlusion_texture.valid());
   EXPECT_EQ(bed.occlusion_texture.texture, bed.metallic_roughness_texture.texture);  // same image, sampler, space
@@ -263,7 +263,7 @@ TEST(Gltf, AlphaModes) {
 TEST(Gltf, UnlitIsParsedNotRejected) {
   const RenderScene s = load("UnlitTest/glTF-Binary/UnlitTest.glb");
   ASSERT_EQ(s.materials.size(), 2u);
-  for (const SurfaceMaterial& m : s.materials) EXPECT_TRUE(m.unlit);
+  for (const Material& m : s.materials) EXPECT_TRUE(m.unlit);
   EXPECT_FLOAT_EQ(material_named(s, "Orange").base_color[1], 0.217637640824031f);
 }
 
@@ -528,7 +528,7 @@ TEST_F(GltfMalformed, MaterialFactorsFollowTheApiRules) {
       "KHR_materials_transmission": {"transmissionFactor": 1}, "KHR_materials_ior": {"ior": )") + ior + "}}}]");
     expect_error(p, "material 0: ior must be finite and >= 1");
   }
-  SurfaceMaterial m;
+  Material m;
   m.ior = 0;
   EXPECT_NE(material_problem(m).find("ior"), std::string::npos);
   m.ior = 1;

@@ -191,7 +191,7 @@ TEST(RasterApi, ShadedDrawEqualsDrawThenShade) {
   for (const Point3f& q : small.vertices) small_attributes.insert(small_attributes.end(), {q.x, q.y, q.z, q.x, q.y, q.z});
   const Mat4 near = perspective(40.0, 4.0 / 3.0, 0.5, 10.0) * look_at({0.3, 0.2, 2.6}, {0, 0, 0}, {0, 1, 0});
   const Mat4 far = near * translate(0.5, 0.2, -1.0);
-  const Light light{Light::Type::point, {2.0f, 3.0f, 3.0f}, {3.0f, 3.0f, 3.0f}};
+  const Light light = Light::point({2.0f, 3.0f, 3.0f}, {3.0f, 3.0f, 3.0f}, 1.0f, Light::Falloff::none);
   ShadeParams p;
   p.normal_channel = 0;
   p.position_channel = 3;
@@ -276,7 +276,7 @@ TEST(RasterApi, TexturedShadingReadsTheLastTexelLikeTheScalarPass) {
   std::vector<float> attributes;
   const float uv[4][2] = {{-0.3f, -0.3f}, {1.3f, -0.3f}, {1.3f, 1.3f}, {-0.3f, 1.3f}};
   for (const auto& t : uv) attributes.insert(attributes.end(), {0, 0, 1, 0, 0, 0, t[0], t[1]});
-  const Light light{Light::Type::directional, {0.0f, 0.0f, -1.0f}, {1.0f, 1.0f, 1.0f}};
+  const Light light = Light::directional({0.0f, 0.0f, -1.0f}, {1.0f, 1.0f, 1.0f});
   ShadeParams p;
   p.normal_channel = 0;
   p.position_channel = 3;
@@ -284,8 +284,11 @@ TEST(RasterApi, TexturedShadingReadsTheLastTexelLikeTheScalarPass) {
   p.eye = {0.0f, 0.0f, 2.0f};
   p.lights = &light;
   p.light_count = 1;
-  p.material.base_color_texture = &base;
-  p.material.metal_rough_texture = &metal_rough;
+  const Texture* textures[2] = {&base, &metal_rough};
+  p.textures = textures;
+  p.texture_count = 2;
+  p.material.base_color_texture.texture = 0;
+  p.material.metallic_roughness_texture.texture = 1;
   constexpr int kWidth = 150, kHeight = 70;  // rows end in a 16-, an 8- and a 1-pixel span
   std::vector<float> hdr[2];
   for (Isa isa : {Isa::scalar, Isa::avx2}) {

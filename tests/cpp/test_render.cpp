@@ -23,13 +23,13 @@ Mesh quad(float half, std::int32_t material) {
   return m;
 }
 
-std::int32_t add_material(RenderScene& s, const SurfaceMaterial& m) {
+std::int32_t add_material(RenderScene& s, const Material& m) {
   s.materials.push_back(m);
   return std::int32_t(s.materials.size() - 1);
 }
 
-SurfaceMaterial emitter(float r, float g, float b) {
-  SurfaceMaterial m;
+Material emitter(float r, float g, float b) {
+  Material m;
   m.base_color = {0, 0, 0, 1};
   m.emissive = {r, g, b};
   return m;
@@ -74,7 +74,7 @@ TEST(Render, GlassSlabTransmitsTheFresnelShare) {
   // Normal incidence through two faces of a clear cube of ior 1.5: (1 - R)^2 with R = 0.04,
   // plus one internal round trip (1 - R)^2 R^2 when max_depth allows 4 bounces.
   RenderScene s;
-  SurfaceMaterial glass;
+  Material glass;
   glass.base_color = {1, 1, 1, 1};
   glass.roughness = 0.0f;
   glass.metallic = 0.0f;
@@ -107,7 +107,7 @@ TEST(Render, GlassSlabTransmitsTheFresnelShare) {
 // A lit, shadowed, textured scene: an icosphere over a floor with an alpha-masked panel.
 RenderScene busy_scene() {
   RenderScene s;
-  SurfaceMaterial floor_mat;
+  Material floor_mat;
   floor_mat.base_color = {0.8f, 0.7f, 0.6f, 1};
   floor_mat.metallic = 0;
   floor_mat.roughness = 0.5f;
@@ -119,12 +119,12 @@ RenderScene busy_scene() {
   floor_mat.base_color_texture.texture = 0;
   s.meshes.push_back(quad(4, add_material(s, floor_mat)));
   s.instances.push_back({0, rotate(-90, {1, 0, 0}), "floor"});
-  SurfaceMaterial cut = floor_mat;
+  Material cut = floor_mat;
   cut.alpha_mode = AlphaMode::mask;
   cut.double_sided = true;
   s.meshes.push_back(quad(0.6f, add_material(s, cut)));
   s.instances.push_back({1, translate(-0.8, 0.7, 0.3), "panel"});
-  SurfaceMaterial metal;
+  Material metal;
   metal.base_color = {0.9f, 0.9f, 0.9f, 1};
   metal.metallic = 1;
   metal.roughness = 0.0f;
@@ -136,13 +136,13 @@ RenderScene busy_scene() {
   sphere.material = add_material(s, metal);
   s.meshes.push_back(sphere);
   s.instances.push_back({2, translate(0.6, 0.5, 0) * scale(0.5, 0.5, 0.5), "sphere"});
-  SceneLight sun;
-  sun.type = SceneLight::Type::directional;
+  Light sun;
+  sun.type = Light::Type::directional;
   sun.direction = {0.3f, -0.8f, -0.5f};
   sun.intensity = 2;
   s.lights.push_back(sun);
-  SceneLight bulb;
-  bulb.type = SceneLight::Type::point;
+  Light bulb;
+  bulb.type = Light::Type::point;
   bulb.position = {1, 2, 2};
   bulb.intensity = 5;
   s.lights.push_back(bulb);

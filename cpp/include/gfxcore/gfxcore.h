@@ -5,10 +5,12 @@
 #include <gfxcore/bvh.h>
 #include <gfxcore/clip.h>
 #include <gfxcore/cpu.h>
+#include <gfxcore/material.h>
 #include <gfxcore/math.h>
 #include <gfxcore/raster.h>
 #include <gfxcore/render.h>
 #include <gfxcore/scene.h>
+#include <gfxcore/scene_desc.h>
 #include <gfxcore/shading.h>
 #include <gfxcore/texture.h>
 #include <gfxcore/threads.h>

@@ -7,7 +7,7 @@
 #pragma once
 
 #include <gfxcore/export.h>
-#include <gfxcore/render.h>
+#include <gfxcore/scene_desc.h>
 
 #include <cstdint>
 #include <stdexcept>
@@ -90,7 +90,7 @@ struct LoadOptions {
 //   double precision; a negative determinant is kept as is). EXT_mesh_gpu_instancing
 //   gives one Instance per instance and Mesh; a placement with a zero determinant (a
 //   zero scale hides a node) gives none. Nodes with a camera or a KHR_lights_punctual
-//   light give a Camera or SceneLight (spot lights become point lights, light ranges are
+//   light give a Camera or Light (spot lights become point lights, light ranges are
 //   ignored). Skins, morph targets, animations and KHR_texture_transform are not read.
 // - What was skipped or approximated goes to RenderScene::warnings.
 // - Materials: metallic-roughness with every texture slot, alpha mode, double-sidedness,

@@ -39,7 +39,9 @@
 #pragma once
 
 #include <gfxcore/export.h>
+#include <gfxcore/material.h>
 #include <gfxcore/math.h>
+#include <gfxcore/shading.h>
 #include <gfxcore/threads.h>
 #include <gfxcore/view.h>
 
@@ -116,32 +118,8 @@ struct DrawStats {
   std::uint64_t fragments = 0;         // fragments that passed the depth test
 };
 
-// Lights, in the space of the interpolated positions and normals (usually world space).
-// Radiance arrives unattenuated (no distance falloff), as in the seed's shader.
-struct Light {
-  enum class Type { point, directional };
-  Type type = Type::directional;
-  Vector3f vector{0, 0, -1};  // position (point) or direction the light travels (directional)
-  Vector3f color{1, 1, 1};    // linear RGB radiance
-};
-
-// One material for a shade() call or a shaded draw. Textures are sampled trilinearly at
-// the interpolated uv with derivatives from 2 x 2 pixel quads; their values multiply the
-// constants.
-struct Material {
-  enum class Model { lambert, metal_rough };
-  Model model = Model::metal_rough;
-  Vector3f base_color{0.8f, 0.8f, 0.8f};         // linear RGB
-  float metalness = 0.0f, roughness = 0.5f;
-  const Texture* base_color_texture = nullptr;    // RGB(A), linear after sRGB decoding
-  const Texture* metal_rough_texture = nullptr;   // glTF layout: G roughness, B metalness
-};
-
-// color is hdr tone-mapped (Reinhard: v / (1 + v)), encoded by the transfer and rounded
-// to the nearest 8-bit code, all as in exact arithmetic (a table of the linear values
-// where the code changes, computed in double and rounded to float once).
-enum class ToneMap { none, reinhard };
-enum class Transfer { srgb, gamma22 };
+// How the shading pass lights a pixel: the seed's Lambert, or the metal-rough BRDF.
+enum class ShadingModel { lambert, metal_rough };
 
 // The shading pass over the visibility buffer: which attribute channels hold what, the
 // camera, lights and output encoding. normal_channel and position_channel are required
@@ -149,7 +127,25 @@ enum class Transfer { srgb, gamma22 };
 struct ShadeParams {
   int normal_channel = -1, position_channel = -1, uv_channel = -1;
   Point3f eye{0, 0, 0};
-  Material material;
+  ShadingModel model = ShadingModel::metal_rough;
+  // The one material description (gfxcore/material.h), of which this pass reads the RGB of
+  // base_color, metallic, roughness and the base color and metallic-roughness textures
+  // (sampled trilinearly at uv_channel, whatever their texcoord; values multiply the
+  // factors); the other fields are for the renderers. Defaults to the seed's material
+  // (base 0.8, metallic 0, roughness 0.5), not glTF's.
+  Material material = [] {
+    Material m;
+    m.base_color = {0.8f, 0.8f, 0.8f, 1.0f};
+    m.metallic = 0.0f;
+    m.roughness = 0.5f;
+    return m;
+  }();
+  // The table the material's TextureRefs index (read during the call only).
+  const Texture* const* textures = nullptr;
+  std::size_t texture_count = 0;
+  // Point lights with Light::Falloff::none, and directional lights: their radiance
+  // color * intensity arrives unattenuated, as in the seed's shader; range is not read.
+  // Spot lights and point lights falling off as 1 / d^2 throw std::invalid_argument.
   const Light* lights = nullptr;
   std::size_t light_count = 0;
   Vector3f ambient{0, 0, 0};      // ambient radiance, times the base color

@@ -1,149 +1,30 @@
-// gfxcore/render.h: renderable scenes (meshes, materials, textures, instances, lights,
-// cameras) and the three renderers that draw them: raster, raytrace (Whitted) and hybrid.
+// gfxcore/render.h: the three renderers of a RenderScene (gfxcore/scene_desc.h): raster,
+// raytrace (Whitted) and hybrid.
 //
-// Conventions:
-// - World space is right-handed and y-up (glTF, OpenGL); a camera looks down its -z axis.
-// - A RenderScene is plain data. Meshes hold triangles with per-vertex attributes and one
-//   material; an Instance places a mesh by an affine object-to-world matrix (row-major,
-//   column vectors, gfxcore/math.h), and many instances may share one mesh. A mesh with
-//   no instance is not drawn (unlike gfxcore::Scene, the render scene says explicitly what
-//   is drawn; load_gltf makes one instance per node that references a mesh).
-// - Materials follow glTF 2.0's metallic-roughness model: factors multiply textures;
-//   base color and emissive textures are sRGB-encoded (decoded to linear when the texture
-//   is made), metallic-roughness textures hold roughness in G and metalness in B, normal
-//   maps are tangent space. Texture coordinates: v = 0 is the image's first row (glTF).
-// - Lights follow KHR_lights_punctual: a point light's intensity is in candela, so its
-//   irradiance falls off as 1 / d^2; a directional light's is in lux. Colors are linear.
-// - Cameras: camera_to_world places the camera; perspective (vertical field of view) or
-//   orthographic (half extents xmag, ymag). aspect 0 means "the image's aspect ratio".
-// Thread safety (gfxcore/threads.h): a RenderScene is plain data, not synchronized: it must
-// not be mutated while another thread reads it (copies it into a Renderer, say). In Python
-// its mutators hold the GIL, and gfxcore.Renderer copies it under the GIL.
+// Conventions: those of gfxcore/scene_desc.h (world space right-handed and y-up, cameras
+// looking down their -z axis, glTF materials, KHR_lights_punctual lights) and of the
+// output encoding (gfxcore/shading.h: linear radiance, tone map, transfer, 8-bit codes).
+// The renderers shade point lights with 1 / d^2 falloff (Light::Falloff::inverse_square)
+// and directional lights; range is not applied yet; RenderScene::validate rejects the
+// other lights.
+// Thread safety (gfxcore/threads.h): see Renderer below; the scene is copied in.
 #pragma once
 
 #include <gfxcore/export.h>
 #include <gfxcore/math.h>
 #include <gfxcore/raster.h>
 #include <gfxcore/scene.h>
-#include <gfxcore/texture.h>
+#include <gfxcore/scene_desc.h>
+#include <gfxcore/shading.h>
 
 #include <array>
 #include <cstdint>
 #include <functional>
-#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
 
 namespace gfxcore {
-
-// A texture as a material uses it: which texture of the scene, which uv set, and how a
-// sampler filters it (glTF's magFilter NEAREST gives `nearest`; mipmapped minification
-// otherwise gives trilinear).
-struct TextureRef {
-  std::int32_t texture = -1;  // index into RenderScene::textures, -1: none
-  std::int32_t texcoord = 0;  // 0: Mesh::uv0, 1: Mesh::uv1
-  bool valid() const { return texture >= 0; }
-};
-
-enum class AlphaMode { opaque, mask, blend };
-
-struct SurfaceMaterial {
-  std::string name;
-  std::array<float, 4> base_color{1, 1, 1, 1};  // linear RGBA factor
-  TextureRef base_color_texture;                // sRGB RGB(A)
-  float metallic = 1.0f, roughness = 1.0f;      // glTF's defaults
-  TextureRef metallic_roughness_texture;        // G roughness, B metalness
-  std::array<float, 3> emissive{0, 0, 0};       // linear RGB factor
-  TextureRef emissive_texture;                  // sRGB RGB
-  TextureRef normal_texture;                    // tangent space, linear
-  float normal_scale = 1.0f;
-  TextureRef occlusion_texture;                 // R channel, linear
-  float occlusion_strength = 1.0f;
-  AlphaMode alpha_mode = AlphaMode::opaque;
-  float alpha_cutoff = 0.5f;
-  bool double_sided = false;
-  bool unlit = false;             // KHR_materials_unlit: base color only
-  float transmission = 0.0f;      // KHR_materials_transmission: 1 is clear glass
-  float ior = 1.5f;               // KHR_materials_ior
-};
-
-// The ranges of a material's factors, glTF's and the same for every way in (loaders,
-// add_material, validate): base color, metallic, roughness, transmission and occlusion
-// strength in [0, 1]; emissive finite and >= 0; ior finite and >= 1; normal scale and alpha
-// cutoff finite. Returns the first factor out of range with its value, or "" when none is.
-GFXCORE_API std::string material_problem(const SurfaceMaterial& m);
-
-struct SceneTexture {
-  std::string name;
-  std::shared_ptr<const Texture> texture;
-  bool nearest = false;  // magnification filter NEAREST (sampled without filtering)
-};
-
-// One triangle mesh with one material. Attribute arrays are empty or hold one entry per
-// position. Missing normals are computed by the renderers (flat, per triangle).
-struct Mesh {
-  std::string name;
-  std::vector<Point3f> positions;
-  std::vector<Vector3f> normals;
-  std::vector<std::array<float, 4>> tangents;  // xyz tangent, w = bitangent sign
-  std::vector<Vec2f> uv0, uv1;
-  std::vector<std::array<float, 4>> colors;    // COLOR_0, linear RGBA (multiplies base color)
-  std::vector<std::array<std::uint32_t, 3>> triangles;
-  std::int32_t material = -1;  // index into RenderScene::materials, -1: the default material
-};
-
-struct Instance {
-  std::uint32_t mesh = 0;
-  Mat4 transform = Mat4::identity();  // object to world
-  std::string name;
-};
-
-struct SceneLight {
-  enum class Type { point, directional };
-  Type type = Type::directional;
-  Point3f position{0, 0, 0};         // point lights
-  Vector3f direction{0, 0, -1};      // directional lights: the direction light travels
-  std::array<float, 3> color{1, 1, 1};
-  float intensity = 1.0f;            // candela (point) or lux (directional)
-  std::string name;
-};
-
-struct Camera {
-  enum class Type { perspective, orthographic };
-  Type type = Type::perspective;
-  Mat4 camera_to_world = Mat4::identity();
-  double yfov_deg = 45.0;                 // perspective
-  double xmag = 1.0, ymag = 1.0;          // orthographic half extents
-  double aspect = 0.0;                    // width / height; 0: the image's
-  double znear = 0.01;
-  double zfar = std::numeric_limits<double>::infinity();  // perspective may be infinite
-  std::string name;
-};
-
-struct RenderScene {
-  std::vector<Mesh> meshes;
-  std::vector<SurfaceMaterial> materials;
-  std::vector<SceneTexture> textures;
-  std::vector<Instance> instances;
-  std::vector<SceneLight> lights;
-  std::vector<Camera> cameras;
-  std::string source;  // the file it was loaded from, if any
-  // What a loader skipped or approximated (e.g. glTF point and line primitives, spot lights
-  // loaded as point lights), one message each; collected, never printed.
-  std::vector<std::string> warnings;
-
-  // Axis-aligned world bounds of every instanced mesh: {min, max}; empty scenes give
-  // min > max (+inf, -inf).
-  GFXCORE_API std::array<Point3f, 2> bounds() const;
-  // Throws std::invalid_argument naming the first inconsistency (attribute sizes, indices,
-  // material / texture / mesh references out of range, non-finite data).
-  GFXCORE_API void validate() const;
-  // Appends every mesh, material, texture, instance, light and camera of `other`, placed
-  // by `transform` (instances, lights and cameras are moved; indices are renumbered).
-  // Returns the index of the first appended instance.
-  GFXCORE_API std::uint32_t append(const RenderScene& other, const Mat4& transform = Mat4::identity());
-};
 
 // ---------------------------------------------------------------------------------------
 // Renderers. All three shade with the same function (the metal-rough BRDF of gfxcore/shading.h

@@ -1,4 +1,5 @@
-// gfxcore/shading.h: BRDFs (Lambert, Blinn-Phong, Cook-Torrance GGX) and tone mapping.
+// gfxcore/shading.h: BRDFs (Lambert, Blinn-Phong, Cook-Torrance GGX), tone mapping and the
+// exact 8-bit encoder every image path uses.
 //
 // Conventions: n is the unit surface normal, l the unit direction toward the light and v
 // toward the viewer, all pointing away from the surface; h = normalize(l + v). Cosines
@@ -6,7 +7,7 @@
 // Roughness is perceptual, in [0, 1] (alpha = roughness^2); f0 is the reflectance at
 // normal incidence. Values are per steradian (multiply by radiance and n.l for the
 // reflected radiance). Linear light everywhere; sRGB only in the tone-mapping functions.
-// Thread safety: pure functions.
+// Thread safety: pure functions; an Encoder is immutable after construction.
 #pragma once
 
 #include <gfxcore/export.h>
@@ -15,10 +16,54 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace gfxcore {
+
+// Output encoding of linear values: tone map (Reinhard: v / (1 + v)), then the transfer
+// function (the exact sRGB curve, or the seed's plain gamma 2.2), then rounding to the
+// nearest 8-bit code.
+enum class ToneMap { none, reinhard };
+enum class Transfer { srgb, gamma22 };
+// One spelling each: "none", "reinhard"; "srgb", "gamma2.2". The parsers throw
+// std::invalid_argument naming the accepted values and the bad one.
+GFXCORE_API const char* tone_map_name(ToneMap t) noexcept;
+GFXCORE_API ToneMap parse_tone_map(const char* name);
+GFXCORE_API const char* transfer_name(Transfer t) noexcept;
+GFXCORE_API Transfer parse_transfer(const char* name);
+
+// Linear value to 8-bit code: tone map, transfer, rounded to nearest, all as in exact
+// arithmetic (a table of the linear values where the code changes, computed in double and
+// rounded to float once; one lookup and one comparison per value). Values at or below 0
+// and NaNs give 0. Cost: building it is a few microseconds of table; operator() is O(1).
+class GFXCORE_API Encoder {
+ public:
+  // Buckets of v by the float's bits: (bits >> 16) - kBucketBase, clamped to [0, last()].
+  // The buckets run from 2^-30 (everything below is bucket 0) up to 1 (up to 256 with
+  // Reinhard); the entry last() is every value beyond, code 255.
+  static constexpr std::int32_t kBucketBase = 0x3080;  // 2^-30 >> 16
+  Encoder(ToneMap tone_map, Transfer transfer);
+  std::uint8_t operator()(float v) const;
+
+  // The table, for the SIMD kernels (which do the same per lane): entry e of a bucket
+  // holds the code at the bucket's start in bits 0-7 and, above, the low 16 bits of the
+  // one threshold inside the bucket less one (0xffff if none): the code of v is (e & 255)
+  // plus one where (bits(v) & 0xffff) > e >> 8 (in one bucket, v and the threshold share
+  // their high 16 bits, so comparing the low ones compares the floats). Values at or
+  // below 0, and NaNs, are to be made 0 first.
+  const std::int32_t* table() const { return m_table.data(); }
+  std::int32_t last() const { return std::int32_t(m_table.size()) - 1; }
+
+ private:
+  std::vector<std::int32_t> m_table;
+};
+
+}  // namespace gfxcore
 
 namespace gfxcore::shading {
 
-inline constexpr float kPi = 3.14159265358979323846f;
+inline constexpr float kPi = static_cast<float>(gfxcore::kPi);  // the float nearest pi
 
 // Lambertian diffuse BRDF: albedo / pi. Integrates (times cos) to exactly `albedo`.
 inline float lambert(float albedo) { return albedo / kPi; }

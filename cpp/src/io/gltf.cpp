@@ -34,8 +34,6 @@ namespace {
 
 using gltf::fail;
 
-constexpr double kPi = 3.14159265358979323846;
-
 // Extensions a file may require: everything the loader implements.
 constexpr const char* kSupported[] = {
     "KHR_lights_punctual",        "KHR_materials_unlit", "KHR_materials_transmission",
@@ -142,7 +140,7 @@ class Loader {
 
  private:
   void check_extensions();
-  SurfaceMaterial material(int index);
+  Material material(int index);
   TextureRef texture_ref(int texture, int texcoord, bool srgb, const std::string& where);
   std::int32_t texture(int index, bool srgb, const std::string& where);
   const Image& image(int index);
@@ -174,11 +172,13 @@ RenderScene Loader::run(const std::string& tinygltf_warnings) {
   check_extensions();
   m_meshes.resize(m_model.meshes.size());
   m_images.resize(m_model.images.size());
-  for (std::size_t i = 0; i < m_model.materials.size(); ++i) m_scene.materials.push_back(material(int(i)));
-  walk_scene();
+  // The builder (RenderScene::add_*) checks every element as it is added.
   try {
-    m_scene.validate();
+    for (std::size_t i = 0; i < m_model.materials.size(); ++i) m_scene.add_material(material(int(i)));
+    walk_scene();
   } catch (const std::invalid_argument& e) {
+    fail(m_file, e.what());
+  } catch (const std::out_of_range& e) {
     fail(m_file, e.what());
   }
   return std::move(m_scene);
@@ -197,10 +197,10 @@ void Loader::check_extensions() {
 
 // ---- materials and textures ----
 
-SurfaceMaterial Loader::material(int index) {
+Material Loader::material(int index) {
   const tinygltf::Material& g = m_model.materials[std::size_t(index)];
   const std::string where = "material " + std::to_string(index) + quoted(g.name);
-  SurfaceMaterial m;
+  Material m;
   m.name = g.name;
   const tinygltf::PbrMetallicRoughness& pbr = g.pbrMetallicRoughness;
   if (pbr.baseColorFactor.size() != 4) fail(m_file, where + ": baseColorFactor must have 4 numbers");
@@ -324,8 +324,7 @@ std::int32_t Loader::texture(int index, bool srgb, const std::string& where) {
   st.name = !t.name.empty() ? t.name : !gi.name.empty() ? gi.name : gi.uri;
   st.texture = std::move(tex);
   st.nearest = s.magFilter == TINYGLTF_TEXTURE_FILTER_NEAREST;
-  m_scene.textures.push_back(std::move(st));
-  const auto made = std::int32_t(m_scene.textures.size() - 1);
+  const auto made = std::int32_t(m_scene.add_texture(std::move(st)));
   m_textures.emplace(key, made);
   return made;
 }
@@ -373,8 +372,7 @@ const std::vector<std::uint32_t>& Loader::mesh(int index) {
     std::optional<Mesh> m = primitive(g.primitives[k], where);
     if (!m) continue;
     m->name = g.primitives.size() == 1 ? g.name : g.name + "/" + std::to_string(k);
-    m_scene.meshes.push_back(std::move(*m));
-    slot->push_back(std::uint32_t(m_scene.meshes.size() - 1));
+    slot->push_back(m_scene.add_mesh(std::move(*m)));
   }
   return *slot;
 }
@@ -533,13 +531,11 @@ void Loader::add_instances(const tinygltf::Node& node, const Mat4& world, const 
   m_budget.charge(placements.size(), meshes.size() * sizeof(Instance) + node.name.size(), where + " instances");
   for (const Mat4& p : placements) {
     // A zero scale hides a node (animations use it); such a placement draws nothing.
-    const double det = p(0, 0) * (p(1, 1) * p(2, 2) - p(1, 2) * p(2, 1)) -
-                       p(0, 1) * (p(1, 0) * p(2, 2) - p(1, 2) * p(2, 0)) + p(0, 2) * (p(1, 0) * p(2, 1) - p(1, 1) * p(2, 0));
-    if (det == 0.0) {
+    if (affine_determinant(p) == 0.0) {
       m_scene.warnings.push_back(where + ": singular transform (zero scale); not drawn");
       continue;
     }
-    for (std::uint32_t m : meshes) m_scene.instances.push_back({m, p, node.name});
+    for (std::uint32_t m : meshes) m_scene.add_instance({m, p, node.name});
   }
 }
 
@@ -572,7 +568,7 @@ void Loader::add_camera(const tinygltf::Node& node, const Mat4& world, const std
                       : c.xmag != 0 && c.ymag != 0 && std::isfinite(c.xmag) && std::isfinite(c.ymag) && c.znear >= 0 &&
                             c.zfar > c.znear && std::isfinite(c.zfar);
   if (!ok) fail(m_file, where + ": camera " + std::to_string(node.camera) + quoted(g.name) + " has out-of-range parameters");
-  m_scene.cameras.push_back(std::move(c));
+  m_scene.add_camera(std::move(c));
 }
 
 void Loader::add_light(const tinygltf::Node& node, const Mat4& world, const std::string& where) {
@@ -581,7 +577,7 @@ void Loader::add_light(const tinygltf::Node& node, const Mat4& world, const std:
     fail(m_file, where + ": KHR_lights_punctual light " + std::to_string(index) + " out of range (" +
                      std::to_string(m_model.lights.size()) + " lights)");
   const tinygltf::Light& g = m_model.lights[std::size_t(index)];
-  SceneLight l;
+  Light l;
   l.name = !g.name.empty() ? g.name : node.name;
   if (!g.color.empty()) {
     if (g.color.size() != 3) fail(m_file, where + ": light color must have 3 numbers");
@@ -589,20 +585,20 @@ void Loader::add_light(const tinygltf::Node& node, const Mat4& world, const std:
   }
   l.intensity = float(g.intensity);
   if (g.type == "directional") {
-    l.type = SceneLight::Type::directional;
+    l.type = Light::Type::directional;
     const double d[3] = {-world(0, 2), -world(1, 2), -world(2, 2)};  // world * (0, 0, -1, 0)
     const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     if (!(len > 0)) fail(m_file, where + ": directional light with a degenerate transform");
     l.direction = {float(d[0] / len), float(d[1] / len), float(d[2] / len)};
   } else if (g.type == "point" || g.type == "spot") {
     if (g.type == "spot") m_scene.warnings.push_back(where + ": spot light '" + l.name + "' loaded as a point light");
-    l.type = SceneLight::Type::point;
+    l.type = Light::Type::point;
     const Point3d p = apply_point(world, 0, 0, 0);
     l.position = {float(p.x), float(p.y), float(p.z)};
   } else {
     fail(m_file, where + ": unknown light type '" + g.type + "'");
   }
-  m_scene.lights.push_back(std::move(l));
+  m_scene.add_light(std::move(l));
 }
 
 // ---- the file ----

@@ -262,8 +262,24 @@ void check_shade_params(const ShadeParams& p, std::size_t k, const char* who, co
   };
   need(p.normal_channel, 3, "normal_channel");
   need(p.position_channel, 3, "position_channel");
-  if (p.material.base_color_texture || p.material.metal_rough_texture) need(p.uv_channel, 2, "uv_channel (textures)");
+  const TextureRef refs[2] = {p.material.base_color_texture, p.material.metallic_roughness_texture};
+  for (const TextureRef& r : refs) {
+    if (!r.valid()) continue;
+    if (std::size_t(r.texture) >= p.texture_count || p.textures[r.texture] == nullptr)
+      throw std::invalid_argument(std::string(who) + "material texture " + std::to_string(r.texture) +
+                                  " is not in textures (texture_count " + std::to_string(p.texture_count) + ")");
+    need(p.uv_channel, 2, "uv_channel (textures)");
+  }
   if (p.light_count > 0 && p.lights == nullptr) throw std::invalid_argument(std::string(who) + "light_count > 0 but no lights");
+  for (std::size_t i = 0; i < p.light_count; ++i) {
+    const Light& l = p.lights[i];
+    if (l.type == Light::Type::spot || (l.type == Light::Type::point && l.falloff != Light::Falloff::none))
+      throw std::invalid_argument(std::string(who) + "lights[" + std::to_string(i) + "] is a " +
+                                  light_type_name(l.type) + " light" +
+                                  (l.type == Light::Type::point ? " falling off as 1 / d^2" : "") +
+                                  "; the shading pass shades unattenuated point lights (Light::Falloff::none) and "
+                                  "directional lights");
+  }
 }
 }  // namespace
 
@@ -274,13 +290,13 @@ void Rasterizer::shade(const ShadeParams& p) {
     throw std::invalid_argument("shade: the draws since clear() were shaded as they were drawn (DrawCall::shade), "
                                 "and their attributes were not kept; clear() first");
   check_shade_params(p, s.attribute_channels, "shade: ", "the draws since clear() had");
-  const shading::detail::ShadeTextures textures(p.material);
+  const shading::detail::ShadeTextures textures(p);
   s.zero_stale_attributes();  // pixels of draws without attributes read 0
   s.complete_clear();
   const std::size_t n = s.depth.size();
   s.hdr.resize(3 * n);
   s.color.resize(4 * n);
-  const shading::detail::Encoder encoder(p);
+  const Encoder encoder(p.tone_map, p.transfer);
   const shading::detail::PixelPlane frame{std::size_t(s.width), 0, 0};
   const shading::detail::ShadeJob job{s.width,  s.height,  s.draw_id.data(), frame,         s.attributes.get(),
                                       frame,    s.attribute_channels, kTileSize, -1,  &p,
@@ -814,10 +830,10 @@ DrawStats Rasterizer::draw(const DrawCall& call) {
   }
   // A shaded draw's textures are checked (ShadeTextures throws) before anything changes.
   std::optional<shading::detail::ShadeTextures> textures;
-  std::optional<shading::detail::Encoder> encoder;
+  std::optional<Encoder> encoder;
   if (call.shade) {
-    textures.emplace(call.shade->material);
-    encoder.emplace(*call.shade);
+    textures.emplace(*call.shade);
+    encoder.emplace(call.shade->tone_map, call.shade->transfer);
   }
   if (call.attribute_count > 0 && s.attribute_channels == 0 && !call.shade) {
     const std::size_t n = s.depth.size() * call.attribute_count, tiles = std::size_t(s.tiles_x) * s.tiles_y;

@@ -12,8 +12,6 @@
 #include <gfxcore/shading.h>
 
 #include "core/thread_pool.h"
-#include "render/vec.h"
-#include "shading/shade.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -29,9 +27,6 @@
 
 namespace gfxcore {
 
-using render::Affine3;
-using render::V3;
-
 namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
@@ -46,9 +41,9 @@ double now() {
 // Moves p off its surface along n by a number of float ulps that grows with |p| (and by a
 // fixed small distance near the origin, where ulps vanish), after Waechter and Binder,
 // "A Fast and Robust Method for Avoiding Self-Intersection" (Ray Tracing Gems, 2019).
-V3 offset_point(V3 p, V3 n) {
+Point3f offset_point(Point3f p, Vector3f n) {
   constexpr float kOrigin = 1.0f / 32.0f, kFloatScale = 1.0f / 65536.0f, kIntScale = 256.0f;
-  V3 r;
+  Point3f r;
   for (int k = 0; k < 3; ++k) {
     const float pk = p[k], nk = n[k];
     if (std::fabs(pk) < kOrigin) {
@@ -77,9 +72,12 @@ float dielectric_fresnel(float cos_i, float eta, float& cos_t) {
   return 0.5f * (rs * rs + rp * rp);
 }
 
-V3 schlick(float cos_theta, V3 f0) {
+// An RGB triple of one value.
+constexpr Vector3f splat(float s) { return {s, s, s}; }
+
+Vector3f schlick(float cos_theta, Vector3f f0) {
   const float x = 1.0f - std::clamp(cos_theta, 0.0f, 1.0f), x5 = x * x * x * x * x;
-  return f0 + (V3(1.0f) - f0) * x5;
+  return f0 + (splat(1.0f) - f0) * x5;
 }
 
 // ---------------------------------------------------------------------------------------
@@ -87,7 +85,8 @@ V3 schlick(float cos_theta, V3 f0) {
 // the camera-space depth and [znear, zfar] is the rasterizer's clip range.
 struct CameraRays {
   bool ortho = false;
-  V3 eye, right, up, back;  // columns of camera_to_world
+  Point3f eye;
+  Vector3f right, up, back;  // columns of camera_to_world
   float tan_x = 1, tan_y = 1, xmag = 1, ymag = 1, znear = 0.01f, zfar = kInf;
   int width = 1, height = 1;
   float spread = 0;  // cone spread angle per pixel (radians), secondary rays
@@ -95,8 +94,8 @@ struct CameraRays {
 
   CameraRays(const Camera& c, int w, int h) : width(w), height(h) {
     const Mat4& m = c.camera_to_world;
-    auto col = [&](int k) { return V3(float(m(0, k)), float(m(1, k)), float(m(2, k))); };
-    right = col(0), up = col(1), back = col(2), eye = col(3);
+    auto col = [&](int k) { return Vector3f{float(m(0, k)), float(m(1, k)), float(m(2, k))}; };
+    right = col(0), up = col(1), back = col(2), eye = as_point(col(3));
     const double aspect = c.aspect > 0.0 ? c.aspect : double(w) / double(h);
     znear = float(c.znear);
     zfar = float(c.zfar);
@@ -109,7 +108,7 @@ struct CameraRays {
       view_projection = orthographic(-c.xmag, c.xmag, -c.ymag, c.ymag, c.znear, c.zfar) * view;
       spread = 0.0f;
     } else {
-      const double t = std::tan(c.yfov_deg * 3.14159265358979323846 / 360.0);
+      const double t = std::tan(c.yfov_deg * kPi / 360.0);
       tan_y = float(t), tan_x = float(t * aspect);
       view_projection = perspective(c.yfov_deg, aspect, c.znear, c.zfar) * view;
       spread = float(2.0 * t / h);
@@ -118,7 +117,7 @@ struct CameraRays {
   float ndc_x(float px) const { return 2.0f * px / float(width) - 1.0f; }
   float ndc_y(float py) const { return 1.0f - 2.0f * py / float(height); }
   // The ray through screen position (px, py) (pixel centers at + 0.5).
-  void ray(float px, float py, V3& o, V3& d) const {
+  void ray(float px, float py, Point3f& o, Vector3f& d) const {
     const float x = ndc_x(px), y = ndc_y(py);
     if (ortho) {
       o = eye + right * (x * xmag) + up * (y * ymag);
@@ -133,9 +132,10 @@ struct CameraRays {
 // ---------------------------------------------------------------------------------------
 // Per-frame work items.
 struct Path {
-  V3 o, d;  // ray
+  Point3f o;  // ray
+  Vector3f d;
   float tnear, tfar;
-  V3 weight;
+  Vector3f weight;
   std::int32_t pixel;
   std::int16_t depth;   // secondary bounces so far
   std::int8_t layers;   // continuations so far
@@ -144,9 +144,10 @@ struct Path {
 };
 
 struct ShadowRay {
-  V3 o, d;
+  Point3f o;
+  Vector3f d;
   float tfar;
-  V3 radiance;  // what arrives when unoccluded
+  Vector3f radiance;  // what arrives when unoccluded
   std::int32_t pixel;  // -1: empty slot
 };
 
@@ -158,21 +159,21 @@ struct HitRecord {
 };
 
 struct InstanceInfo {
-  Affine3 to_world, to_object;  // normals: to_object.transposed
+  Affine3f to_world, to_object;  // normals: to_object.transposed
   float det_sign = 1;
   std::uint32_t mesh = 0;
 };
 
 // What shading a surface needs, reconstructed from a hit.
 struct Surface {
-  V3 p;        // world position
-  V3 ng;       // unit geometric normal on the side the ray came from
-  V3 n;        // unit shading normal (interpolated, normal-mapped), same side
-  bool front;  // the ray hit the counter-clockwise side
-  V3 base;
+  Point3f p;    // world position
+  Vector3f ng;  // unit geometric normal on the side the ray came from
+  Vector3f n;   // unit shading normal (interpolated, normal-mapped), same side
+  bool front;   // the ray hit the counter-clockwise side
+  Vector3f base;
   float alpha = 1, metallic = 0, roughness = 1, occlusion = 1;
-  V3 emissive;
-  const SurfaceMaterial* material;
+  Vector3f emissive;
+  const Material* material;
   float width = 0;  // ray cone width at the hit
 };
 
@@ -193,13 +194,9 @@ class RendererImpl {
             {mesh.positions.data(), mesh.positions.size()}, {mesh.triangles.data(), mesh.triangles.size()}));
       accel.add_instance(std::uint32_t(geom[inst.mesh]), inst.transform);
       InstanceInfo info;
-      info.to_world = Affine3::from(inst.transform);
-      info.to_object = Affine3::from(inverse_affine(inst.transform));
-      const Mat4& t = inst.transform;
-      const double det = t(0, 0) * (t(1, 1) * t(2, 2) - t(1, 2) * t(2, 1)) -
-                         t(0, 1) * (t(1, 0) * t(2, 2) - t(1, 2) * t(2, 0)) +
-                         t(0, 2) * (t(1, 0) * t(2, 1) - t(1, 1) * t(2, 0));
-      info.det_sign = det < 0 ? -1.0f : 1.0f;
+      info.to_world = Affine3f::from(inst.transform);
+      info.to_object = Affine3f::from(inverse_affine(inst.transform));
+      info.det_sign = affine_determinant(inst.transform) < 0 ? -1.0f : 1.0f;
       info.mesh = inst.mesh;
       instances.push_back(info);
       triangles += mesh.triangles.size();
@@ -211,7 +208,7 @@ class RendererImpl {
     // each in its own acceleration structure.
     auto clear = [&](const Instance& inst) {
       const std::int32_t mi = scene.meshes[inst.mesh].material;
-      const SurfaceMaterial& m = mi >= 0 ? scene.materials[std::size_t(mi)] : default_material;
+      const Material& m = mi >= 0 ? scene.materials[std::size_t(mi)] : default_material;
       return m.alpha_mode != AlphaMode::opaque || m.transmission > 0.0f;
     };
     std::vector<std::int32_t> opaque_geom(scene.meshes.size(), -1), clear_geom(scene.meshes.size(), -1);
@@ -256,7 +253,7 @@ class RendererImpl {
   double build_seconds = 0;
   std::unique_ptr<Scene> opaque_accel, clear_accel;  // only when some material lets light through
   std::vector<std::int32_t> clear_instance;           // clear_accel's instance -> render instance
-  SurfaceMaterial default_material;
+  Material default_material;
   mutable std::unique_ptr<Rasterizer> raster;
   mutable int max_anisotropy = 8;  // of the frame being rendered (render() is serialized)
   mutable std::mutex mutex;
@@ -265,7 +262,7 @@ class RendererImpl {
   struct FrameContext;
   Surface surface(const FrameContext& f, const HitRecord& h, const Path& path) const;
   std::array<float, 4> fetch(const TextureRef& ref, const float uv[2][2], const float duv[2][2][2]) const;
-  float shade(const FrameContext& f, const Path& path, const HitRecord& h, V3& emitted, ShadowRay* shadows,
+  float shade(const FrameContext& f, const Path& path, const HitRecord& h, Vector3f& emitted, ShadowRay* shadows,
               Path* children) const;
   void transmit_shadows(const FrameContext& f, std::vector<ShadowRay>& rays, RenderStats& st) const;
   void occlude(const Scene& s, std::vector<ShadowRay>& rays, RenderStats& st, const CancelToken* cancel) const;
@@ -276,7 +273,7 @@ struct RendererImpl::FrameContext {
   const CameraRays* camera;
   bool trace;        // shadow and secondary rays (raytrace, hybrid)
   int light_count;
-  V3 background, ambient;
+  Vector3f background, ambient;
 };
 
 namespace {
@@ -315,20 +312,20 @@ Surface RendererImpl::surface(const FrameContext& f, const HitRecord& h, const P
   const InstanceInfo& I = instances[std::size_t(h.inst)];
   const Mesh& mesh = scene.meshes[I.mesh];
   const auto& tri = mesh.triangles[std::size_t(h.prim)];
-  const V3 p0 = I.to_world.point(V3(mesh.positions[tri[0]])), p1 = I.to_world.point(V3(mesh.positions[tri[1]])),
-           p2 = I.to_world.point(V3(mesh.positions[tri[2]]));
-  const V3 e1 = p1 - p0, e2 = p2 - p0, ngw = cross(e1, e2);
+  const Point3f p0 = I.to_world.point(mesh.positions[tri[0]]), p1 = I.to_world.point(mesh.positions[tri[1]]),
+                p2 = I.to_world.point(mesh.positions[tri[2]]);
+  const Vector3f e1 = p1 - p0, e2 = p2 - p0, ngw = cross(e1, e2);
   const float ngw2 = dot(ngw, ngw);
   const float b0 = 1.0f - h.u - h.v;
   Surface s;
   s.p = p0 * b0 + p1 * h.u + p2 * h.v;
   // The front side: counter-clockwise in world space, clockwise under a mirroring
   // transform (negative determinant: glTF's rule).
-  const V3 ng = render::normalize(ngw) * I.det_sign;
+  const Vector3f ng = normalize(ngw) * I.det_sign;
   s.front = dot(ng, path.d) < 0.0f;
   s.ng = s.front ? ng : -ng;
   s.material = mesh.material >= 0 ? &scene.materials[std::size_t(mesh.material)] : &default_material;
-  const SurfaceMaterial& m = *s.material;
+  const Material& m = *s.material;
 
   // Texture coordinates and their screen derivatives (per set).
   float uv[2][2] = {{0, 0}, {0, 0}}, duv[2][2][2] = {};
@@ -343,17 +340,18 @@ Surface RendererImpl::surface(const FrameContext& f, const HitRecord& h, const P
   bool have_db = false;
   if (path.camera && ngw2 > 0.0f) {
     const CameraRays& c = cam;
-    const V3 dpx = c.ortho ? c.right * (2.0f * c.xmag / float(c.width)) : V3();
-    const V3 dpy = c.ortho ? c.up * (-2.0f * c.ymag / float(c.height)) : V3();
-    const V3 ddx = c.ortho ? V3() : c.right * (2.0f * c.tan_x / float(c.width));
-    const V3 ddy = c.ortho ? V3() : c.up * (-2.0f * c.tan_y / float(c.height));
-    const V3 offs_o[2] = {dpx, dpy}, offs_d[2] = {ddx, ddy};
+    const Vector3f dpx = c.ortho ? c.right * (2.0f * c.xmag / float(c.width)) : Vector3f{};
+    const Vector3f dpy = c.ortho ? c.up * (-2.0f * c.ymag / float(c.height)) : Vector3f{};
+    const Vector3f ddx = c.ortho ? Vector3f{} : c.right * (2.0f * c.tan_x / float(c.width));
+    const Vector3f ddy = c.ortho ? Vector3f{} : c.up * (-2.0f * c.tan_y / float(c.height));
+    const Vector3f offs_o[2] = {dpx, dpy}, offs_d[2] = {ddx, ddy};
     for (int k = 0; k < 2; ++k) {
-      const V3 o = path.o + offs_o[k], d = path.d + offs_d[k];
+      const Point3f o = path.o + offs_o[k];
+      const Vector3f d = path.d + offs_d[k];
       const float denom = dot(d, ngw);
       if (denom == 0.0f) continue;
       const float t = dot(s.p - o, ngw) / denom;
-      const V3 D = o + d * t - s.p;
+      const Vector3f D = o + d * t - s.p;
       db[k][0] = dot(cross(D, e2), ngw) / ngw2;
       db[k][1] = dot(cross(e1, D), ngw) / ngw2;
     }
@@ -388,7 +386,7 @@ Surface RendererImpl::surface(const FrameContext& f, const HitRecord& h, const P
     const auto t = fetch(m.base_color_texture, uv, duv);
     for (int k = 0; k < 4; ++k) base[std::size_t(k)] *= t[std::size_t(k)];
   }
-  s.base = V3(base[0], base[1], base[2]);
+  s.base = Vector3f{base[0], base[1], base[2]};
   s.alpha = base[3];
   s.metallic = m.metallic;
   s.roughness = m.roughness;
@@ -397,10 +395,10 @@ Surface RendererImpl::surface(const FrameContext& f, const HitRecord& h, const P
     s.roughness *= t[1];
     s.metallic *= t[2];
   }
-  s.emissive = V3(m.emissive[0], m.emissive[1], m.emissive[2]);
+  s.emissive = Vector3f{m.emissive[0], m.emissive[1], m.emissive[2]};
   if (m.emissive_texture.valid() && max_component(s.emissive) > 0.0f) {
     const auto t = fetch(m.emissive_texture, uv, duv);
-    s.emissive = s.emissive * V3(t[0], t[1], t[2]);
+    s.emissive = s.emissive * Vector3f{t[0], t[1], t[2]};
   }
   if (m.occlusion_texture.valid()) {
     const auto t = fetch(m.occlusion_texture, uv, duv);
@@ -409,17 +407,18 @@ Surface RendererImpl::surface(const FrameContext& f, const HitRecord& h, const P
 
   // Shading normal: interpolated vertex normals (or the geometric one), normal-mapped,
   // then turned to the side the ray came from (glTF flips back faces' normals).
-  V3 n = ng;
+  Vector3f n = ng;
   if (!mesh.normals.empty()) {
-    const V3 no = V3(mesh.normals[tri[0]]) * b0 + V3(mesh.normals[tri[1]]) * h.u + V3(mesh.normals[tri[2]]) * h.v;
-    n = render::normalize(I.to_object.transposed(no), ng);
+    const Vector3f no = mesh.normals[tri[0]] * b0 + mesh.normals[tri[1]] * h.u + mesh.normals[tri[2]] * h.v;
+    n = normalize(I.to_object.transposed(no), ng);
   }
   if (m.normal_texture.valid()) {
-    V3 T, B;
+    Vector3f T, B;
     bool frame = false;
     if (!mesh.tangents.empty()) {
       const auto &t0 = mesh.tangents[tri[0]], &t1 = mesh.tangents[tri[1]], &t2 = mesh.tangents[tri[2]];
-      const V3 to = V3(t0[0], t0[1], t0[2]) * b0 + V3(t1[0], t1[1], t1[2]) * h.u + V3(t2[0], t2[1], t2[2]) * h.v;
+      const Vector3f to = Vector3f{t0[0], t0[1], t0[2]} * b0 + Vector3f{t1[0], t1[1], t1[2]} * h.u +
+                          Vector3f{t2[0], t2[1], t2[2]} * h.v;
       T = I.to_world.vector(to);
       B = cross(n, T) * ((t0[3] < 0.0f ? -1.0f : 1.0f) * I.det_sign);
       frame = true;
@@ -438,12 +437,12 @@ Surface RendererImpl::surface(const FrameContext& f, const HitRecord& h, const P
       const float tl = length(T);
       if (tl > 0.0f && std::isfinite(tl)) {
         T = T * (1.0f / tl);
-        const V3 nt = cross(n, T);
+        const Vector3f nt = cross(n, T);
         B = dot(nt, B) < 0.0f ? -nt : nt;
         const auto c = fetch(m.normal_texture, uv, duv);
         const float x = (2.0f * c[0] - 1.0f) * m.normal_scale, y = (2.0f * c[1] - 1.0f) * m.normal_scale;
         const float z = 2.0f * c[2] - 1.0f;
-        n = render::normalize(T * x + B * y + n * z, n);
+        n = normalize(T * x + B * y + n * z, n);
       }
     }
   }
@@ -455,15 +454,15 @@ Surface RendererImpl::surface(const FrameContext& f, const HitRecord& h, const P
 // light_count) the direct light per light behind a shadow ray, children[0..3) the reflected,
 // refracted and continued paths (pixel -1 where unused). Returns the surface's coverage
 // (alpha and back-face culling; 0: the path went through).
-float RendererImpl::shade(const FrameContext& f, const Path& path, const HitRecord& h, V3& emitted,
+float RendererImpl::shade(const FrameContext& f, const Path& path, const HitRecord& h, Vector3f& emitted,
                           ShadowRay* shadows, Path* children) const {
-  emitted = V3();
+  emitted = Vector3f{};
   for (int k = 0; k < f.light_count; ++k) shadows[k].pixel = -1;
   for (int k = 0; k < 3; ++k) children[k].pixel = -1;
   const Surface s = surface(f, h, path);
-  const SurfaceMaterial& m = *s.material;
-  const V3 d = render::normalize(path.d);
-  const V3 v = -d;
+  const Material& m = *s.material;
+  const Vector3f d = normalize(path.d);
+  const Vector3f v = -d;
 
   // Alpha: MASK passes below the cutoff, BLEND splits the path (traced modes only).
   float coverage = 1.0f;
@@ -489,7 +488,7 @@ float RendererImpl::shade(const FrameContext& f, const Path& path, const HitReco
     }
     if (coverage == 0.0f) return coverage;
   }
-  const V3 weight = path.weight * coverage;
+  const Vector3f weight = path.weight * coverage;
   if (m.unlit) {
     emitted = weight * s.base;
     return coverage;
@@ -498,7 +497,7 @@ float RendererImpl::shade(const FrameContext& f, const Path& path, const HitReco
 
   const bool smooth = s.roughness <= kMirrorRoughness;
   const float tw = m.transmission * (1.0f - s.metallic);  // transmissive share
-  const V3 f0 = V3(0.04f) + (s.base - V3(0.04f)) * s.metallic;
+  const Vector3f f0 = splat(0.04f) + (s.base - splat(0.04f)) * s.metallic;
   emitted += weight * f.ambient * s.base * (s.occlusion * (1.0f - tw));
 
   // Direct light: the metal-rough BRDF per light (specular only on rough surfaces when
@@ -507,41 +506,41 @@ float RendererImpl::shade(const FrameContext& f, const Path& path, const HitReco
   const bool mirror = smooth && f.trace;
   const float roughness = std::max(s.roughness, mirror ? 0.0f : kMirrorRoughness);
   for (int k = 0; k < f.light_count; ++k) {
-    const SceneLight& light = scene.lights[std::size_t(k)];
-    V3 l, E;
+    const Light& light = scene.lights[std::size_t(k)];
+    Vector3f l, E;
     float tfar = kInf;
-    const V3 base_color(light.color[0], light.color[1], light.color[2]);
-    if (light.type == SceneLight::Type::point) {
-      const V3 L = V3(light.position) - s.p;
+    const Vector3f base_color{light.color[0], light.color[1], light.color[2]};
+    if (light.type == Light::Type::point) {
+      const Vector3f L = light.position - s.p;
       const float dist2 = dot(L, L);
       if (!(dist2 > 0.0f)) continue;
       l = L * (1.0f / std::sqrt(dist2));
       E = base_color * (light.intensity / dist2);
       tfar = 1.0f;
     } else {
-      l = -render::normalize(V3(light.direction));
+      l = -normalize(light.direction);
       E = base_color * light.intensity;
     }
     const float ndl = dot(s.n, l);
     if (ndl <= 0.0f || ndv <= 0.0f || dot(s.ng, l) <= 0.0f) continue;
-    const V3 h_vec = render::normalize(l + v);
+    const Vector3f h_vec = normalize(l + v);
     const float vdh = std::max(0.0f, dot(v, h_vec));
-    const V3 F = schlick(vdh, f0);
-    V3 f_r = (V3(1.0f) - F) * s.base * ((1.0f - s.metallic) * (1.0f - tw) / shading::kPi);
+    const Vector3f F = schlick(vdh, f0);
+    Vector3f f_r = (splat(1.0f) - F) * s.base * ((1.0f - s.metallic) * (1.0f - tw) / shading::kPi);
     if (!mirror) {
       const shading::CookTorrance ct = shading::cook_torrance(
           {s.n.x, s.n.y, s.n.z}, {l.x, l.y, l.z}, {v.x, v.y, v.z}, roughness, 0.0f);
       // D G / (4 n.v n.l), times the per-channel Fresnel.
       f_r += F * (ct.D * ct.G / (4.0f * ndv * ndl));
     }
-    const V3 radiance = weight * f_r * E * ndl;
+    const Vector3f radiance = weight * f_r * E * ndl;
     if (max_component(radiance) <= 0.0f) continue;
     ShadowRay& r = shadows[k];
     r.radiance = radiance;
     r.pixel = path.pixel;
     r.o = offset_point(s.p, s.ng);
-    if (light.type == SceneLight::Type::point) {
-      r.d = V3(light.position) - r.o;
+    if (light.type == Light::Type::point) {
+      r.d = light.position - r.o;
       r.tfar = tfar;
     } else {
       r.d = l;
@@ -550,12 +549,12 @@ float RendererImpl::shade(const FrameContext& f, const Path& path, const HitReco
   }
 
   // Reflection and refraction.
-  V3 reflect_weight, refract_weight;
+  Vector3f reflect_weight, refract_weight;
   float eta = 1.0f, cos_t = 0.0f, cos_i = std::max(ndv, 0.0f);
   if (tw > 0.0f) {
     eta = s.front ? 1.0f / m.ior : m.ior;
     const float fr = dielectric_fresnel(std::max(cos_i, 1e-6f), eta, cos_t);
-    if (smooth) reflect_weight = V3(tw * fr);
+    if (smooth) reflect_weight = splat(tw * fr);
     refract_weight = s.base * (tw * (1.0f - fr));
   }
   if (smooth) reflect_weight += schlick(cos_i, f0) * (1.0f - tw);
@@ -565,7 +564,7 @@ float RendererImpl::shade(const FrameContext& f, const Path& path, const HitReco
     return coverage;
   }
   if (path.depth >= f.options->max_depth) return coverage;
-  auto child = [&](Path& c, V3 dir, V3 w, V3 side) {
+  auto child = [&](Path& c, Vector3f dir, Vector3f w, Vector3f side) {
     if (max_component(w) < kMinWeight) return;
     c = path;
     c.o = offset_point(s.p, side);
@@ -579,13 +578,13 @@ float RendererImpl::shade(const FrameContext& f, const Path& path, const HitReco
     c.cone_width = s.width;
   };
   if (max_component(reflect_weight) > 0.0f) {
-    V3 r = d - s.n * (2.0f * dot(d, s.n));
+    Vector3f r = d - s.n * (2.0f * dot(d, s.n));
     if (dot(r, s.ng) <= 0.0f) r = d - s.ng * (2.0f * dot(d, s.ng));  // below the surface: mirror on ng
-    child(children[0], render::normalize(r), weight * reflect_weight, s.ng);
+    child(children[0], normalize(r), weight * reflect_weight, s.ng);
   }
   if (max_component(refract_weight) > 0.0f && cos_t > 0.0f) {
-    const V3 t = d * eta + s.n * (eta * cos_i - cos_t);
-    if (dot(t, s.ng) < 0.0f) child(children[1], render::normalize(t), weight * refract_weight, -s.ng);
+    const Vector3f t = d * eta + s.n * (eta * cos_i - cos_t);
+    if (dot(t, s.ng) < 0.0f) child(children[1], normalize(t), weight * refract_weight, -s.ng);
   }
   return coverage;
 }
@@ -632,18 +631,18 @@ void RendererImpl::transmit_shadows(const FrameContext& f, std::vector<ShadowRay
           Path probe{};
           probe.o = work[j].o, probe.d = work[j].d;
           const Surface s = surface(f, h, probe);
-          const SurfaceMaterial& m = *s.material;
+          const Material& m = *s.material;
           const float coverage = m.alpha_mode == AlphaMode::opaque ? 1.0f
                                  : m.alpha_mode == AlphaMode::mask ? (s.alpha >= m.alpha_cutoff ? 1.0f : 0.0f)
                                                                    : std::clamp(s.alpha, 0.0f, 1.0f);
           const float tw = m.transmission * (1.0f - s.metallic);
-          const V3 pass = V3(1.0f - coverage) + s.base * (coverage * tw);
+          const Vector3f pass = splat(1.0f - coverage) + s.base * (coverage * tw);
           ray.radiance = ray.radiance * pass;
           if (max_component(ray.radiance) <= 0.0f || layer == kMaxLayers) {
             done[j] = 2;
             continue;
           }
-          const V3 target = ray.o + ray.d * ray.tfar;  // the light (point) or nothing (directional)
+          const Point3f target = ray.o + ray.d * ray.tfar;  // the light (point) or nothing (directional)
           ray.o = offset_point(s.p, -s.ng);
           if (std::isfinite(ray.tfar)) ray.d = target - ray.o;
         }
@@ -707,10 +706,7 @@ Frame RendererImpl::render(const Camera& camera, const RenderOptions& options) c
   frame.color.resize(npix * 3);
   frame.instance.resize(npix);
   frame.triangle.resize(npix);
-  ShadeParams sp;
-  sp.tone_map = options.tone_map;
-  sp.transfer = options.transfer;
-  const shading::detail::Encoder encoder(sp);
+  const Encoder encoder(options.tone_map, options.transfer);
   const float weight = 1.0f / float(s * s);
   pool.execute([&] {
     tbb::parallel_for(0, H, [&](int y) {
@@ -768,8 +764,8 @@ Frame RendererImpl::render_samples(const Camera& camera, const RenderOptions& op
   f.camera = &cam;
   f.trace = options.mode != RenderMode::raster;
   f.light_count = int(scene.lights.size());
-  f.background = V3(options.background[0], options.background[1], options.background[2]);
-  f.ambient = V3(options.ambient[0], options.ambient[1], options.ambient[2]);
+  f.background = Vector3f{options.background[0], options.background[1], options.background[2]};
+  f.ambient = Vector3f{options.ambient[0], options.ambient[1], options.ambient[2]};
   const int L = f.light_count;
 
   Frame frame;
@@ -789,7 +785,7 @@ Frame RendererImpl::render_samples(const Camera& camera, const RenderOptions& op
     raster->clear(1.0f);
     for (const Instance& inst : scene.instances) {
       const Mesh& mesh = scene.meshes[inst.mesh];
-      const SurfaceMaterial& m = mesh.material >= 0 ? scene.materials[std::size_t(mesh.material)] : default_material;
+      const Material& m = mesh.material >= 0 ? scene.materials[std::size_t(mesh.material)] : default_material;
       const InstanceInfo& info = instances[std::size_t(&inst - scene.instances.data())];
       const Mat4 mvp = cam.view_projection * inst.transform;
       DrawCall call;
@@ -813,7 +809,7 @@ Frame RendererImpl::render_samples(const Camera& camera, const RenderOptions& op
   const int band_rows = std::max(1, std::min(H, 65536 / W));
   std::vector<Path> paths, next;
   std::vector<HitRecord> records;
-  std::vector<V3> emitted;
+  std::vector<Vector3f> emitted;
   std::vector<float> coverage;
   std::vector<ShadowRay> shadows;
   std::vector<Path> children;
@@ -836,7 +832,7 @@ Frame RendererImpl::render_samples(const Camera& camera, const RenderOptions& op
         cam.ray(float(x) + 0.5f, float(y) + 0.5f, p.o, p.d);
         p.tnear = cam.znear;
         p.tfar = cam.zfar;
-        p.weight = V3(1.0f);
+        p.weight = splat(1.0f);
         p.pixel = pixel;
         p.camera = 1;
         paths.push_back(p);
@@ -879,7 +875,7 @@ Frame RendererImpl::render_samples(const Camera& camera, const RenderOptions& op
       }
       first = false;
       const double ts2 = now();
-      emitted.assign(n, V3());
+      emitted.assign(n, Vector3f{});
       coverage.assign(n, 0.0f);
       shadows.resize(n * std::size_t(L));
       children.resize(n * 3);
@@ -950,10 +946,7 @@ Frame RendererImpl::render_samples(const Camera& camera, const RenderOptions& op
 
   // Exposure, tone mapping, encoding.
   const double te = now();
-  ShadeParams sp;
-  sp.tone_map = options.tone_map;
-  sp.transfer = options.transfer;
-  const shading::detail::Encoder encoder(sp);
+  const Encoder encoder(options.tone_map, options.transfer);
   const float scale = std::exp2(options.exposure);
   frame.color.resize(npix * 3);
   pool.execute([&] {
@@ -1001,7 +994,7 @@ Camera default_camera(const RenderScene& scene) {
   const double dx = double(b[1].x) - b[0].x, dy = double(b[1].y) - b[0].y, dz = double(b[1].z) - b[0].z;
   const double radius = std::max(1e-6, 0.5 * std::sqrt(dx * dx + dy * dy + dz * dz));
   // Far enough that the bounding sphere fits the vertical field of view, slightly above.
-  const double dist = radius / std::sin(c.yfov_deg * 3.14159265358979323846 / 360.0);
+  const double dist = radius / std::sin(c.yfov_deg * kPi / 360.0);
   const double dir[3] = {0.0, 0.25, 1.0};
   const double dl = std::sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
   c.camera_to_world = inverse_affine(

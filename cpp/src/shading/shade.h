@@ -3,6 +3,7 @@
 #pragma once
 
 #include <gfxcore/raster.h>
+#include <gfxcore/shading.h>
 #include <gfxcore/texture.h>
 
 #include <cstddef>
@@ -10,29 +11,6 @@
 #include <vector>
 
 namespace gfxcore::shading::detail {
-
-// Linear value to 8-bit code: tone map, then the transfer function, rounded to nearest.
-class Encoder {
- public:
-  // Buckets of v by the float's bits: (bits >> 16) - kBucketBase, clamped to [0, last()].
-  // The buckets run from 2^-30 (everything below is bucket 0) up to 1 (up to 256 with
-  // Reinhard); the entry last() is every value beyond, code 255.
-  static constexpr std::int32_t kBucketBase = 0x3080;  // 2^-30 >> 16
-  explicit Encoder(const ShadeParams& p);
-  std::uint8_t operator()(float v) const;
-
-  // The table, for the shading kernels (which do the same per lane): entry e of a
-  // bucket holds the code at the bucket's start in bits 0-7 and, above, the low 16 bits
-  // of the one threshold inside the bucket less one (0xffff if none): the code of v is
-  // (e & 255) plus one where (bits(v) & 0xffff) > e >> 8 (in one bucket, v and the
-  // threshold share their high 16 bits, so comparing the low ones compares the floats).
-  // Values at or below 0, and NaNs, are to be made 0 first.
-  const std::int32_t* table() const { return m_table.data(); }
-  std::int32_t last() const { return std::int32_t(m_table.size()) - 1; }
-
- private:
-  std::vector<std::int32_t> m_table;
-};
 
 // A texture as the shading kernels sample it: per level its size and the offset of its
 // texels (in floats) from level 0's, which the kernels add to 32-bit lane offsets.
@@ -46,13 +24,20 @@ struct TextureLevels {
   std::int32_t width[kMaxLevels] = {}, height[kMaxLevels] = {}, offset[kMaxLevels] = {};
 };
 
-// The material's textures; throws std::invalid_argument for a texture whose pyramid has
-// 2^31 floats or more (8 GiB; the kernels' offsets are 32-bit).
+// The material's textures (ShadeParams::textures through its TextureRefs); throws
+// std::invalid_argument for a texture whose pyramid has 2^31 floats or more (8 GiB; the
+// kernels' offsets are 32-bit).
 struct ShadeTextures {
-  explicit ShadeTextures(const Material& m);
+  explicit ShadeTextures(const ShadeParams& p);
   TextureLevels base_color, metal_rough;
   bool has_base_color = false, has_metal_rough = false;
 };
+
+// The texture a TextureRef of the shading pass names, null for none (check_shade_params
+// has checked the index against ShadeParams::texture_count).
+inline const Texture* shade_texture(const ShadeParams& p, const TextureRef& r) {
+  return r.valid() ? p.textures[r.texture] : nullptr;
+}
 
 // Where a pixel's input lies in one of the shading pass's input planes: element
 // (y - y0) * stride + (x - x0), per channel block.

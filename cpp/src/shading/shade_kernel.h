@@ -270,9 +270,9 @@ struct ShadeSpan {
   }
 
   // 8-bit codes of linear values (Encoder::operator() per lane).
-  static vi encode(const shading::detail::Encoder& e, vf v) {
+  static vi encode(const Encoder& e, vf v) {
     const vi bits = simd::as_int(simd::select(v > vf::broadcast(0.0f), v, vf::broadcast(0.0f)));
-    const vi bucket = simd::shift_right<16>(bits) - vi::broadcast(shading::detail::Encoder::kBucketBase);
+    const vi bucket = simd::shift_right<16>(bits) - vi::broadcast(Encoder::kBucketBase);
     const vi entry = simd::gather(e.table(), simd::min(simd::max(bucket, vi::broadcast(0)), vi::broadcast(e.last())));
     const vm up = (bits & vi::broadcast(0xffff)) > simd::shift_right<8>(entry);
     return simd::select(up, entry + vi::broadcast(1), entry) & vi::broadcast(255);
@@ -306,11 +306,11 @@ struct ShadeSpan {
     }
     typename B::Roughness roughness() const { return B::roughness_terms(rough); }
   };
-  template <Material::Model kModel, class S>
+  template <ShadingModel kModel, class S>
   static void diffuse_terms(const ShadeParams& p, const vf base[3], vf metal, S& s) {
     const vf inv_pi = vf::broadcast(1.0f / shading::kPi);
     const float ambient[3] = {p.ambient.x, p.ambient.y, p.ambient.z};
-    const vf kd = kModel == Material::Model::lambert ? inv_pi : (vf::broadcast(1.0f) - metal) * inv_pi;
+    const vf kd = kModel == ShadingModel::lambert ? inv_pi : (vf::broadcast(1.0f) - metal) * inv_pi;
     for (int c = 0; c < 3; ++c) {
       s.ambient[c] = vf::broadcast(ambient[c]) * base[c];
       s.diffuse[c] = kd * base[c];
@@ -319,11 +319,11 @@ struct ShadeSpan {
 
   // The material's constants in every lane.
   static void material_lanes(const Material& m, vf base[3], vf& rough, vf& metal) {
-    base[0] = vf::broadcast(m.base_color.x);
-    base[1] = vf::broadcast(m.base_color.y);
-    base[2] = vf::broadcast(m.base_color.z);
+    base[0] = vf::broadcast(m.base_color[0]);
+    base[1] = vf::broadcast(m.base_color[1]);
+    base[2] = vf::broadcast(m.base_color[2]);
     rough = vf::broadcast(m.roughness);
-    metal = vf::broadcast(m.metalness);
+    metal = vf::broadcast(m.metallic);
   }
 
   // What every span of a rectangle shares: the exposure's scale and, for a material
@@ -337,8 +337,8 @@ struct ShadeSpan {
         : scale(s), textured(j.textures->has_base_color || j.textures->has_metal_rough) {
       vf base[3], rough, metal;
       material_lanes(j.params->material, base, rough, metal);
-      if (j.params->material.model == Material::Model::lambert) diffuse_terms<Material::Model::lambert>(*j.params, base, metal, uniform);
-      else diffuse_terms<Material::Model::metal_rough>(*j.params, base, metal, uniform);
+      if (j.params->model == ShadingModel::lambert) diffuse_terms<ShadingModel::lambert>(*j.params, base, metal, uniform);
+      else diffuse_terms<ShadingModel::metal_rough>(*j.params, base, metal, uniform);
       for (int c = 0; c < 3; ++c) {
         uniform.f0[c] = f0_of(metal, base[c]);
         uniform.one_minus_f0[c] = vf::broadcast(1.0f) - uniform.f0[c];
@@ -349,7 +349,7 @@ struct ShadeSpan {
 
   // The lit color of the covered lanes (others hold garbage), compiled per material model
   // and for textured or constant materials (lit() picks one).
-  template <Material::Model kModel, bool kTextured>
+  template <ShadingModel kModel, bool kTextured>
   static void lit_as(const shading::detail::ShadeJob& j, const Frame& f, int x, int y, const vi& draw, vf rgb[3]) {
     const ShadeParams& p = *j.params;
     const std::size_t stride = j.channels * sizeof(float);
@@ -372,7 +372,7 @@ struct ShadeSpan {
   }
 
   // rgb = the ambient term plus every light's.
-  template <Material::Model kModel, class S>
+  template <ShadingModel kModel, class S>
   static void add_lights(const ShadeParams& p, const vf n[3], const vf pos[3], const vf v[3], const S& s, vf rgb[3]) {
     for (int c = 0; c < 3; ++c) rgb[c] = s.ambient[c];
     const vf zero = vf::broadcast(0.0f), one = vf::broadcast(1.0f);
@@ -380,19 +380,20 @@ struct ShadeSpan {
     for (std::size_t li = 0; li < p.light_count; ++li) {
       const Light& L = p.lights[li];
       vf l[3];
-      if (L.type == Light::Type::point) {
-        l[0] = vf::broadcast(L.vector.x) - pos[0];
-        l[1] = vf::broadcast(L.vector.y) - pos[1];
-        l[2] = vf::broadcast(L.vector.z) - pos[2];
+      if (L.type == Light::Type::point) {  // check_shade_params: unattenuated point or directional
+        l[0] = vf::broadcast(L.position.x) - pos[0];
+        l[1] = vf::broadcast(L.position.y) - pos[1];
+        l[2] = vf::broadcast(L.position.z) - pos[2];
       } else {
-        l[0] = zero - vf::broadcast(L.vector.x);
-        l[1] = zero - vf::broadcast(L.vector.y);
-        l[2] = zero - vf::broadcast(L.vector.z);
+        l[0] = zero - vf::broadcast(L.direction.x);
+        l[1] = zero - vf::broadcast(L.direction.y);
+        l[2] = zero - vf::broadcast(L.direction.z);
       }
       normalize(l);
       const vf ndl = simd::max(dot(n, l), zero);
-      const vf radiance[3] = {vf::broadcast(L.color.x), vf::broadcast(L.color.y), vf::broadcast(L.color.z)};
-      if constexpr (kModel == Material::Model::lambert) {
+      const vf radiance[3] = {vf::broadcast(L.color[0] * L.intensity), vf::broadcast(L.color[1] * L.intensity),
+                              vf::broadcast(L.color[2] * L.intensity)};
+      if constexpr (kModel == ShadingModel::lambert) {
         for (int c = 0; c < 3; ++c) rgb[c] = rgb[c] + s.diffuse[c] * radiance[c] * ndl;
         continue;
       }
@@ -413,8 +414,8 @@ struct ShadeSpan {
   }
 
   static void lit(const shading::detail::ShadeJob& j, const Frame& f, int x, int y, const vi& draw, vf rgb[3]) {
-    constexpr auto lambert = Material::Model::lambert, metal_rough = Material::Model::metal_rough;
-    if (j.params->material.model == lambert)
+    constexpr auto lambert = ShadingModel::lambert, metal_rough = ShadingModel::metal_rough;
+    if (j.params->model == lambert)
       return f.textured ? lit_as<lambert, true>(j, f, x, y, draw, rgb) : lit_as<lambert, false>(j, f, x, y, draw, rgb);
     return f.textured ? lit_as<metal_rough, true>(j, f, x, y, draw, rgb) : lit_as<metal_rough, false>(j, f, x, y, draw, rgb);
   }
@@ -448,7 +449,7 @@ struct ShadeSpan {
       std::memcpy(kept_hdr, j.hdr + 3 * o, sizeof kept_hdr);
       std::memcpy(kept_color, j.color + 4 * o, sizeof kept_color);
     }
-    const shading::detail::Encoder& e = *j.encoder;
+    const Encoder& e = *j.encoder;
     const vi alpha = simd::select(covered, vi::broadcast(255), vi::broadcast(0));
     const vi r8 = encode(e, rgb[0]), g8 = encode(e, rgb[1]), b8 = encode(e, rgb[2]);
     // Whole aligned spans bypass the cache: hdr and color are written, never read here
