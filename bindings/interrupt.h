@@ -30,13 +30,14 @@ auto interruptible(F&& f) {
         nb::gil_scoped_release release;
         f(&token);
       }
-      if (PyErr_Occurred()) throw nb::python_error();  // a signal seen after the last check
+      // A signal that came after the last poll is this call's too, not the next bytecode's.
+      if (PyErr_Occurred() || PyErr_CheckSignals() != 0) throw nb::python_error();
     } else {
       R result = [&] {
         nb::gil_scoped_release release;
         return f(&token);
       }();
-      if (PyErr_Occurred()) throw nb::python_error();
+      if (PyErr_Occurred() || PyErr_CheckSignals() != 0) throw nb::python_error();
       return result;
     }
   } catch (const Cancelled& e) {

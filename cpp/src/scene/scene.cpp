@@ -12,6 +12,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
 #include <tbb/task_arena.h>
 
 #include <cmath>
@@ -35,6 +36,9 @@ const detail::Hit kMiss{kInf, 0, 0, -1, -1, -1};
 // Rays handed to a backend at a time: small enough to live on the stack, large enough
 // for packet calls.
 constexpr std::size_t kChunk = 64;
+// Rays per task: bounded (simple_partitioner), so that the calling thread, the one that polls
+// its CancelToken, never idles behind a worker's long range while a Ctrl-C waits.
+constexpr std::size_t kTaskRays = 16 * kChunk;
 
 std::string num(double v) {
   char buf[32];
@@ -438,7 +442,7 @@ void Scene::intersect(const RayBatch& rays, Hits& hits, const CancelToken* cance
     }
   };
   s.arena.execute(
-      [&] { tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4 * kChunk), body); });
+      [&] { tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kTaskRays), body, tbb::simple_partitioner()); });
 }
 
 void Scene::occluded(const RayBatch& rays, StridedView<bool> out, const CancelToken* cancel) const {
@@ -462,7 +466,9 @@ void Scene::occluded(const RayBatch& rays, StridedView<bool> out, const CancelTo
     }
   };
   s.arena.execute(
-      [&] { tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays.size(), 4 * kChunk), body); });
+      [&] {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays.size(), kTaskRays), body, tbb::simple_partitioner());
+      });
 }
 
 SceneStats Scene::stats() const {
