@@ -2,18 +2,21 @@
 in the same process: S1 the 1,310,720-triangle icosphere, S2 1M random small triangles in a
 unit cube, S3 the Stanford armadillo and the conference room (tests/data).
 
-    python benchmarks/bvh_scenes.py [--threads 1 2] [--repeat 3] [--scenes S1 S2 S3a S3b]
+    python benchmarks/bvh_scenes.py [--threads 1 2] [--repeat 3] [--scenes S1 S2 S3a S3b] [--results OUT]
 
 R1: 1920x1080 pinhole camera outside the bounds looking at the center (closest hit); R2: 2M
 rays, origins uniform in the bounds, directions uniform on the sphere (closest hit); R3: the
-R2 rays with tfar = half the bounds' diagonal (any hit). Build: Scene.commit. Each figure is
-the best of --repeat calls of gc.Scene.intersect / occluded (the Python call included, so
-S1's figures against bench_bvh's give the Python overhead).
+R2 rays with tfar = half the bounds' diagonal (any hit). Build: Scene.commit. Each printed
+figure is the best of --repeat calls of gc.Scene.intersect / occluded (the Python call
+included, so S1's figures against bench_bvh's give the Python overhead); --results writes
+every call's rate in the benchmark result format (benchmarks/results.py), the Embree
+backend's with native / Embree of the medians.
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 import sys
 import tempfile
 import time
@@ -25,6 +28,11 @@ import gfxcore as gc
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "python"))
 import mesh_data  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import results  # noqa: E402
+
+WORKLOADS = {"build Mtri/s": "build", "R1 Mrays/s": "R1_primary", "R2 Mrays/s": "R2_incoherent", "R3 Mrays/s": "R3_occlusion"}
 
 
 def scenes(names: list[str], tmp: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -65,13 +73,13 @@ def rays(v: np.ndarray, width: int = 1920, height: int = 1080, n: int = 2_000_00
     return (o1, d1), (o2, d2), 0.5 * diag
 
 
-def best(fn, repeat: int) -> float:
-    times = []
+def times(fn, repeat: int) -> list[float]:
+    out = []
     for _ in range(repeat):
         t = time.perf_counter()
         fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
+        out.append(time.perf_counter() - t)
+    return out
 
 
 def main() -> int:
@@ -79,7 +87,9 @@ def main() -> int:
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--scenes", nargs="+", default=["S1", "S2", "S3a", "S3b"])
+    ap.add_argument("--results", type=Path, default=None)
     args = ap.parse_args()
+    out_results = []
     backends = ["native", "embree"] if gc.build_info()["embree"] else ["native"]
     with tempfile.TemporaryDirectory() as tmp:
         meshes = scenes(args.scenes, Path(tmp))
@@ -88,7 +98,7 @@ def main() -> int:
     for name, (v, f) in meshes.items():
         (o1, d1), (o2, d2), half = rays(v)
         for threads in args.threads:
-            rates: dict[str, dict[str, float]] = {}
+            rates: dict[str, dict[str, list[float]]] = {}
             for backend in backends:
                 s = gc.Scene(backend=backend, threads=threads)
                 s.add_mesh(v, f)
@@ -96,17 +106,35 @@ def main() -> int:
                 s.commit()
                 build = time.perf_counter() - t
                 rates[backend] = {
-                    "build Mtri/s": len(f) / build / 1e6,
-                    "R1 Mrays/s": len(o1) / best(lambda: s.intersect(o1, d1), args.repeat) / 1e6,
-                    "R2 Mrays/s": len(o2) / best(lambda: s.intersect(o2, d2), args.repeat) / 1e6,
-                    "R3 Mrays/s": len(o2) / best(lambda: s.occluded(o2, d2, 0.0, half), args.repeat) / 1e6,
+                    "build Mtri/s": [len(f) / build],
+                    "R1 Mrays/s": [len(o1) / x for x in times(lambda: s.intersect(o1, d1), args.repeat)],
+                    "R2 Mrays/s": [len(o2) / x for x in times(lambda: s.intersect(o2, d2), args.repeat)],
+                    "R3 Mrays/s": [len(o2) / x for x in times(lambda: s.occluded(o2, d2, 0.0, half), args.repeat)],
                 }
+            out_results += scene_results(name, threads, rates)
             for key in rates[backends[0]]:
-                vals = [rates[b][key] for b in backends]
+                vals = [max(rates[b][key]) / 1e6 for b in backends]
                 ratio = f"{vals[0] / vals[1]:.2f}" if len(vals) > 1 else "-"
                 print(f"{name:<5} {len(f):>9} {threads:>3} {key:<8} " + " ".join(f"{x:>12.2f}" for x in vals) +
                       f"  {ratio}", flush=True)
+    if args.results:
+        results.write_results(args.results, out_results)
     return 0
+
+
+def scene_results(scene: str, threads: int, rates: dict[str, dict[str, list[float]]]) -> list[dict]:
+    out = []
+    for key, workload in WORKLOADS.items():
+        unit = "triangles/s" if workload == "build" else "rays/s"
+        native = rates["native"][key]
+        out.append(results.result("ray tracing", f"{scene}_{workload}", "gfxcore", unit, threads, native,
+                                  source="bvh_scenes.py"))
+        if "embree" in rates:
+            ratio = statistics.median(native) / statistics.median(rates["embree"][key])
+            out.append(results.result("ray tracing", f"{scene}_{workload}", "embree", unit, threads,
+                                      rates["embree"][key], ratio=[ratio], source="bvh_scenes.py",
+                                      version=gc.embree_runtime_version()))
+    return out
 
 
 if __name__ == "__main__":

@@ -1,23 +1,28 @@
 """Frame times of gfxcore's renderers (raster, hybrid, raytrace) at 1280x720 on the default
 scene and on a large glTF sample, native and Embree backends, 1 and 2 threads.
 
-    python benchmarks/render_frames.py [--size 1280x720] [--repeat 3] [--large PATH] [--json OUT]
+    python benchmarks/render_frames.py [--size 1280x720] [--repeat 3] [--large PATH] [--results OUT]
 
-Each figure is the best of --repeat frames after one warm-up frame, rendered by one
+Each printed figure is the best of --repeat frames after one warm-up frame, rendered by one
 gfxcore.Renderer (its acceleration structure is built once, and its build time is
 reported separately). Rays/s counts every ray (primary, shadow, secondary) over the time
 spent inside intersect/occluded; the frame time includes everything: rasterization,
-surface reconstruction, shading, ray generation and encoding.
+surface reconstruction, shading, ray generation and encoding. --results writes every
+frame's rate (frames/s) in the benchmark result format (benchmarks/results.py), the
+Embree backend's with native / Embree of the medians.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
+import statistics
 import sys
 from pathlib import Path
 
 import gfxcore as gc
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import results  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 LARGE = ROOT / "tests" / "data" / "gltf" / "MetalRoughSpheresNoTextures" / "glTF-Binary" / "MetalRoughSpheresNoTextures.glb"
@@ -51,11 +56,11 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--large", type=Path, default=LARGE)
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
-    ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--results", type=Path, default=None)
     args = ap.parse_args()
     width, height = args.size
     backends = ["native", "embree"] if gc.build_info()["embree"] else ["native"]
-    rows = []
+    rates: dict[tuple[str, str, int, str], list[float]] = {}
     print(f"{'scene':<28} {'tris':>9} {'backend':<7} {'thr':>3} {'build ms':>9} {'mode':<9} {'frame ms':>9} "
           f"{'raster ms':>9} {'trace ms':>9} {'shade ms':>9} {'Mrays':>6} {'Mrays/s':>8}")
     for name, scene, camera in scenes(args.large):
@@ -64,25 +69,34 @@ def main() -> int:
                 renderer = gc.Renderer(scene, backend=backend, threads=threads)
                 for mode in ("raster", "hybrid", "raytrace"):
                     renderer.render(camera, width=width, height=height, mode=mode)  # warm-up
-                    best = None
-                    for _ in range(args.repeat):
-                        st = renderer.render(camera, width=width, height=height, mode=mode).stats
-                        if best is None or st["seconds"] < best["seconds"]:
-                            best = st
-                    assert best is not None
+                    frames = [renderer.render(camera, width=width, height=height, mode=mode).stats
+                              for _ in range(args.repeat)]
+                    best = min(frames, key=lambda st: st["seconds"])
+                    rates[name, backend, renderer.threads, mode] = [1 / st["seconds"] for st in frames]
                     rate = best["rays"] / best["trace_seconds"] if best["trace_seconds"] > 0 else 0.0
-                    row = {"scene": name, "triangles": renderer.triangle_count, "backend": backend,
-                           "threads": renderer.threads, "build_seconds": renderer.build_seconds, "mode": mode,
-                           "width": width, "height": height, **best, "rays_per_second": rate}
-                    rows.append(row)
                     print(f"{name:<28} {renderer.triangle_count:>9} {backend:<7} {renderer.threads:>3} "
                           f"{renderer.build_seconds * 1e3:>9.1f} {mode:<9} {best['seconds'] * 1e3:>9.1f} "
                           f"{best['raster_seconds'] * 1e3:>9.1f} {best['trace_seconds'] * 1e3:>9.1f} "
                           f"{best['shade_seconds'] * 1e3:>9.1f} {best['rays'] / 1e6:>6.2f} {rate / 1e6:>8.2f}",
                           flush=True)
-    if args.json:
-        args.json.write_text(json.dumps(rows, indent=1))
+    if args.results:
+        results.write_results(args.results, frame_results(rates, f"{width}x{height}"))
     return 0
+
+
+def frame_results(rates: dict[tuple[str, str, int, str], list[float]], size: str) -> list[dict]:
+    out = []
+    for (scene, backend, threads, mode), values in rates.items():
+        workload = f"{scene}_{mode}_{size}"
+        if backend == "native":
+            out.append(results.result("renderers", workload, "gfxcore", "frames/s", threads, values,
+                                      source="render_frames.py"))
+            continue
+        native = rates.get((scene, "native", threads, mode))
+        ratio = [statistics.median(native) / statistics.median(values)] if native else None
+        out.append(results.result("renderers", workload, backend, "frames/s", threads, values,
+                                  ratio=ratio, source="render_frames.py"))
+    return out
 
 
 if __name__ == "__main__":

@@ -2,6 +2,9 @@
 # Installs the Debian packages gfxcore builds against. Idempotent: when every
 # package is already installed it only runs dpkg-query and exits (well under a second).
 # Works on Debian 12 (Embree 3.13) and Debian 13 (Embree 4.x); the package names are the same.
+#   bash scripts/install-deps.sh             what building, testing and benchmarking need
+#   bash scripts/install-deps.sh --browser   only the headless browser of the dashboard's test
+#                                            (which runs it; large, so no other path pays for it)
 set -euo pipefail
 
 packages=(
@@ -14,7 +17,13 @@ packages=(
   libegl1 libgl1 libegl-mesa0 libgl1-mesa-dri
   # objdump, for the test that keeps AVX code inside the AVX2 kernels
   binutils
+  # Chart.js, inlined into the benchmark dashboard
+  libjs-chart.js
 )
+if [ "${1:-}" = --browser ]; then
+  # Without fonts headless chromium draws text as boxes.
+  packages=(chromium fonts-dejavu-core)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

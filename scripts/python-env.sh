@@ -13,9 +13,11 @@ if [ ! -x "$venv/bin/python" ]; then
   "$base" -m venv "$venv"
 fi
 PY="$venv/bin/python"
-# moderngl and PyOpenGL drive Mesa llvmpipe for the rasterizer's peer comparison.
-requirements=(scikit-build-core nanobind numpy pytest mypy cmake ninja moderngl PyOpenGL)
-if ! "$PY" -c "import scikit_build_core, nanobind, numpy, pytest, mypy, cmake, ninja, moderngl, OpenGL" 2>/dev/null; then
+# moderngl and PyOpenGL drive Mesa llvmpipe for the rasterizer's peer comparison; playwright
+# drives Debian's chromium for the dashboard's test (it downloads no browser of its own here).
+requirements=(scikit-build-core nanobind numpy pytest mypy cmake ninja moderngl PyOpenGL playwright)
+if ! "$PY" -c "import scikit_build_core, nanobind, numpy, pytest, mypy, cmake, ninja, moderngl, OpenGL, playwright" \
+    2>/dev/null; then
   echo "python-env: installing ${requirements[*]} into $venv"
   "$PY" -m pip install -q --disable-pip-version-check "${requirements[@]}"
 fi

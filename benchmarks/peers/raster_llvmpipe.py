@@ -4,7 +4,7 @@
                                                      shared-edge triangles (exit 1 on any
                                                      difference)
   python benchmarks/peers/raster_llvmpipe.py bench [--bench-binary PATH] [--threads 1 2]
-                                                     [--rounds N]
+                                                     [--rounds N] [--results OUT]
                                                      times W1-W4, W2_lambert, W2_ggx
                                                      (benchmarks/raster_workloads.h, dumped by
                                                      bench_raster) on both and prints the ratios;
@@ -15,6 +15,8 @@ With --rounds N the two systems are timed N times in turn (gfxcore, llvmpipe, gf
 and each row shows the median over the rounds of each system's time and of the round's
 ratio, and the range of the ratios: on a shared machine whose speed moves by tens of
 percent within minutes, one round's ratio says little.
+--results writes every round's figures in the benchmark result format
+(benchmarks/results.py): triangles/s of both systems, llvmpipe's with the rounds' ratios.
 
 Timing: best of 5 after 2 warm-ups, each a clear plus the whole draw. llvmpipe writes a
 constant color into RGBA8 with a D32F depth buffer and ends with glFinish; for W2_lambert
@@ -39,7 +41,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import llvmpipe  # noqa: E402
+import results  # noqa: E402
 
 WORKLOADS = ["W1_small", "W2_sphere", "W3_large", "W4_near"]
 SHADED = ["W2_lambert", "W2_ggx"]  # W2 plus a shading pass (same light and material on both)
@@ -246,7 +250,7 @@ def main() -> int:
     b.add_argument("--bench-binary", type=Path, default=default_binary())
     b.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     b.add_argument("--rounds", type=int, default=1)
-    b.add_argument("--json", action="store_true")
+    b.add_argument("--results", type=Path, default=None)
     w = sub.add_parser("_llvmpipe_worker")
     w.add_argument("binary", type=Path)
     w.add_argument("threads", type=int)
@@ -264,20 +268,30 @@ def main() -> int:
     if args.rounds < 1:
         ap.error("--rounds must be at least 1")
     work = load_workloads(args.bench_binary)
-    rows = []
+    import gfxcore as gc
+
+    isa = gc.active_isa()
+    rows, out_results = [], []
     for t in args.threads:
         rounds = [(time_gfxcore(work, t), time_llvmpipe(args.bench_binary, t)) for _ in range(args.rounds)]
         for name in WORKLOADS + SHADED + list(ONE_PASS):
             ours = [o[name] for o, _ in rounds]
             theirs = [p["times"][ONE_PASS.get(name, name)] for _, p in rounds]
             ratios = [b / a for a, b in zip(ours, theirs)]
+            triangles = len(work[name if name in work else "W2_sphere"][1])
+            area = results.area_of("rasterizer", name)
+            out_results += [
+                results.result(area, name, "gfxcore", "triangles/s", t, [triangles / x for x in ours], isa=isa,
+                               source="raster_llvmpipe.py"),
+                results.result(area, name, "llvmpipe", "triangles/s", t, [triangles / x for x in theirs], isa=isa,
+                               ratio=ratios, source="raster_llvmpipe.py", version=rounds[0][1]["renderer"]),
+            ]
             rows.append({"workload": name, "threads": t, "gfxcore_ms": 1e3 * float(np.median(ours)),
                          "llvmpipe_ms": 1e3 * float(np.median(theirs)), "speedup": float(np.median(ratios)),
                          "speedup_min": min(ratios), "speedup_max": max(ratios), "rounds": args.rounds,
                          "renderer": rounds[0][1]["renderer"]})
-    if args.json:
-        print(json.dumps(rows, indent=2))
-        return 0
+    if args.results:
+        results.write_results(args.results, out_results)
     spread = args.rounds > 1
     print(f"{'workload':<19} {'threads':>7} {'gfxcore ms':>11} {'llvmpipe ms':>12} {'llvmpipe/gfxcore':>17}"
           + (f" {'range':>14}" if spread else ""))
@@ -286,7 +300,7 @@ def main() -> int:
               + (f" {r['speedup_min']:>6.2f}-{r['speedup_max']:.2f}x" if spread else ""))
     if spread:
         print(f"# medians over {args.rounds} rounds of both systems in turn")
-    print(f"# {rows[0]['renderer']}; gfxcore ISA {__import__('gfxcore').active_isa()}")
+    print(f"# {rows[0]['renderer']}; gfxcore ISA {isa}")
     return 0
 
 
