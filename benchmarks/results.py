@@ -17,7 +17,7 @@ absent where there is no variant (a build).
 
 A run is one line of benchmarks/history/<machine>.jsonl:
 
-    {"format": 1, "machine": "amd-epyc-2c", "context": {...}, "suites": [...], "results": [...]}
+    {"format": 1, "machine": "amd-epyc-f26m2-2c", "context": {...}, "suites": [...], "results": [...]}
 
 with its context: commit, dirty flag, date, CPU model, cores, ISA, compiler and dependency
 versions. `read_history` reports a line it cannot use with its file and line and skips it.
@@ -87,20 +87,28 @@ def write_results(path: Path | str, results: list[dict[str, Any]]) -> None:
 
 # ---- context --------------------------------------------------------------------------
 
-def cpu_model() -> str:
+def cpu_id() -> tuple[str, str]:
+    """The CPU's model name and its family/model numbers ('f26m2'; '' where not reported)."""
+    fields: dict[str, str] = {}
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
+            key, _, value = line.partition(":")
+            fields.setdefault(key.strip(), value.strip())
+            if not line.strip():
+                break  # the first CPU tells
     except OSError:
         pass
-    return platform.processor() or platform.machine()
+    name = fields.get("model name") or platform.processor() or platform.machine()
+    numbers = f"f{fields['cpu family']}m{fields['model']}" if "cpu family" in fields and "model" in fields else ""
+    return name, numbers
 
 
-def machine_name(cpu: str, cores: int) -> str:
-    """The history file's stem: the CPU model without its trademarks and clock, and the core count."""
+def machine_name(cpu: str, cores: int, numbers: str = "") -> str:
+    """The history file's stem: the CPU model without its trademarks and clock, its family and
+    model numbers (VMs report names as vague as "AMD EPYC" for CPUs generations apart), and
+    the core count."""
     text = re.sub(r"\((r|tm)\)|\bcpu\b|\bprocessor\b|@.*$", " ", cpu.lower())
-    slug = re.sub(r"[^a-z0-9]+", "-", text).strip("-") or "unknown-cpu"
+    slug = re.sub(r"[^a-z0-9]+", "-", f"{text} {numbers}").strip("-") or "unknown-cpu"
     return f"{slug}-{cores}c"
 
 
@@ -118,7 +126,7 @@ def context() -> dict[str, Any]:
               if not line[3:].startswith("benchmarks/history/")]
     cores = os.cpu_count() or 1
     info = gc.build_info()
-    cpu = cpu_model()
+    cpu, numbers = cpu_id()
     debian = Path("/etc/debian_version")
     return {
         "commit": _git("rev-parse", "HEAD"),
@@ -128,8 +136,9 @@ def context() -> dict[str, Any]:
         "dirty_files": len(status),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "cpu_model": cpu,
+        "cpu_numbers": numbers,
         "cores": cores,
-        "machine": machine_name(cpu, cores),
+        "machine": machine_name(cpu, cores, numbers),
         "isa": gc.active_isa(),
         "supported_isa": gc.supported_isa(),
         "compiler": info["compiler"],

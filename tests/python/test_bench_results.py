@@ -40,7 +40,8 @@ def test_result_holds_min_median_max_and_the_ratio():
 
 
 def test_machine_name_from_cpu_model_and_cores():
-    assert results.machine_name("AMD EPYC", 2) == "amd-epyc-2c"
+    assert results.machine_name("AMD EPYC", 2, "f26m2") == "amd-epyc-f26m2-2c"
+    assert results.machine_name("AMD EPYC", 2, "f25m1") != results.machine_name("AMD EPYC", 2, "f26m2")
     assert results.machine_name("Intel(R) Xeon(R) Platinum 8375C CPU @ 2.90GHz", 8) == "intel-xeon-platinum-8375c-8c"
 
 
