@@ -32,6 +32,13 @@ function contextLines(ctx) {
   ];
 }
 
+// A log axis labelled at 1, 2 and 5 of each decade only: Chart.js would label all nine.
+function logTick(v, kind) {
+  const mantissa = Math.round(v / 10 ** Math.floor(Math.log10(v)) * 1000) / 1000;
+  if (![1, 2, 5].includes(mantissa)) return "";
+  return kind === "ratio" ? `${v}x` : si(v);
+}
+
 function seriesDatasets(chart, machine) {
   const out = [];
   chart.datasets.forEach((d, i) => {
@@ -78,9 +85,14 @@ function drawChart(machine, chart, box) {
       scales: {
         x: {title: {display: true, text: "run: commit"}},
         y: {type: "logarithmic", title: {display: true, text: chart.unit},
-            ticks: {callback: (v) => chart.kind === "ratio" ? `${v}x` : si(v)}},
+            ticks: {callback: (v) => logTick(v, chart.kind)}},
       },
-      plugins: {legend: {position: "bottom", labels: {boxWidth: 10, font: {size: 10}}}, tooltip: tooltip(machine, chart)},
+      plugins: {
+        // A goal line is drawn in its series' color; the legend lists the series only.
+        legend: {position: "bottom", labels: {boxWidth: 10, font: {size: 10},
+                                              filter: (item, data) => !data.datasets[item.datasetIndex].isGoal}},
+        tooltip: tooltip(machine, chart),
+      },
     },
   });
 }
@@ -144,7 +156,8 @@ function main() {
       section.append(el("h3", {}, area), grid);
       for (const c of charts) {
         const box = el("div", {class: "chart-box"});
-        const title = c.kind === "ratio" ? `${area}: same-run ratio to each peer` : `${area}: throughput, ${c.unit}`;
+        const title = c.kind === "ratio" ? `${area}: same-run ratio gfxcore / peer (dashed: goals)`
+                                         : `${area}: throughput, ${c.unit}`;
         grid.append(el("figure", {}, el("figcaption", {}, title), box));
         drawChart(m, c, box);
       }
