@@ -66,7 +66,10 @@ def machine_view(machine: str, runs: list[dict[str, Any]], goals: list[dict[str,
             if peer and "ratio" not in r:
                 continue  # a peer figure with no gfxcore figure of the same run to compare with
             stats = r["ratio"] if peer else r["repetitions"]
-            hidden = not peer and r.get("isa") == "scalar"  # the scalar lines are one legend click away
+            # One legend click away: the scalar lines, and gfxcore as timed by a peer script where a
+            # C++ suite times it too (the script's figure is there for its ratio).
+            hidden = not peer and (r.get("isa") == "scalar" or (r.get("source", "").endswith(".py")
+                                                                and r["area"] != "renderers"))
             ds = chart["datasets"].setdefault(series_key(r), _dataset(r, hidden))
             ds["points"].append({"x": labels[i], "y": stats["median"], "min": stats["min"], "max": stats["max"],
                                  "count": stats["count"], "run": i, "unit": r["unit"], "version": r.get("version", "")})

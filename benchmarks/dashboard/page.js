@@ -48,7 +48,9 @@ function seriesDatasets(chart, machine) {
     for (const g of d.goals || []) {
       out.push({label: `goal ${g.ratio}x (issue ${g.issue}): ${d.label}`, isGoal: true, hidden: d.hidden,
                 data: machine.labels.map((x, run) => ({x, y: g.ratio, run, goal: g})),
-                borderColor: color, borderDash: [6, 4], borderWidth: 1.5, pointRadius: 0, pointHitRadius: 4});
+                // A dash at each run marks the goal even where a machine has one run, and no line yet.
+                borderColor: color, borderDash: [6, 4], borderWidth: 1.5, pointStyle: "line", pointRadius: 9,
+                pointHitRadius: 4});
     }
   });
   return out;
@@ -134,7 +136,8 @@ function problems() {
                   el("ul", {}, ...DATA.problems.map((p) => el("li", {}, p)))));
   }
   if (DATA.goals_without_data.length) {
-    box.append(el("details", {}, el("summary", {}, `${DATA.goals_without_data.length} goals without a measurement yet`),
+    const n = DATA.goals_without_data.length;
+    box.append(el("details", {}, el("summary", {}, `${n} goal${n === 1 ? "" : "s"} without a measurement yet`),
                   el("ul", {}, ...DATA.goals_without_data.map((g) => el("li", {},
                     `${g.area}: ${g.workload} against ${g.peer} at ${g.threads} threads, ${g.ratio}x (issue ${g.issue})`)))));
   }
@@ -147,7 +150,7 @@ function main() {
   for (const m of DATA.machines) {
     const last = m.contexts[m.contexts.length - 1];
     const section = el("section", {"data-machine": m.machine});
-    section.append(el("h2", {}, `${m.machine}: ${m.labels.length} runs`),
+    section.append(el("h2", {}, `${m.machine}: ${m.labels.length} run${m.labels.length === 1 ? "" : "s"}`),
                    el("p", {class: "context"}, `Latest run: ${contextLines(last).join("; ")}`));
     for (const area of DATA.areas) {
       const charts = m.charts.filter((c) => c.area === area);
@@ -155,7 +158,8 @@ function main() {
       const grid = el("div", {class: "charts"});
       section.append(el("h3", {}, area), grid);
       for (const c of charts) {
-        const box = el("div", {class: "chart-box"});
+        // Room for the legend below the plot: two entries a row.
+        const box = el("div", {class: "chart-box", style: `height: ${260 + 17 * Math.ceil(c.datasets.length / 2)}px`});
         const title = c.kind === "ratio" ? `${area}: same-run ratio gfxcore / peer (dashed: goals)`
                                          : `${area}: throughput, ${c.unit}`;
         grid.append(el("figure", {}, el("figcaption", {}, title), box));
