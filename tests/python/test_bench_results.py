@@ -137,3 +137,21 @@ def test_transform_peer_writes_the_format(tmp_path):
                     and r["isa"] == peer["isa"])
         # One round: the ratio is gfxcore's rate over NumPy's, both as recorded.
         assert peer["ratio"]["median"] == pytest.approx(ours["repetitions"]["median"] / peer["repetitions"]["median"])
+
+
+def test_readme_rebuild_command_rebuilds_the_page():
+    readme = (ROOT / "README.md").read_text()
+    (line,) = [x for x in readme.splitlines() if x.startswith("python3 benchmarks/dashboard/build.py")]
+    command = line.split("#")[0].split()
+    out = ROOT / "build" / "bench" / "dashboard.html"
+    done = subprocess.run([sys.executable, *command[1:]], cwd=ROOT, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip().splitlines()[-1] == f"dashboard: {out}"
+    assert "build/bench/dashboard.html" in line and out.stat().st_size > 100_000  # Chart.js is inside
+def test_committed_history_is_in_the_format():
+    files = sorted((ROOT / "benchmarks" / "history").glob("*.jsonl"))
+    assert files, "benchmarks/history holds the runs bash scripts/bench.sh made"
+    for f in files:
+        runs, problems = results.read_history(f)
+        assert problems == [] and runs
+        assert all(r["context"]["machine"] == f.stem for r in runs)
