@@ -32,7 +32,8 @@ import mesh_data  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import results  # noqa: E402
 
-WORKLOADS = {"build Mtri/s": "build", "R1 Mrays/s": "R1_primary", "R2 Mrays/s": "R2_incoherent", "R3 Mrays/s": "R3_occlusion"}
+WORKLOADS = {"build Mtri/s": "build", "R1 Mrays/s": "R1_primary", "R2 Mrays/s": "R2_incoherent",
+             "R3 Mrays/s": "R3_occlusion"}
 
 
 def scenes(names: list[str], tmp: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:

@@ -193,7 +193,9 @@ def _parse_name(name: str) -> tuple[str, str, str, str | None, int]:
         tokens.remove("native")
     if function == "BM_build":
         method = next((t for t in tokens if t in ("binned", "sweep")), "binned")
-        tokens = [t for t in tokens if t not in ("binned", "sweep")] + ["build"] + ([method] if method != "binned" else [])
+        tokens = [t for t in tokens if t not in ("binned", "sweep")] + ["build"]
+        if method != "binned":
+            tokens.append(method)
         isa = None  # the build has no ISA variant; Embree's is pinned to AVX2
     workload = "_".join(tokens)
     if function == "BM_project":

@@ -25,7 +25,17 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 import results  # noqa: E402
 
-CHARTJS = Path("/usr/share/javascript/chart.js/chart.min.js")
+# libjs-chart.js's browser (UMD) build: chart.min.js in Debian 12's 3.9; Chart.js 4 names it chart.umd.js.
+CHARTJS_DIR = Path("/usr/share/javascript/chart.js")
+CHARTJS_NAMES = ("chart.umd.min.js", "chart.umd.js", "chart.min.js", "Chart.min.js")
+
+
+def find_chartjs(folder: Path = CHARTJS_DIR) -> Path:
+    for name in CHARTJS_NAMES:
+        if (folder / name).exists():
+            return folder / name
+    raise FileNotFoundError(f"{folder}: no Chart.js ({', '.join(CHARTJS_NAMES)}); "
+                            "bash scripts/install-deps.sh installs Debian's libjs-chart.js")
 OUT = results.ROOT / "build" / "bench" / "dashboard.html"
 
 
@@ -89,8 +99,11 @@ def machine_view(machine: str, runs: list[dict[str, Any]], goals: list[dict[str,
 
 def latest_rows(run: dict[str, Any], goals: list[dict[str, Any]]) -> list[dict[str, Any]]:
     rows = []
-    for r in sorted(run["results"], key=lambda r: (results.AREAS.index(r["area"]), r["workload"], r["system"] != "gfxcore",
-                                                   r["system"], r.get("isa") or "", r["threads"], r.get("source", ""))):
+    def order(r: dict[str, Any]) -> tuple:
+        return (results.AREAS.index(r["area"]), r["workload"], r["system"] != "gfxcore", r["system"], r.get("isa") or "",
+                r["threads"], r.get("source", ""))
+
+    for r in sorted(run["results"], key=order):
         g = goals_for(goals, r) if "ratio" in r else []
         rows.append({**r, "goal": g[0]["ratio"] if g else None})
     return rows
@@ -113,12 +126,11 @@ def page(data: dict[str, Any], chartjs: str) -> str:
             .replace("<!--TITLE-->", html.escape(data["title"])))
 
 
-def build(history: Path, goals_path: Path, out: Path, chartjs: Path) -> tuple[Path, list[str]]:
+def build(history: Path, goals_path: Path, out: Path, chartjs: Path | None = None) -> tuple[Path, list[str]]:
     """Writes the page; returns its path and the history lines skipped (file:line: why)."""
     machines, problems = results.read_histories(history)
     goals = json.loads(goals_path.read_text())["goals"]
-    if not chartjs.exists():
-        raise FileNotFoundError(f"{chartjs}: Chart.js not found (Debian package libjs-chart.js)")
+    chartjs = chartjs or find_chartjs()
     view = [machine_view(name, runs, goals) for name, runs in machines.items()]
     data = {"title": "gfxcore benchmarks", "machines": view, "problems": problems,
             "goals_without_data": goals_without_data(machines, goals), "areas": list(results.AREAS)}
@@ -132,7 +144,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--history", type=Path, default=results.HISTORY)
     ap.add_argument("--goals", type=Path, default=HERE / "goals.json")
     ap.add_argument("--out", type=Path, default=OUT)
-    ap.add_argument("--chartjs", type=Path, default=CHARTJS)
+    ap.add_argument("--chartjs", type=Path, default=None, help="Chart.js's UMD build (default: Debian's)")
     args = ap.parse_args(argv)
     path, problems = build(args.history, args.goals, args.out, args.chartjs)
     for p in problems:

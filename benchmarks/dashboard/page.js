@@ -139,7 +139,8 @@ function problems() {
     const n = DATA.goals_without_data.length;
     box.append(el("details", {}, el("summary", {}, `${n} goal${n === 1 ? "" : "s"} without a measurement yet`),
                   el("ul", {}, ...DATA.goals_without_data.map((g) => el("li", {},
-                    `${g.area}: ${g.workload} against ${g.peer} at ${g.threads} threads, ${g.ratio}x (issue ${g.issue})`)))));
+                    `${g.area}: ${g.workload} against ${g.peer} at ${g.threads} threads, ` +
+                    `${g.ratio}x (issue ${g.issue})`)))));
   }
 }
 

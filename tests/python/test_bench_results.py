@@ -47,8 +47,7 @@ def test_machine_name_from_cpu_model_and_cores():
 
 def test_google_benchmark_names_become_workloads_with_embree_ratios():
     doc = {"benchmarks": [
-        {"name": "BM_raster/W1_small/avx2/threads:2/real_time", "run_name": "BM_raster/W1_small/avx2/threads:2/real_time",
-         "run_type": "iteration", "items_per_second": 8e6},
+        {"name": "BM_raster/W1_small/avx2/threads:2/real_time", "run_type": "iteration", "items_per_second": 8e6},
         {"name": "BM_raster/W2_ggx_one_pass/avx512/threads:1/real_time", "run_type": "iteration",
          "items_per_second": 5e7},
         {"name": "BM_trace/R2_incoherent_native_avx2/threads:2/min_time:0.500/real_time", "run_type": "iteration",
