@@ -197,7 +197,8 @@ def _parse_name(name: str) -> tuple[str, str, str, str | None, int]:
         if method != "binned":
             tokens.append(method)
         isa = None  # the build has no ISA variant; Embree's is pinned to AVX2
-    workload = "_".join(tokens)
+    # A benchmark with no argument but threads is named by its function (BM_shade_fullscreen).
+    workload = "_".join(tokens) or function.removeprefix("BM_")
     if function == "BM_project":
         workload = f"project_{workload}"
     return function, workload, system, isa, threads

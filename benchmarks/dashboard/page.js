@@ -160,7 +160,7 @@ function main() {
       section.append(el("h3", {}, area), grid);
       for (const c of charts) {
         // Room for the legend below the plot: long labels take a row each.
-        const box = el("div", {class: "chart-box", style: `height: ${250 + 15 * c.datasets.length}px`});
+        const box = el("div", {class: "chart-box", style: `height: ${250 + 17 * c.datasets.length}px`});
         const title = c.kind === "ratio" ? `${area}: same-run ratio gfxcore / peer (dashed: goals)`
                                          : `${area}: throughput, ${c.unit}`;
         grid.append(el("figure", {}, el("figcaption", {}, title), box));

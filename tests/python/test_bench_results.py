@@ -58,6 +58,7 @@ def test_google_benchmark_names_become_workloads_with_embree_ratios():
          "items_per_second": 4.5e6},
         {"name": "BM_build/S1_embree_avx2/threads:2/iterations:3/real_time", "run_type": "iteration",
          "items_per_second": 5e6},
+        {"name": "BM_shade_fullscreen/threads:2/real_time", "run_type": "iteration", "items_per_second": 6e7},
         {"name": "BM_raster/W3_large/avx2/threads:1/real_time", "run_type": "iteration", "error_occurred": True},
         {"name": "BM_raster/W1_small/avx2/threads:2/real_time_mean", "run_type": "aggregate", "items_per_second": 1.0},
     ]}
@@ -66,6 +67,7 @@ def test_google_benchmark_names_become_workloads_with_embree_ratios():
     w1 = by["W1_small", "gfxcore", "avx2", 2]
     assert (w1["area"], w1["unit"], w1["repetitions"]["median"]) == ("rasterizer", "triangles/s", 8e6)
     assert by["W2_ggx_one_pass", "gfxcore", "avx512", 1]["area"] == "shading"
+    assert by["shade_fullscreen", "gfxcore", None, 2]["unit"] == "pixels/s"
     assert by["R2_incoherent", "embree", "avx2", 2]["ratio"]["median"] == pytest.approx(1.5)
     assert "ratio" not in by["R2_incoherent", "gfxcore", "avx2", 2]
     assert by["S1_build", "embree", None, 2]["ratio"]["median"] == pytest.approx(0.9)
