@@ -559,9 +559,8 @@ void Rasterizer::Impl::setup(const DrawCall& c) {
   const raster::SetupParams params{width, height, c.cull, active_isa(), indices_checked_in_setup(vertices)
                                                                             ? static_cast<std::int32_t>(vertices)
                                                                             : 0};
-  // Each chunk copies its index rows a batch at a time (one read of the caller's array;
-  // setup then reads the copy in cache) and bins each piece as it is made.
-  constexpr std::size_t kBatch = raster::kSetupBatch;
+  // Each chunk copies its index rows a batch at a time as it sets them up (one read of the
+  // caller's array; setup reads the copy in cache) and bins each piece as it is made.
   if (indices.size() < m) indices = detail::UninitArray<Triangle>(m);
   tbb::parallel_for(std::size_t(0), count, [&](std::size_t k) {
     Chunk& ch = chunks[k];
@@ -571,15 +570,8 @@ void Rasterizer::Impl::setup(const DrawCall& c) {
     raster::Bins bins{ch.bins.data(), tiles_x};
     if (!ch.pieces) ch.pieces = std::make_unique<raster::PieceBatch>();
     const std::size_t begin = k * per, end = std::min(m, begin + per);
-    for (std::size_t b0 = begin; b0 < end; b0 += kBatch) {
-      check_cancel(c.cancel, "draw");
-      const std::size_t b1 = std::min(end, b0 + kBatch);
-      if (c.triangles.packed()) std::memcpy(&indices[b0], c.triangles.data() + b0, (b1 - b0) * sizeof(Triangle));
-      else
-        for (std::size_t t = b0; t < b1; ++t) indices[t] = c.triangles[t];
-      raster::setup_triangles(verts.data(), snaps.data(), verts.size(), indices.data(), b0, b1, params, 0, bins,
-                              *ch.pieces, ch.counts);
-    }
+    raster::setup_triangles(verts.data(), snaps.data(), verts.size(), c.triangles, indices.data(), begin, end, params,
+                            0, bins, *ch.pieces, ch.counts, c.cancel);
   });
   for (std::size_t k = count; k < chunks.size(); ++k) {
     for (auto& b : chunks[k].bins) b.clear();

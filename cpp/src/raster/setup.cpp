@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <new>
 #include <type_traits>
 
@@ -239,15 +240,21 @@ void flush(const Xydw* verts, PieceBatch& b, const SetupParams& p, Bins& out, st
 
 }  // namespace
 
-void setup_triangles(const Xydw* verts, const VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris,
-                     std::size_t begin, std::size_t end, const SetupParams& params, std::int32_t id_base,
-                     Bins& out, PieceBatch& pieces, SetupCounts& counts) {
+void setup_triangles(const Xydw* verts, const VertexSnap* snaps, std::size_t vertex_count,
+                     StridedView<const Triangle> rows, Triangle* copy, std::size_t begin, std::size_t end,
+                     const SetupParams& params, std::int32_t id_base, Bins& out, PieceBatch& pieces,
+                     SetupCounts& counts, const CancelToken* cancel) {
   CullBatch batch;
   pieces.count = 0;
   std::int32_t last_drawn = -1;
   std::size_t drawn = 0;
+  const Triangle* tris = copy;
   for (std::size_t b0 = begin; b0 < end; b0 += kSetupBatch) {
     const std::size_t n = std::min(end - b0, kSetupBatch);
+    check_cancel(cancel, "draw");
+    if (rows.packed()) std::memcpy(copy + b0, rows.data() + b0, n * sizeof(Triangle));
+    else
+      for (std::size_t t = b0; t < b0 + n; ++t) copy[t] = rows[t];
     const auto batch_id = static_cast<std::int32_t>(id_base + std::int64_t(b0));
     for (auto& m : batch.draw) m = 0;
     for (auto& m : batch.clip) m = 0;

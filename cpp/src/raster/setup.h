@@ -179,13 +179,16 @@ struct SetupCounts {
   bool bad_index = false;  // see SetupParams::vertices
 };
 
-// Sets up triangles [begin, end) of `tris` (vertex indices into `verts`, `vertex_count`
+// Sets up triangles [begin, end) of `rows` (vertex indices into `verts`, `vertex_count`
 // vertices), binning the pieces into `out` in triangle order; triangle t gets the id
-// id_base + t.
+// id_base + t. Each batch of rows is read from `rows` once, into copy[t] (same indexing),
+// and set up from there: the caller's array may change meanwhile, so the later stages
+// read `copy`, whose values are the ones set up. Checks `cancel` before each batch.
 // `pieces` is scratch.
-void setup_triangles(const Xydw* verts, const VertexSnap* snaps, std::size_t vertex_count, const Triangle* tris,
-                     std::size_t begin, std::size_t end, const SetupParams& params, std::int32_t id_base,
-                     Bins& out, PieceBatch& pieces, SetupCounts& counts);
+void setup_triangles(const Xydw* verts, const VertexSnap* snaps, std::size_t vertex_count,
+                     StridedView<const Triangle> rows, Triangle* copy, std::size_t begin, std::size_t end,
+                     const SetupParams& params, std::int32_t id_base, Bins& out, PieceBatch& pieces,
+                     SetupCounts& counts, const CancelToken* cancel);
 
 // Snapping: pixels to 1/256 px, round to nearest, ties to even.
 std::int32_t snap(float pixels);
