@@ -23,13 +23,22 @@ version=$(dpkg-query -W -f='${Version}' libtbb-dev)
 if [ "$(cat "$tbb/version" 2>/dev/null)" != "$version" ]; then
   echo "tsan: building an instrumented oneTBB $version"
   rm -rf "$tbb" && mkdir -p "$tbb/apt/lists/partial" "$tbb/src"
-  . /etc/os-release
+  # The source archives of the host's own apt sources (deb822 or one-line), so that nothing
+  # here names a host.
   key=/usr/share/keyrings/debian-archive-keyring.gpg
-  for suite in "$VERSION_CODENAME" "$VERSION_CODENAME-updates"; do
-    echo "deb-src [signed-by=$key] http://deb.debian.org/debian $suite main"
-  done >"$tbb/apt/sources.list"
-  echo "deb-src [signed-by=$key] http://deb.debian.org/debian-security $VERSION_CODENAME-security main" \
-    >>"$tbb/apt/sources.list"
+  {
+    awk '/^URIs:/ {sub(/^URIs:[ \t]*/, ""); uris = $0} /^Suites:/ {sub(/^Suites:[ \t]*/, ""); suites = $0}
+         /^$/ {flush()} END {flush()}
+         function flush(  u, s, nu, ns, i, j) {
+           if (uris == "" || suites == "") return
+           nu = split(uris, u, " "); ns = split(suites, s, " ")
+           for (i = 1; i <= nu; i++) for (j = 1; j <= ns; j++) printf "%s %s\n", u[i], s[j]
+           uris = suites = ""
+         }' /etc/apt/sources.list.d/*.sources 2>/dev/null || true
+    awk '$1 == "deb" && $2 !~ /^\[/ {print $2, $3}' /etc/apt/sources.list 2>/dev/null || true
+  } | grep -E '/debian(-security)?/? ' | sort -u |
+    while read -r uri suite; do echo "deb-src [signed-by=$key] $uri $suite main"; done >"$tbb/apt/sources.list"
+  [ -s "$tbb/apt/sources.list" ] || { echo "tsan: no Debian archive in the host's apt sources" >&2; exit 1; }
   apt=(-o Dir::Etc::SourceList="$tbb/apt/sources.list" -o Dir::Etc::SourceParts=/dev/null
        -o Dir::State::Lists="$tbb/apt/lists" -o APT::Sandbox::User=root)
   apt-get "${apt[@]}" update -qq
