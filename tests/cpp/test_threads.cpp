@@ -234,12 +234,12 @@ RenderScene small_scene() {
   floor.triangles = {{0, 2, 1}, {0, 3, 2}};
   floor.material = 0;
   s.meshes.push_back(floor);
-  SurfaceMaterial mirror;
+  Material mirror;
   mirror.metallic = 1, mirror.roughness = 0.05f;
   s.materials.push_back(mirror);
   s.instances.push_back({0, translate(0, 0.2, 0), "sphere"});
   s.instances.push_back({1, Mat4::identity(), "floor"});
-  SceneLight sun;
+  Light sun;
   sun.direction = {-0.3f, -1, -0.2f};
   sun.intensity = 3;
   s.lights.push_back(sun);
