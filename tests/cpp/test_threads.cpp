@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -131,7 +132,14 @@ TEST_P(SceneThreads, QueriesDuringMutationsSeeOneCommittedState) {
     }
   };
   std::thread r1(reader), r2(reader);
-  for (int k = 0; k < 2 * kCycles; ++k) states.set(scene, k % 2 == 0);
+  for (int k = 0; k < 2 * kCycles; ++k) {
+    states.set(scene, k % 2 == 0);
+    // Queries waiting on the mutations are answered before the next one, however the
+    // threads are scheduled: a bare loop of mutations can finish before any reader runs.
+    const int before = answered.load();
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (answered.load() < before + 2 && std::chrono::steady_clock::now() < until) std::this_thread::yield();
+  }
   done = true;
   r1.join(), r2.join();
   EXPECT_EQ(torn.load(), 0);

@@ -232,15 +232,20 @@ def interrupted(call, after=0.3):
         timer.join()
     raise AssertionError("the call was not interrupted")
 
-def scaled(run, n0, target=3.0, cap=None):
-    # The size n for which run(n) takes about `target` seconds, and that estimate.
-    t0 = time.perf_counter()
-    run(n0)
-    per = (time.perf_counter() - t0) / n0
-    n = int(target / per)
-    if cap is not None:
-        n = min(n, cap)
-    return n, n * per
+def scaled(run, n0, target=1.5, cap=None):
+    # The size n for which run(n) was measured to take at least `target` seconds (or the
+    # cap), and that time: run(n) returns the seconds of the part under test, or None for
+    # all of it. Measured, not extrapolated: fixed costs would make an estimate too long.
+    n = n0
+    while True:
+        t0 = time.perf_counter()
+        part = run(n)
+        took = time.perf_counter() - t0 if part is None else part
+        if took >= target or (cap is not None and n >= cap):
+            return n, took
+        n = int(n * min(8.0, max(2.0, 1.3 * target / max(took, 1e-6))))
+        if cap is not None:
+            n = min(n, cap)
 
 # Many large overlapping triangles: every ray and every tile has a lot of work.
 T = 3000
@@ -261,10 +266,15 @@ def rays(n):
     return o, d
 o_ref, d_ref = rays(1000)
 ref = s.{query}(o_ref, d_ref)
-n, full = scaled(lambda k: s.{query}(*rays(k)), 2000, cap=20_000_000)
+def query(k):
+    o, d = rays(k)  # made outside the timed part: for cheap occlusion rays it dominates
+    t0 = time.perf_counter()
+    s.{query}(o, d)
+    return time.perf_counter() - t0
+n, full = scaled(query, 2000, cap=20_000_000)
 o, d = rays(n)
 took = interrupted(lambda: s.{query}(o, d))
-assert full > 2.0 and took < 0.3 + 0.5, (full, took)
+assert full > 1.0 and took < 0.3 + 0.5, (full, took)
 again = s.{query}(o_ref, d_ref)
 if "{query}" == "intersect":
     assert np.array_equal(again.t, ref.t) and np.array_equal(again.prim_id, ref.prim_id)
@@ -293,7 +303,7 @@ def big():
     r.clear()
     r.draw(clip, tris, attributes=attrs, cull="none", depth_test="off")
 took = interrupted(big)
-assert full > 2.0 and took < 0.3 + 0.5, (full, took)
+assert full > 1.0 and took < 0.3 + 0.5, (full, took)
 draw(T)
 assert np.array_equal(r.triangle_id, ref[0]) and np.array_equal(r.attributes, ref[1])
 print(full, took)
