@@ -309,8 +309,10 @@ def test_buffer_uris_cannot_leave_the_folder(attack, uri):
     with pytest.raises(OSError) as e:
         gc.load_gltf(str(buffer_model(model, uri)))
     msg = str(e.value)
-    # the URI as tinygltf decodes it, control bytes shown percent-encoded
-    assert "m.gltf" in msg and urllib.parse.unquote(uri).replace("\0", "%00") in msg
+    # the URI as tinygltf decodes it, control bytes shown percent-encoded; tinygltf 2.8 and
+    # later decode it themselves and hand on only what precedes a NUL ('sub', a folder)
+    decoded = urllib.parse.unquote(uri).replace("\0", "%00")
+    assert "m.gltf" in msg and (decoded in msg or ("%00" in decoded and "file 'sub'" in msg))
     if not uri.startswith("/"):  # the resolved path outside is not named, nor content read
         assert f"'{root / 'secret.bin'}'" not in msg and "'/etc/passwd'" not in msg and "root:" not in msg
 
