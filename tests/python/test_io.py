@@ -1,6 +1,7 @@
 """gc.read_image / gc.write_image through OpenImageIO: round trips, a real file, errors,
 and that `import gfxcore` alone does not load OpenImageIO."""
 
+import struct
 import subprocess
 import sys
 from importlib import resources
@@ -213,3 +214,33 @@ def test_read_image_refuses_a_huge_claimed_size_before_allocating(tmp_path, clai
     p.write_bytes(png_header(*claim))
     with pytest.raises(OSError, match=r"claim\.png.*(larger than|more than)"):
         gc.read_image(p)
+
+
+def exr_header(*attributes):
+    """An OpenEXR file of one scanline part: magic, version 2, the attributes (name, type,
+    value bytes, or a declared size that differs from the value's), the header's end."""
+    body = b""
+    for name, kind, value, *declared in attributes:
+        size = declared[0] if declared else len(value)
+        body += name + b"\0" + kind + b"\0" + struct.pack("<I", size) + value
+    return b"\x76\x2f\x31\x01" + struct.pack("<I", 2) + body + b"\0"
+
+
+# Issue 22, found by the fuzzer: OpenEXR allocates an attribute at its declared size and its
+# offset tables from the data window when it opens a file, so read_image checks them first.
+@pytest.mark.parametrize("attributes, why", [
+    ([(b"capDate", b"string", b"2026", 1 << 30)], "attribute of 1073741824 bytes runs past the end"),
+    ([(b"dataWindow", b"box2i", struct.pack("<4i", 0, 0, 99999, 9))], "data window of 100000x10"),
+    ([(b"dataWindow", b"box2i", struct.pack("<4i", 0, 0, 65535, 65535)),
+      (b"tiles", b"tiledesc", struct.pack("<IIB", 1, 1, 0))], "4294967296 tiles"),
+])
+def test_read_image_refuses_an_openexr_header_that_asks_for_gigabytes(tmp_path, attributes, why):
+    p = tmp_path / "bomb.exr"
+    p.write_bytes(exr_header(*attributes))
+    with pytest.raises(OSError, match=rf"bomb\.exr.*{why}"):
+        gc.read_image(p)
+
+
+def test_read_image_still_reads_a_real_openexr_file():
+    img = gc.read_image(Path(__file__).parents[1] / "fuzz" / "corpus" / "image" / "gradient4.exr")
+    assert img.dtype == np.float32 and img.ndim == 3 and img.shape[0] > 0

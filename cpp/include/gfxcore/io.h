@@ -28,7 +28,9 @@ struct Image {
 // 8-bit files give u8 pixels (values as stored, e.g. sRGB-encoded); every other bit depth
 // gives f32 (integers normalized to [0, 1], floating point as stored). Only a regular file
 // is opened (not a FIFO, directory or device); before any pixel is allocated, the header
-// may claim at most 65536 pixels a side, 16 channels and 2 GiB of decoded pixels. Throws
+// may claim at most 65536 pixels a side, 16 channels and 2 GiB of decoded pixels, and an
+// OpenEXR file's headers are checked before OpenEXR sees them (attributes inside the file,
+// data windows within that size, at most 2^22 tiles a part). Throws
 // std::runtime_error naming the file and the reason (OpenImageIO's or the limit).
 GFXCORE_API Image read_image(const std::string& path);
 

@@ -120,6 +120,67 @@ std::string png_structure_error(const std::uint8_t* data, std::size_t size) {
   }
 }
 
+std::uint32_t little_endian(const std::uint8_t* p) {
+  return std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 | std::uint32_t(p[3]) << 24;
+}
+
+// The OpenEXR header bytes read_image looks at before OpenEXR opens the file.
+constexpr std::size_t kMaxExrHeaderBytes = std::size_t(1) << 24;
+// Tiles a part may declare: OpenEXR sizes a part's offset table (8 bytes a tile) from them.
+constexpr std::int64_t kMaxExrTiles = std::int64_t(1) << 22;
+
+// The data window and tile size of every part of an OpenEXR file (the first `size` bytes of
+// it; `whole`: all of it), checked before OpenEXR opens it: its open() allocates offset
+// tables sized from them, so a header of a few hundred bytes could ask for gigabytes.
+// An attribute is allocated at its declared size before it is read, so one that runs past
+// the file's end is refused too. Returns what is wrong, or "".
+std::string exr_header_error(const std::uint8_t* data, std::size_t size, bool whole) {
+  const std::string cut = whole ? "truncated OpenEXR header"
+                                : "OpenEXR headers longer than " + std::to_string(kMaxExrHeaderBytes) + " bytes";
+  if (size < 8) return cut;
+  const bool multipart = (little_endian(data + 4) & 0x1000) != 0;
+  std::size_t at = 8;
+  auto text = [&](std::string& out) {
+    const void* end = std::memchr(data + at, 0, size - at);
+    if (end == nullptr) return false;
+    const auto* e = static_cast<const std::uint8_t*>(end);
+    out.assign(reinterpret_cast<const char*>(data + at), reinterpret_cast<const char*>(e));
+    at = std::size_t(e - data) + 1;
+    return true;
+  };
+  for (;;) {  // one header per part
+    std::int64_t width = 0, height = 0, tile_w = 0, tile_h = 0;
+    bool window = false, tiled = false;
+    for (std::string name, type;;) {
+      if (at >= size || !text(name)) return cut;
+      if (name.empty()) break;
+      if (!text(type) || size - at < 4) return cut;
+      const std::uint32_t n = little_endian(data + at);
+      at += 4;
+      if (n > size - at)
+        return whole ? "an OpenEXR attribute of " + std::to_string(n) + " bytes runs past the end of the file" : cut;
+      const std::uint8_t* v = data + at;
+      at += n;
+      if (name == "dataWindow" && type == "box2i" && n == 16) {
+        auto i32 = [&](int k) { return std::int64_t(std::int32_t(little_endian(v + 4 * k))); };
+        width = i32(2) - i32(0) + 1, height = i32(3) - i32(1) + 1, window = true;
+      } else if (name == "tiles" && type == "tiledesc" && n == 9) {
+        tile_w = little_endian(v), tile_h = little_endian(v + 4), tiled = true;
+      }
+    }
+    if (window && (width < 1 || height < 1 || width > kMaxImageSize || height > kMaxImageSize))
+      return "OpenEXR data window of " + std::to_string(width) + "x" + std::to_string(height) + " (at most " +
+             std::to_string(kMaxImageSize) + " pixels a side)";
+    if (window && tiled) {
+      if (tile_w < 1 || tile_h < 1) return "OpenEXR tiles of " + std::to_string(tile_w) + "x" + std::to_string(tile_h);
+      const std::int64_t tiles = ((width + tile_w - 1) / tile_w) * ((height + tile_h - 1) / tile_h);
+      if (tiles > kMaxExrTiles)
+        return "OpenEXR image of " + std::to_string(tiles) + " tiles (at most " + std::to_string(kMaxExrTiles) + ")";
+    }
+    if (!multipart || at >= size || data[at] == 0) return "";  // a multi-part file ends its headers with a 0
+  }
+}
+
 // OpenImageIO's readers may throw past their error reporting (its GIF probe of an unknown
 // signature: std::length_error); such logic errors become the runtime_error of a bad file.
 template <class F>
@@ -166,6 +227,13 @@ Image read_image(const std::string& path) {
     if (const std::string problem = files::read_regular_file(path, kMaxImageBytes, bytes); !problem.empty())
       fail(path, "cannot read", problem);
     return guarded(path, "cannot read", [&] { return decode_checked(path, bytes.data(), bytes.size(), kMaxImageBytes); });
+  }
+  if (std::memcmp(magic, "\x76\x2f\x31\x01", 4) == 0) {
+    std::vector<char> head(std::size_t(std::min<std::uint64_t>(size, kMaxExrHeaderBytes)));
+    std::ifstream(path, std::ios::binary).read(head.data(), std::streamsize(head.size()));
+    const std::string problem =
+        exr_header_error(reinterpret_cast<const std::uint8_t*>(head.data()), head.size(), head.size() == size);
+    if (!problem.empty()) fail(path, "cannot read", problem);
   }
   return guarded(path, "cannot read", [&] {
     const OIIO::ImageSpec config = read_config();
